@@ -1,0 +1,342 @@
+"""Pan-tilt head kinematics: frames, image errors, inverse kinematics, pinhole camera.
+
+Frames
+------
+* Camera: the optical axis is +X; image width runs along +Y (positive to the left as seen
+  from behind the camera) and image height along +Z (positive up).
+* World (head-centred): X forward, Y left, Z up.
+
+The tilt stage rides on the pan stage.  Here **tilt positive means looking up** (elevation)
+and pan positive turns the optical axis to the left (towards +Y).  A positive right-handed
+rotation about Y turns +X *down* (towards -Z), so the camera-to-world rotation carries a
+minus sign on the tilt::
+
+    R(pan, tilt) = rot_z(pan) @ rot_y(-tilt)
+
+with ``rot_y``/``rot_z`` the standard right-handed elementary rotations.  The optical axis
+in the world is therefore ``R @ e_x = [cos t cos p, cos t sin p, sin t]``.
+
+Angles
+------
+* ``(d_psi, d_theta)`` are *image errors*: azimuth/elevation of a target direction measured
+  in the camera frame (what the camera sees, see :func:`k_im`).
+* ``(D_psi, D_theta)`` are *global errors*: how far the pan and tilt joints must move to
+  put the target on the optical axis (see :func:`ik`).
+
+All angles are radians, lengths metres, pixel coordinates are continuous with the image
+spanning ``[0, width] x [0, height]``, ``u`` to the right and ``v`` down.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import overload
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oculomotor.errors import ConfigError
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "Pinhole",
+    "angles_from_direction",
+    "camera_to_world",
+    "direction_from_angles",
+    "ik",
+    "k_im",
+    "line_of_sight",
+    "point_from_az_el_range",
+    "rot_y",
+    "rot_z",
+    "target_angles",
+    "wrap_angle",
+]
+
+
+def rot_y(a: float) -> FloatArray:
+    """Right-handed rotation by ``a`` about +Y.
+
+    Returns
+    -------
+    R : (3, 3)
+    """
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> FloatArray:
+    """Right-handed rotation by ``a`` about +Z.
+
+    Returns
+    -------
+    R : (3, 3)
+    """
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def camera_to_world(pan_rad: float, tilt_rad: float) -> FloatArray:
+    """Rotation taking camera-frame vectors to the world frame, ``rot_z(pan) @ rot_y(-tilt)``.
+
+    Returns
+    -------
+    R : (3, 3)
+    """
+    cp, sp = math.cos(pan_rad), math.sin(pan_rad)
+    ct, st = math.cos(tilt_rad), math.sin(tilt_rad)
+    # Expanded product of rot_z(pan) @ rot_y(-tilt).
+    return np.array(
+        [
+            [cp * ct, -sp, -cp * st],
+            [sp * ct, cp, -sp * st],
+            [st, 0.0, ct],
+        ]
+    )
+
+
+def direction_from_angles(pan_rad: float, tilt_rad: float) -> FloatArray:
+    """Unit direction of azimuth ``pan`` and elevation ``tilt``: ``R(pan, tilt) @ e_x``.
+
+    Returns
+    -------
+    d : (3,) ``[cos t cos p, cos t sin p, sin t]``
+    """
+    ct = math.cos(tilt_rad)
+    return np.array([ct * math.cos(pan_rad), ct * math.sin(pan_rad), math.sin(tilt_rad)])
+
+
+def angles_from_direction(d: FloatArray) -> tuple[float, float]:
+    """Azimuth and elevation of a direction (any non-zero length).
+
+    Parameters
+    ----------
+    d : (3,)
+
+    Returns
+    -------
+    (pan, tilt) : pan in (-pi, pi], tilt in [-pi/2, pi/2].
+
+    Raises
+    ------
+    ValueError if ``d`` is the zero vector or not finite.
+    """
+    x, y, z = _vec3(d, "d")
+    if x == 0.0 and y == 0.0 and z == 0.0:
+        raise ValueError("expected a non-zero direction, got [0, 0, 0]")
+    return math.atan2(y, x), math.atan2(z, math.hypot(x, y))
+
+
+@overload
+def wrap_angle(a: float) -> float: ...
+
+
+@overload
+def wrap_angle(a: FloatArray) -> FloatArray: ...
+
+
+def wrap_angle(a: float | FloatArray) -> float | FloatArray:
+    """Wrap an angle (or array of angles) to ``(-pi, pi]``.
+
+    ``fmod`` is exact and so is the single correction by ``2 pi`` (Sterbenz), so the result
+    never leaves the interval through rounding.
+    """
+    two_pi = 2.0 * math.pi
+    if isinstance(a, np.ndarray):
+        ra = np.fmod(a, two_pi)
+        ra = np.where(ra > math.pi, ra - two_pi, ra)
+        return np.where(ra <= -math.pi, ra + two_pi, ra)
+    r = math.fmod(float(a), two_pi)
+    if r > math.pi:
+        return r - two_pi
+    if r <= -math.pi:
+        return r + two_pi
+    return r
+
+
+def k_im(pan_rad: float, tilt_rad: float, target_dir_world: FloatArray) -> tuple[float, float]:
+    """Image errors ``(d_psi, d_theta)`` of a world direction seen from pose ``(pan, tilt)``.
+
+    With ``c = R^T d``: ``d_psi = atan2(c_y, c_x)``, ``d_theta = atan2(c_z, hypot(c_x, c_y))``.
+    ``d_psi`` is positive when the target is left of the image centre, ``d_theta`` when it
+    is above.
+
+    Parameters
+    ----------
+    target_dir_world : (3,) any non-zero length.
+    """
+    R = camera_to_world(pan_rad, tilt_rad)
+    c = R.T @ np.asarray(target_dir_world, dtype=np.float64)
+    return angles_from_direction(c)
+
+
+def ik(d_psi: float, d_theta: float, pan_rad: float, tilt_rad: float) -> tuple[float, float]:
+    """Global errors ``(D_psi, D_theta)`` from image errors at pose ``(pan, tilt)``.
+
+    The image errors give a camera-frame direction, which is rotated to the world; the joint
+    angles pointing at it minus the present ones are the global errors.  ``D_psi`` is
+    wrapped to ``(-pi, pi]`` (shortest pan motion); ``D_theta`` needs no wrap.  Target tilts
+    stay in ``[-pi/2, pi/2]``: a target past the zenith (``tilt + d_theta > pi/2`` with
+    ``d_psi = 0``) gives ``D_psi`` near ``+-pi``, i.e. pan round rather than tilt over.
+    """
+    w = camera_to_world(pan_rad, tilt_rad) @ direction_from_angles(d_psi, d_theta)
+    pan_t, tilt_t = angles_from_direction(w)
+    return wrap_angle(pan_t - pan_rad), tilt_t - tilt_rad
+
+
+def target_angles(
+    d_psi: float, d_theta: float, pan_rad: float, tilt_rad: float
+) -> tuple[float, float]:
+    """Joint angles ``(pan_t, tilt_t)`` that centre the target: pose plus :func:`ik`.
+
+    ``pan_t`` is *not* wrapped: it is the equivalent angle nearest the present pan, so it
+    suits an unwrapped pan joint.
+    """
+    D_psi, D_theta = ik(d_psi, d_theta, pan_rad, tilt_rad)
+    return pan_rad + D_psi, tilt_rad + D_theta
+
+
+def point_from_az_el_range(
+    az_rad: float | FloatArray, el_rad: float | FloatArray, range_m: float | FloatArray
+) -> FloatArray:
+    """Cartesian point at azimuth, elevation and range from the origin.
+
+    Inputs broadcast together; the result has shape ``broadcast_shape + (3,)``, i.e. ``(3,)``
+    for scalars and ``(n, 3)`` for ``(n,)`` inputs.
+    """
+    az, el, r = np.broadcast_arrays(
+        np.asarray(az_rad, dtype=np.float64),
+        np.asarray(el_rad, dtype=np.float64),
+        np.asarray(range_m, dtype=np.float64),
+    )
+    rc = r * np.cos(el)
+    return np.stack([rc * np.cos(az), rc * np.sin(az), r * np.sin(el)], axis=-1)
+
+
+def line_of_sight(eye_position_m: FloatArray, target_point_m: FloatArray) -> FloatArray:
+    """Unit direction from the eye to the target point.
+
+    Parameters
+    ----------
+    eye_position_m : (3,)
+    target_point_m : (3,)
+
+    Returns
+    -------
+    d : (3,) unit vector.
+
+    Raises
+    ------
+    ValueError if the two points coincide.
+    """
+    e = np.array(_vec3(eye_position_m, "eye_position_m"), dtype=np.float64)
+    p = np.array(_vec3(target_point_m, "target_point_m"), dtype=np.float64)
+    v: FloatArray = p - e
+    n = float(np.linalg.norm(v))
+    if n == 0.0:
+        raise ValueError("expected the target point to differ from the eye position")
+    return v / n
+
+
+@dataclass(frozen=True)
+class Pinhole:
+    """Ideal pinhole camera (no distortion), principal point at the image centre.
+
+    Parameters
+    ----------
+    width_px, height_px : image size in pixels (> 0).
+    fov_h_rad : full horizontal field of view, in (0, pi).
+    """
+
+    width_px: int
+    height_px: int
+    fov_h_rad: float
+
+    def __post_init__(self) -> None:
+        for key in ("width_px", "height_px"):
+            val = getattr(self, key)
+            if isinstance(val, bool) or not isinstance(val, int | np.integer) or val <= 0:
+                raise ConfigError(f"expected {key} to be a positive integer, got {val!r}", key=key)
+        fov = self.fov_h_rad
+        if not isinstance(fov, int | float) or not math.isfinite(fov) or not 0.0 < fov < math.pi:
+            raise ConfigError(f"expected 0 < fov_h_rad < pi, got {fov!r}", key="fov_h_rad")
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length in pixels, ``(width / 2) / tan(fov_h / 2)``."""
+        return (self.width_px / 2.0) / math.tan(self.fov_h_rad / 2.0)
+
+    @property
+    def fov_v_rad(self) -> float:
+        """Full vertical field of view, ``2 atan((height / 2) / focal)``."""
+        return 2.0 * math.atan((self.height_px / 2.0) / self.focal_px)
+
+    @property
+    def center_px(self) -> tuple[float, float]:
+        """Principal point ``(cx, cy) = (width / 2, height / 2)``."""
+        return self.width_px / 2.0, self.height_px / 2.0
+
+    def pixel_from_camera_dir(self, c: FloatArray) -> tuple[float, float]:
+        """Project a camera-frame direction to pixel ``(u, v)``.
+
+        ``u = cx - f c_y / c_x``, ``v = cy - f c_z / c_x``.
+
+        Parameters
+        ----------
+        c : (3,) any positive multiple works.
+
+        Raises
+        ------
+        ValueError if the direction is not in front of the camera (``c_x <= 0``).
+        """
+        x, y, z = _vec3(c, "c")
+        if x <= 0.0:
+            raise ValueError(f"expected a direction in front of the camera (c_x > 0), got c_x={x}")
+        f = self.focal_px
+        cx, cy = self.center_px
+        return cx - f * y / x, cy - f * z / x
+
+    def camera_dir_from_pixel(self, u: float, v: float) -> FloatArray:
+        """Unit camera-frame direction through pixel ``(u, v)``.
+
+        Returns
+        -------
+        c : (3,)
+        """
+        cx, cy = self.center_px
+        c = np.array([self.focal_px, cx - u, cy - v], dtype=np.float64)
+        return c / np.linalg.norm(c)
+
+    def angles_from_pixel(self, u: float, v: float) -> tuple[float, float]:
+        """Image errors ``(d_psi, d_theta)`` of pixel ``(u, v)``."""
+        return angles_from_direction(self.camera_dir_from_pixel(u, v))
+
+    def pixel_from_angles(self, d_psi: float, d_theta: float) -> tuple[float, float]:
+        """Pixel ``(u, v)`` of the image errors ``(d_psi, d_theta)``.
+
+        Raises
+        ------
+        ValueError if the direction is not in front of the camera (``c_x <= 0``, e.g.
+        ``|d_psi| >= pi/2``).
+        """
+        return self.pixel_from_camera_dir(direction_from_angles(d_psi, d_theta))
+
+    def in_view(self, d_psi: float, d_theta: float) -> bool:
+        """True if the direction is in front of the camera and projects inside the image."""
+        c = direction_from_angles(d_psi, d_theta)
+        if c[0] <= 0.0:
+            return False
+        u, v = self.pixel_from_camera_dir(c)
+        return 0.0 <= u <= self.width_px and 0.0 <= v <= self.height_px
+
+
+def _vec3(d: FloatArray, name: str) -> tuple[float, float, float]:
+    """Unpack a finite 3-vector, raising ValueError otherwise."""
+    a = np.asarray(d, dtype=np.float64)
+    if a.shape != (3,):
+        raise ValueError(f"expected {name} of shape (3,), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"expected finite {name}, got {a.tolist()}")
+    return float(a[0]), float(a[1]), float(a[2])

@@ -1,0 +1,291 @@
+"""One-dimensional angle profiles with exact analytic angle, rate and acceleration.
+
+Every profile is a frozen dataclass with a ``kind`` class attribute and a vectorised
+``sample(t)`` returning ``(angle [rad], rate [rad/s], accel [rad/s^2])``, each with the shape
+of ``t``.  At a switch time the acceleration takes the value of the phase that *starts* there
+(right-continuous); angle and rate are continuous everywhere.  For ``t < 0`` the initial
+phase (or constant initial speed) is extrapolated.
+
+A :class:`Target` pairs an azimuth and an elevation profile with a range to give
+head-centred points (world frame of :mod:`oculomotor.models.kinematics`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from oculomotor.errors import ConfigError
+
+from .kinematics import point_from_az_el_range
+
+FloatArray = NDArray[np.float64]
+Sample = tuple[FloatArray, FloatArray, FloatArray]
+
+__all__ = [
+    "Accelerate",
+    "Piecewise",
+    "Profile",
+    "Sinusoid",
+    "Still",
+    "Target",
+]
+
+
+@runtime_checkable
+class Profile(Protocol):
+    """A 1-D angle profile.
+
+    ``sample(t)`` with ``t : (n,)`` seconds returns ``(angle, rate, accel)``, each ``(n,)``.
+    """
+
+    kind: ClassVar[str]
+
+    def sample(self, t: ArrayLike) -> Sample: ...
+
+
+def _number(obj: object, key: str) -> float:
+    """Read attribute ``key`` as a finite float, storing the float back on ``obj``."""
+    val = getattr(obj, key)
+    if isinstance(val, bool) or not isinstance(val, int | float | np.integer | np.floating):
+        raise ConfigError(f"expected {key} to be a number, got {val!r}", key=key)
+    out = float(val)
+    if not math.isfinite(out):
+        raise ConfigError(f"expected {key} to be finite, got {out!r}", key=key)
+    object.__setattr__(obj, key, out)
+    return out
+
+
+def _times(t: ArrayLike) -> FloatArray:
+    return np.asarray(t, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Still:
+    """Constant angle ``value_rad``."""
+
+    kind: ClassVar[str] = "still"
+    value_rad: float
+
+    def __post_init__(self) -> None:
+        _number(self, "value_rad")
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
+        tt = _times(t)
+        zero = np.zeros_like(tt)
+        return np.full_like(tt, self.value_rad), zero, zero.copy()
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """``angle = center + A sin(2 pi f t + phase)``.
+
+    Parameters
+    ----------
+    center_rad, amplitude_rad : finite (amplitude may be negative or zero).
+    frequency_hz : > 0.
+    phase_rad : finite.
+    """
+
+    kind: ClassVar[str] = "sinusoid"
+    center_rad: float
+    amplitude_rad: float
+    frequency_hz: float
+    phase_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        _number(self, "center_rad")
+        _number(self, "amplitude_rad")
+        if _number(self, "frequency_hz") <= 0.0:
+            raise ConfigError(
+                f"expected frequency_hz > 0, got {self.frequency_hz}", key="frequency_hz"
+            )
+        _number(self, "phase_rad")
+
+    @property
+    def omega_rad_s(self) -> float:
+        """Angular frequency ``2 pi f``."""
+        return 2.0 * math.pi * self.frequency_hz
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
+        tt = _times(t)
+        w = self.omega_rad_s
+        arg = w * tt + self.phase_rad
+        s, c = np.sin(arg), np.cos(arg)
+        a = self.amplitude_rad
+        return self.center_rad + a * s, a * w * c, -a * w * w * s
+
+
+@dataclass(frozen=True)
+class Accelerate:
+    """Constant speed for ``t < base_duration_s``, then constant acceleration.
+
+    ``angle(t) = start + v t`` before the switch and
+    ``start + v t + a (t - T0)^2 / 2`` after it (continuous angle and rate).
+
+    Parameters
+    ----------
+    start_rad : angle at ``t = 0``.
+    base_speed_rad_s : speed of the base phase.
+    base_duration_s : ``T0 >= 0``, length of the base phase.
+    acceleration_rad_s2 : acceleration from ``T0`` on.
+    """
+
+    kind: ClassVar[str] = "accelerate"
+    start_rad: float
+    base_speed_rad_s: float
+    base_duration_s: float
+    acceleration_rad_s2: float
+
+    def __post_init__(self) -> None:
+        _number(self, "start_rad")
+        _number(self, "base_speed_rad_s")
+        if _number(self, "base_duration_s") < 0.0:
+            raise ConfigError(
+                f"expected base_duration_s >= 0, got {self.base_duration_s}",
+                key="base_duration_s",
+            )
+        _number(self, "acceleration_rad_s2")
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
+        tt = _times(t)
+        v, a = self.base_speed_rad_s, self.acceleration_rad_s2
+        tau = np.maximum(tt - self.base_duration_s, 0.0)
+        accel = np.where(tt >= self.base_duration_s, a, 0.0)
+        angle = self.start_rad + v * tt + 0.5 * a * tau * tau
+        rate = v + a * tau
+        return angle, rate, accel
+
+
+@dataclass(frozen=True)
+class Piecewise:
+    """Consecutive constant-acceleration segments, then constant speed.
+
+    Parameters
+    ----------
+    start_rad, start_speed_rad_s : angle and rate at ``t = 0``.
+    segments : ``((duration_s, acceleration_rad_s2), ...)``, durations ``>= 0``; segment ``k``
+        starts when segment ``k - 1`` ends.  After the last segment the rate stays constant.
+        Before ``t = 0`` the start speed is extrapolated.
+    """
+
+    kind: ClassVar[str] = "piecewise"
+    start_rad: float
+    start_speed_rad_s: float
+    segments: tuple[tuple[float, float], ...]
+    # Knot tables (n + 2 entries: extrapolation before 0, the n segments, the constant tail).
+    _t0: FloatArray = field(init=False, repr=False, compare=False)
+    _angle0: FloatArray = field(init=False, repr=False, compare=False)
+    _rate0: FloatArray = field(init=False, repr=False, compare=False)
+    _accel: FloatArray = field(init=False, repr=False, compare=False)
+    _bounds: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        theta0 = _number(self, "start_rad")
+        v0 = _number(self, "start_speed_rad_s")
+        segs = self._checked_segments()
+        object.__setattr__(self, "segments", segs)
+        n = len(segs)
+        d = np.array([s[0] for s in segs], dtype=np.float64).reshape(n)
+        a = np.array([s[1] for s in segs], dtype=np.float64).reshape(n)
+        bounds = np.concatenate([[0.0], np.cumsum(d)])  # (n+1,) segment boundaries
+        rates = v0 + np.concatenate([[0.0], np.cumsum(a * d)])  # rate at each boundary
+        angles = theta0 + np.concatenate([[0.0], np.cumsum(rates[:-1] * d + 0.5 * a * d * d)])
+        tables = {
+            "_t0": np.concatenate([[0.0], bounds]),
+            "_angle0": np.concatenate([[theta0], angles]),
+            "_rate0": np.concatenate([[v0], rates]),
+            "_accel": np.concatenate([[0.0], a, [0.0]]),
+            "_bounds": bounds,
+        }
+        for key, arr in tables.items():
+            arr.flags.writeable = False
+            object.__setattr__(self, key, arr)
+
+    def _checked_segments(self) -> tuple[tuple[float, float], ...]:
+        raw = self.segments
+        if isinstance(raw, str | bytes) or not hasattr(raw, "__iter__"):
+            raise ConfigError(
+                f"expected segments to be a sequence of (duration_s, acceleration_rad_s2), "
+                f"got {raw!r}",
+                key="segments",
+            )
+        out: list[tuple[float, float]] = []
+        for i, seg in enumerate(raw):
+            key = f"segments[{i}]"
+            try:
+                dur, acc = seg
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"expected a pair (duration_s, acceleration_rad_s2), got {seg!r}", key=key
+                ) from None
+            vals = []
+            for name, val in (("duration_s", dur), ("acceleration_rad_s2", acc)):
+                ok = isinstance(val, int | float | np.integer | np.floating) and not isinstance(
+                    val, bool
+                )
+                if not ok or not math.isfinite(float(val)):
+                    raise ConfigError(
+                        f"expected {name} to be a finite number, got {val!r}", key=key
+                    )
+                vals.append(float(val))
+            if vals[0] < 0.0:
+                raise ConfigError(f"expected duration_s >= 0, got {vals[0]}", key=key)
+            out.append((vals[0], vals[1]))
+        return tuple(out)
+
+    @property
+    def duration_s(self) -> float:
+        """Total length of the accelerating segments."""
+        return float(self._bounds[-1])
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
+        tt = _times(t)
+        # 0: t < 0 (extrapolated start speed); k+1: segment k; n+1: constant tail.
+        # side="right" skips zero-length segments and makes accel right-continuous.
+        idx = np.searchsorted(self._bounds, tt, side="right")
+        tau = tt - self._t0[idx]
+        acc = self._accel[idx]
+        rate = self._rate0[idx] + acc * tau
+        angle = self._angle0[idx] + self._rate0[idx] * tau + 0.5 * acc * tau * tau
+        return angle, rate, acc
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target moving on a sphere of radius ``range_m`` around the head.
+
+    Parameters
+    ----------
+    azimuth, elevation : angle profiles (azimuth positive left, elevation positive up).
+    range_m : distance from the head centre, > 0.
+    """
+
+    azimuth: Profile
+    elevation: Profile
+    range_m: float
+
+    def __post_init__(self) -> None:
+        for key in ("azimuth", "elevation"):
+            prof = getattr(self, key)
+            if not isinstance(prof, Profile):
+                raise ConfigError(f"expected {key} to be a Profile, got {prof!r}", key=key)
+        if _number(self, "range_m") <= 0.0:
+            raise ConfigError(f"expected range_m > 0, got {self.range_m}", key="range_m")
+
+    def angles(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Azimuth and elevation at times ``t : (n,)``; each ``(n,)``."""
+        return self.azimuth.sample(t)[0], self.elevation.sample(t)[0]
+
+    def point(self, t: ArrayLike) -> FloatArray:
+        """Head-centred Cartesian points at times ``t : (n,)``; ``(n, 3)``."""
+        az, el = self.angles(t)
+        return point_from_az_el_range(az, el, self.range_m)
