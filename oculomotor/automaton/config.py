@@ -1,0 +1,71 @@
+"""Behaviour configuration: controller tunings, estimator, reacquisition, scanning."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
+from oculomotor.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class EstimatorTuning:
+    """Constant-acceleration Kalman filter per axis (on the target's angle)."""
+
+    jerk_psd: float = 5.0  # rad^2/s^5
+    meas_var_rad2: float = 1e-8
+    init_rate_var: float = 0.01
+    init_accel_var: float = 1.0
+
+    def __post_init__(self) -> None:
+        for key in ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var"):
+            val = getattr(self, key)
+            if not (isinstance(val, (int, float)) and val > 0):
+                raise ConfigError(f"expected a positive number, got {val!r}", key=key)
+
+
+@dataclass(frozen=True)
+class ScanPolicy:
+    """Environment visual scanning: fixations visited in order, each held for ``dwell_s``.
+
+    fixations : ((pan_rad, tilt_rad), ...)
+    """
+
+    fixations: tuple[tuple[float, float], ...]
+    dwell_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not self.fixations:
+            raise ConfigError("expected at least one fixation", key="scan.fixations_deg")
+        if not self.dwell_s >= 0:
+            raise ConfigError(f"expected >= 0, got {self.dwell_s!r}", key="scan.dwell_s")
+
+
+@dataclass(frozen=True)
+class Behavior:
+    """How one eye behaves (both axes share the tunings)."""
+
+    name: str
+    pursuit: PursuitTuning
+    saccade: SaccadeTuning
+    estimator: EstimatorTuning
+    scan: ScanPolicy
+    reacquire_frames: int = 3
+    reacquire_radius_rad: float = 0.05
+    saccade_timeout_s: float = 3.0
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.reacquire_frames, int) and self.reacquire_frames >= 1):
+            raise ConfigError(
+                f"expected an integer >= 1, got {self.reacquire_frames!r}",
+                key="reacquire.frames",
+            )
+        if not self.reacquire_radius_rad > 0:
+            raise ConfigError(
+                f"expected > 0, got {self.reacquire_radius_rad!r}", key="reacquire.radius_deg"
+            )
+        if not self.saccade_timeout_s > 0:
+            raise ConfigError(
+                f"expected > 0, got {self.saccade_timeout_s!r}", key="saccade.timeout_s"
+            )

@@ -1,0 +1,86 @@
+"""Run results as records of arrays, plus the transition list."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from oculomotor.automaton.chart import Mode, Transition
+
+
+@dataclass
+class EyeTrace:
+    """Per-tick arrays of one eye, all of shape (n_ticks,), radians and rad/s.
+
+    ``err_*`` are the true global tracking errors (target angle minus camera angle) to the
+    primary target; ``mode`` holds :class:`Mode` values; ``horizon_*`` the saccade horizon per
+    axis (-1 outside saccades or in fallback, 0 landed).
+    """
+
+    pan: np.ndarray
+    tilt: np.ndarray
+    pan_rate: np.ndarray
+    tilt_rate: np.ndarray
+    target_pan: np.ndarray
+    target_tilt: np.ndarray
+    err_pan: np.ndarray
+    err_tilt: np.ndarray
+    u_pan: np.ndarray
+    u_tilt: np.ndarray
+    mode: np.ndarray
+    visible: np.ndarray
+    horizon_pan: np.ndarray
+    horizon_tilt: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int) -> EyeTrace:
+        f = {k: np.zeros(n) for k in ("pan", "tilt", "pan_rate", "tilt_rate", "target_pan",
+                                        "target_tilt", "err_pan", "err_tilt", "u_pan", "u_tilt")}
+        return cls(
+            **f,
+            mode=np.zeros(n, dtype=np.int8),
+            visible=np.zeros(n, dtype=bool),
+            horizon_pan=np.full(n, -1, dtype=np.int16),
+            horizon_tilt=np.full(n, -1, dtype=np.int16),
+        )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return dict(self.__dict__)
+
+
+@dataclass
+class SimResult:
+    scenario: str
+    period_s: float
+    window_rad: float
+    t: np.ndarray
+    eyes: dict[str, EyeTrace]
+    transitions: list[Transition] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def sim_time_s(self) -> float:
+        return float(len(self.t) * self.period_s)
+
+    def transitions_of(self, eye: str) -> list[Transition]:
+        return [tr for tr in self.transitions if tr.eye == eye]
+
+    def saccades(self, eye: str) -> list[Transition]:
+        """Transitions into the saccade mode (tracking saccades; scan moves are not counted)."""
+        return [tr for tr in self.transitions_of(eye) if tr.target == Mode.SACCADE.label]
+
+    def lost(self, eye: str) -> bool:
+        return any(tr.cause == "not_found" for tr in self.transitions_of(eye))
+
+    def in_window_fraction(self, eye: str) -> float:
+        tr = self.eyes[eye]
+        inside = (np.abs(tr.err_pan) <= self.window_rad) & (np.abs(tr.err_tilt) <= self.window_rad)
+        return float(np.mean(inside))
+
+    def time_in_mode_s(self, eye: str) -> dict[str, float]:
+        modes = self.eyes[eye].mode
+        return {m.label: float(np.sum(modes == m.value) * self.period_s) for m in Mode}
+
+    def final_mode(self, eye: str) -> str:
+        return Mode(int(self.eyes[eye].mode[-1])).label
