@@ -1,0 +1,136 @@
+"""The ``oculomotor`` command.
+
+Exit codes: 0 success, 1 an expectation failed, 2 a bad file or argument.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from oculomotor.errors import ConfigError, ControllerBuildError
+
+log = logging.getLogger("oculomotor")
+
+
+def _progress(stream):  # noqa: ANN001, ANN202 - tiny text progress bar on stderr
+    last = [-1]
+
+    def cb(k: int, n: int) -> None:
+        pct = int(100 * k / n)
+        if pct != last[0] and (pct % 5 == 0 or k == n):
+            last[0] = pct
+            bar = "#" * (pct // 5)
+            stream.write(f"\r  simulating [{bar:<20}] {pct:3d}% ({k}/{n} ticks)")
+            if k == n:
+                stream.write("\n")
+            stream.flush()
+
+    return cb
+
+
+def _table(summary: dict, checks: list) -> str:
+    lines = [f"scenario {summary['scenario']}  ({summary['source']})",
+             f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall"]
+    lines.append(f"  {'eye':<8}{'saccades':>9}{'in window':>11}{'lost':>6}  time in mode (s)")
+    for name, e in summary["eyes"].items():
+        modes = ", ".join(f"{k} {v:.2f}" for k, v in e["time_in_mode_s"].items())
+        lines.append(f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
+                     f"{'yes' if e['lost'] else 'no':>6}  {modes}")
+    if checks:
+        lines.append(f"  {'expectation':<36}{'eye':<8}{'value':>10}{'limit':>10}  result")
+        for c in checks:
+            lines.append(f"  {c.check:<36}{c.eye:<8}{c.value!s:>10}{c.limit!s:>10}  "
+                         f"{'ok' if c.passed else 'FAILED'}")
+    lines.append("PASSED" if summary["passed"] else "FAILED")
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from oculomotor.scenario import load_scenario
+    from oculomotor.sim.metrics import check_expectations, summary
+    from oculomotor.sim.run import build_head_laws, simulate
+
+    scenario = load_scenario(args.scenario)
+    quiet = args.json
+    if not quiet:
+        print(f"building laws for {scenario.head.name} / {scenario.behavior.name} ...",
+              file=sys.stderr)
+    laws = build_head_laws(scenario)
+    result = simulate(scenario, laws=laws, progress=None if quiet else _progress(sys.stderr))
+    checks = check_expectations(scenario, result)
+    summ = summary(scenario, result, checks)
+    if args.json:
+        print(json.dumps(summ, default=_json_default))
+    else:
+        print(_table(summ, checks))
+    return 0 if summ["passed"] else 1
+
+
+def _json_default(obj: object) -> object:
+    if isinstance(obj, float) and math.isinf(obj):
+        return "inf"
+    try:
+        import numpy as np
+
+        if isinstance(obj, np.generic):
+            return obj.item()
+    except ImportError:  # pragma: no cover
+        pass
+    return str(obj)
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from oculomotor.scenario import check_file
+
+    bad = 0
+    for f in args.files:
+        try:
+            obj = check_file(f)
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            bad += 1
+            continue
+        print(f"ok: {f} ({type(obj).__name__.lower()})")
+    return 2 if bad else 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
+    p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scenario, check its [expect] table")
+    r.add_argument("scenario", type=Path)
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.set_defaults(func=cmd_run)
+    c = sub.add_parser("check", help="validate plant, behavior or scenario files")
+    c.add_argument("files", nargs="+", type=Path)
+    c.set_defaults(func=cmd_check)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
+        return int(exc.code or 0)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ControllerBuildError as exc:
+        print(f"error: cannot build the controllers: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
