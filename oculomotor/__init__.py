@@ -25,11 +25,8 @@ __all__ = [
     "simulate",
 ]
 
-try:  # the scenario adapter is optional at import time of the core
-    from oculomotor.scenario import check_file, load_behavior, load_plant, load_scenario
+from oculomotor.scenario import check_file, load_behavior, load_plant, load_scenario
 
-    __all__ += ["check_file", "load_behavior", "load_plant", "load_scenario"]
-except ImportError:  # pragma: no cover - only while the adapter is being built
-    pass
+__all__ += ["check_file", "load_behavior", "load_plant", "load_scenario"]
 
 __version__ = "0.1.0"

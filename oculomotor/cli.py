@@ -18,7 +18,7 @@ from oculomotor.errors import ConfigError, ControllerBuildError
 log = logging.getLogger("oculomotor")
 
 
-def _progress(stream):  # noqa: ANN001, ANN202 - tiny text progress bar on stderr
+def _progress(stream):
     last = [-1]
 
     def cb(k: int, n: int) -> None:
@@ -35,18 +35,24 @@ def _progress(stream):  # noqa: ANN001, ANN202 - tiny text progress bar on stder
 
 
 def _table(summary: dict, checks: list) -> str:
-    lines = [f"scenario {summary['scenario']}  ({summary['source']})",
-             f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall"]
+    lines = [
+        f"scenario {summary['scenario']}  ({summary['source']})",
+        f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall",
+    ]
     lines.append(f"  {'eye':<8}{'saccades':>9}{'in window':>11}{'lost':>6}  time in mode (s)")
     for name, e in summary["eyes"].items():
         modes = ", ".join(f"{k} {v:.2f}" for k, v in e["time_in_mode_s"].items())
-        lines.append(f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
-                     f"{'yes' if e['lost'] else 'no':>6}  {modes}")
+        lines.append(
+            f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
+            f"{'yes' if e['lost'] else 'no':>6}  {modes}"
+        )
     if checks:
         lines.append(f"  {'expectation':<36}{'eye':<8}{'value':>10}{'limit':>10}  result")
         for c in checks:
-            lines.append(f"  {c.check:<36}{c.eye:<8}{c.value!s:>10}{c.limit!s:>10}  "
-                         f"{'ok' if c.passed else 'FAILED'}")
+            lines.append(
+                f"  {c.check:<36}{c.eye:<8}{c.value!s:>10}{c.limit!s:>10}  "
+                f"{'ok' if c.passed else 'FAILED'}"
+            )
     lines.append("PASSED" if summary["passed"] else "FAILED")
     return "\n".join(lines)
 
@@ -59,8 +65,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     quiet = args.json
     if not quiet:
-        print(f"building laws for {scenario.head.name} / {scenario.behavior.name} ...",
-              file=sys.stderr)
+        print(
+            f"building laws for {scenario.head.name} / {scenario.behavior.name} ...",
+            file=sys.stderr,
+        )
     laws = build_head_laws(scenario)
     result = simulate(scenario, laws=laws, progress=None if quiet else _progress(sys.stderr))
     checks = check_expectations(scenario, result)
@@ -120,8 +128,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
         return int(exc.code or 0)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
     try:
         return int(args.func(args))
     except ConfigError as exc:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oculomotor.automaton.chart import EyeChart, Event, Mode, Transition
+from oculomotor.automaton.chart import Event, EyeChart, Mode, Transition
 from oculomotor.automaton.config import Behavior
 from oculomotor.control.law import Law, LawInfo, LawStatus
 from oculomotor.errors import SimulationError
@@ -62,9 +62,12 @@ class _TargetPredictor:
     """Exact discrete target model ``[angle, rate]`` with input ``v`` (leak 1/tau_t)."""
 
     def __init__(self, model: TrackingModel):
-        leak = 0.0 if math.isinf(model.target_time_constant_s) else 1.0 / model.target_time_constant_s
-        self.A, B = zoh(np.array([[0.0, 1.0], [0.0, -leak]]), np.array([[0.0], [1.0]]),
-                        model.period_s)
+        leak = (
+            0.0 if math.isinf(model.target_time_constant_s) else 1.0 / model.target_time_constant_s
+        )
+        self.A, B = zoh(
+            np.array([[0.0, 1.0], [0.0, -leak]]), np.array([[0.0], [1.0]]), model.period_s
+        )
         self.E = B[:, 0]
         self.leak = leak
 
@@ -233,8 +236,7 @@ class EyeController:
                 break
         else:
             raise SimulationError(
-                f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {k} "
-                "(Zeno loop)"
+                f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {k} (Zeno loop)"
             )
         return self._act(cams)
 
@@ -267,8 +269,12 @@ class EyeController:
             if meas is None or not all(o.info.feasible for o in outs):
                 numbers = self._numbers(cams)
                 self._start_saccade()
-                self._send(Event.PURSUIT_FAILED, visible=meas is not None, **numbers,
-                           **self._vbar_numbers())
+                self._send(
+                    Event.PURSUIT_FAILED,
+                    visible=meas is not None,
+                    **numbers,
+                    **self._vbar_numbers(),
+                )
                 return True
             return False
         if mode is Mode.SACCADE:
@@ -311,8 +317,9 @@ class EyeController:
         return out
 
     def _vbar_numbers(self) -> dict[str, object]:
-        return {f"{ax}_v_bar_deg_s2": round(math.degrees(self._vbar[i]), 4)
-                for i, ax in enumerate(AXES)}
+        return {
+            f"{ax}_v_bar_deg_s2": round(math.degrees(self._vbar[i]), 4) for i, ax in enumerate(AXES)
+        }
 
     def _act(self, cams: tuple[tuple[float, float], ...]) -> TickOutput:
         mode = self.mode

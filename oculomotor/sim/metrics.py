@@ -20,8 +20,13 @@ class CheckResult:
     limit: Any
 
     def as_dict(self) -> dict[str, Any]:
-        return {"check": self.check, "eye": self.eye, "passed": self.passed,
-                "value": self.value, "limit": self.limit}
+        return {
+            "check": self.check,
+            "eye": self.eye,
+            "passed": self.passed,
+            "value": self.value,
+            "limit": self.limit,
+        }
 
 
 def direction_change_times(scenario: Scenario, result: SimResult, eye: str) -> np.ndarray:
@@ -56,8 +61,11 @@ def _value(check: Check, scenario: Scenario, result: SimResult, eye: str) -> Any
         return round(max(float(np.min(np.abs(changes - tr.time_s))) for tr in sacc), 4)
     if check is Check.SACCADES_REACQUIRE:
         trs = result.transitions_of(eye)
-        outs = [trs[i + 1].cause if i + 1 < len(trs) else "end"
-                for i, tr in enumerate(trs) if tr.target == "reacquire"]
+        outs = [
+            trs[i + 1].cause if i + 1 < len(trs) else "end"
+            for i, tr in enumerate(trs)
+            if tr.target == "reacquire"
+        ]
         return all(o in ("found", "end") for o in outs) and bool(sacc)
     if check is Check.LOST_AFTER_SACCADE:
         n = 0
@@ -75,8 +83,7 @@ def _passed(check: Check, value: Any, limit: Any) -> bool:
         return bool(value <= limit)
     if check in (Check.MIN_SACCADES, Check.MIN_IN_WINDOW_FRACTION, Check.MIN_SACCADE_RATE_HZ):
         return bool(value >= limit)
-    if check in (Check.LOST, Check.FINAL_MODE, Check.SACCADES_REACQUIRE,
-                 Check.LOST_AFTER_SACCADE):
+    if check in (Check.LOST, Check.FINAL_MODE, Check.SACCADES_REACQUIRE, Check.LOST_AFTER_SACCADE):
         return bool(value == limit)
     if check is Check.SACCADES_NEAR_DIRECTION_CHANGES_S:
         return value is not None and bool(value <= limit)
@@ -88,13 +95,15 @@ def check_expectations(scenario: Scenario, result: SimResult) -> list[CheckResul
     for exp in scenario.expectations:
         for eye in result.eyes:
             value = _value(exp.check, scenario, result, eye)
-            out.append(CheckResult(exp.check.value, eye, _passed(exp.check, value, exp.limit),
-                                   value, exp.limit))
+            out.append(
+                CheckResult(
+                    exp.check.value, eye, _passed(exp.check, value, exp.limit), value, exp.limit
+                )
+            )
     return out
 
 
-def summary(scenario: Scenario, result: SimResult,
-            checks: list[CheckResult]) -> dict[str, Any]:
+def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) -> dict[str, Any]:
     """The ``--json`` object of ``oculomotor run``."""
     eyes = {}
     for eye in result.eyes:

@@ -35,8 +35,21 @@ class EyeTrace:
 
     @classmethod
     def empty(cls, n: int) -> EyeTrace:
-        f = {k: np.zeros(n) for k in ("pan", "tilt", "pan_rate", "tilt_rate", "target_pan",
-                                        "target_tilt", "err_pan", "err_tilt", "u_pan", "u_tilt")}
+        f = {
+            k: np.zeros(n)
+            for k in (
+                "pan",
+                "tilt",
+                "pan_rate",
+                "tilt_rate",
+                "target_pan",
+                "target_tilt",
+                "err_pan",
+                "err_tilt",
+                "u_pan",
+                "u_tilt",
+            )
+        }
         return cls(
             **f,
             mode=np.zeros(n, dtype=np.int8),

@@ -67,12 +67,14 @@ LawFactory = Callable[[AxisPlant, Scenario], AxisLaws]
 def online_laws(axis: AxisPlant, scenario: Scenario) -> AxisLaws:
     """Build one axis's pursuit and min-time saccade laws, solved online (HiGHS)."""
     b = scenario.behavior
-    model = tracking_model(axis, scenario.head.camera.period_s,
-                           b.pursuit.target_speed_time_constant_s)
+    model = tracking_model(
+        axis, scenario.head.camera.period_s, b.pursuit.target_speed_time_constant_s
+    )
     pursuit = build_pursuit(model, b.pursuit)
     saccades = build_saccades(model, b.saccade, pursuit)
-    return AxisLaws(model=model, pursuit=OnlinePursuitLaw(pursuit),
-                    saccade=OnlineMinTimeSaccadeLaw(saccades))
+    return AxisLaws(
+        model=model, pursuit=OnlinePursuitLaw(pursuit), saccade=OnlineMinTimeSaccadeLaw(saccades)
+    )
 
 
 def build_head_laws(
@@ -122,12 +124,13 @@ def simulate(
     if laws is None:
         laws = build_head_laws(scenario)
     Ts = scenario.head.camera.period_s
-    n = int(round(scenario.duration_s / Ts))
+    n = round(scenario.duration_s / Ts)
     t = np.arange(n) * Ts
     rng = scenario.rng()
     cam = scenario.head.camera
-    source = IdealCamera(kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad),
-                         scenario.camera.noise_rad)
+    source = IdealCamera(
+        kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad), scenario.camera.noise_rad
+    )
     sims = (CameraAxisSim(scenario.head.pan, Ts), CameraAxisSim(scenario.head.tilt, Ts))
     kalman = _kalman(scenario)
     transitions: list[Transition] = []
@@ -137,8 +140,9 @@ def simulate(
         pos = np.array(spec.position_m, dtype=float)
         truth = _eye_angles(scenario, pos, t)
         start = Mode.SMOOTH_PURSUIT if spec.start is StartMode.ON_TARGET else Mode.SCAN
-        ctl = EyeController(spec.name, scenario.behavior, laws, kalman, transitions.append,
-                            start=start)
+        ctl = EyeController(
+            spec.name, scenario.behavior, laws, kalman, transitions.append, start=start
+        )
         if spec.start is StartMode.ON_TARGET:
             dt = 1e-4
             near = _eye_angles(scenario, pos, np.array([-dt, dt]))[0]
@@ -151,14 +155,17 @@ def simulate(
         eyes[spec.name] = EyeTrace.empty(n)
         controllers.append((ctl, pos, state, truth))
     for k in range(n):
-        for ctl, pos, state, truth in controllers:
+        for ctl, _pos, state, truth in controllers:
             tr = eyes[ctl.name]
             pose = (state[0][0], state[1][0])
-            dirs = [kin.direction_from_angles(truth[j, k, 0], truth[j, k, 1])
-                    for j in range(truth.shape[0])]
+            dirs = [
+                kin.direction_from_angles(truth[j, k, 0], truth[j, k, 1])
+                for j in range(truth.shape[0])
+            ]
             meas = source.measure(pose, dirs, rng)
-            out = ctl.tick(k, float(t[k]), ((state[0][0], state[0][1]),
-                                            (state[1][0], state[1][1])), meas)
+            out = ctl.tick(
+                k, float(t[k]), ((state[0][0], state[0][1]), (state[1][0], state[1][1])), meas
+            )
             tr.pan[k], tr.pan_rate[k] = state[0]
             tr.tilt[k], tr.tilt_rate[k] = state[1]
             tr.target_pan[k], tr.target_tilt[k] = truth[0, k]

@@ -1,0 +1,411 @@
+"""Plant, behaviour and scenario files (TOML) loaded into checked, frozen objects.
+
+Files use degrees and seconds; the objects use radians: a key ending in ``_deg``, ``_deg_s`` or
+``_deg_s2`` becomes rad, rad/s or rad/s^2, ``_arcsec`` becomes rad, and ``_steps``,
+``_steps_s``, ``_steps_s2`` are multiplied by the axis' step size (``resolution_arcsec``).
+Every mistake raises :class:`~oculomotor.errors.ConfigError` naming the file, the dotted key
+(``targets[0].azimuth.frequency_hz``), what was expected and what came; nothing is returned
+half-built. The kind of a file is given by its top-level table ``[plant]``, ``[behavior]`` or
+``[scenario]`` (see :func:`check_file`).
+
+Plant file (-> :class:`~oculomotor.models.head.HeadPlant`)::
+
+    [plant]
+    name = "PTU-D46-17.5"          # required
+    description = "..."            # optional
+
+    [camera]                       # required, every key required
+    frame_rate_hz = 30.0
+    width_px = 640
+    height_px = 480
+    fov_h_deg = 50.0
+
+    [axes.pan]                     # [axes.pan] and [axes.tilt] both required, same keys
+    kind = "velocity_servo"        # or "double_integrator"
+    time_constant_s = 0.05         # required for velocity_servo, refused for double_integrator
+    resolution_arcsec = 185.1428   # optional, 0 (the default) = continuous axis
+    range_steps = [-3090, 3090]    # exactly one of range_deg / range_steps (min < max)
+    max_speed_steps_s = 2902       # exactly one of max_speed_deg_s / max_speed_steps_s
+    max_accel_steps_s2 = 2000      # exactly one of max_accel_deg_s2 / max_accel_steps_s2
+                                   # (a *_steps* key needs resolution_arcsec > 0)
+
+Behaviour file (-> :class:`~oculomotor.automaton.config.Behavior`). The weights ``q``, ``r``,
+``lqr_q``, ``lqr_r`` (and the saccade's ``fallback_*``) are unit-free numbers applied to radian
+quantities; an optional key left out takes the dataclass default::
+
+    [behavior]
+    name = "paper"                 # required
+    description = "..."            # optional
+
+    [pursuit]                      # required -> PursuitTuning
+    horizon = 3                    # required
+    window_deg = 3.0               # required
+    v_max_deg_s2 = 30.0            # required
+    target_speed_time_constant_s = 4.0   # required; a number > 0, inf or the string "inf"
+    norm = "1"                     # optional: "1" or "inf"
+    q = [0.0, 0.0, 1.0, 0.05]      # optional, 4 weights >= 0
+    r = 0.001                      # optional
+    lqr_q = [0.1, 30.0, 0.1]       # optional, 3 weights >= 0
+    lqr_r = 1.0                    # optional
+
+    [saccade]                      # required -> SaccadeTuning
+    n_max = 12                     # required
+    landing_window_deg = 1.0       # required
+    landing_error_rate_deg_s = 2.0 # required
+    landing_rate_deg_s = 90.0      # required
+    # optional: q, r, fallback_q, fallback_r, fallback_horizon, norm
+    timeout_s = 3.0                # optional -> Behavior.saccade_timeout_s
+
+    [estimator]                    # optional -> EstimatorTuning, every key optional
+    jerk_psd_deg2_s5 = 16400.0     # -> jerk_psd [rad^2/s^5] = value * (pi/180)^2
+    meas_std_deg = 0.0057          # -> meas_var_rad2 = rad(value)^2
+    init_rate_std_deg_s = 5.7      # -> init_rate_var [rad^2/s^2] = rad(value)^2
+    init_accel_std_deg_s2 = 57.0   # -> init_accel_var [rad^2/s^4] = rad(value)^2
+
+    [reacquire]                    # optional
+    frames = 3                     # integer >= 1
+    radius_deg = 3.0
+
+    [scan]                         # required -> ScanPolicy
+    fixations_deg = [[-60, 0], [0, 0], [60, 0]]   # required, [pan, tilt] pairs, at least one
+    dwell_s = 0.5                  # optional
+
+Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the file's path)::
+
+    [scenario]
+    name = "sinusoid-0.10hz"       # required
+    description = "..."            # optional
+    duration_s = 10.0              # required, > 0
+    seed = 1                       # required integer >= 0
+
+    [head]                         # required
+    plant = "ptu-d46-17.5"         # bare name or relative path (see resolve_reference)
+    behavior = "paper"             # idem
+
+    [[head.eyes]]                  # at least one; names unique
+    name = "left"
+    position_m = [0.0, 0.0, 0.0]   # optional, head frame (X forward, Y left, Z up)
+    start = "on_target"            # optional: "on_target" (default) or "scan"
+    pan_deg = 0.0                  # optional initial pose, inside the plant's range
+    tilt_deg = 0.0
+
+    [camera]                       # optional
+    kind = "ideal"                 # or "rendered"
+    noise_deg = 0.0                # >= 0
+
+    [[targets]]                    # at least one
+    name = "dot"                   # optional
+    range_m = 2.0                  # required, > 0
+    [targets.azimuth]              # required
+    kind = "sinusoid"
+    center_deg = 0.0
+    amplitude_deg = 20.0
+    frequency_hz = 0.1
+    [targets.elevation]            # optional, default kind = "still", value_deg = 0
+    kind = "still"
+    value_deg = 0.0
+
+    # Profile kinds and their keys (all required unless marked):
+    #   still       value_deg
+    #   sinusoid    center_deg, amplitude_deg, frequency_hz (> 0), phase_deg (optional, 0)
+    #   accelerate  start_deg, base_speed_deg_s, base_duration_s (>= 0), acceleration_deg_s2
+    #   piecewise   start_deg, start_speed_deg_s,
+    #               segments = [[duration_s, accel_deg_s2], ...]   (durations >= 0)
+
+    [expect]                       # optional; each key is an oculomotor.sim.config.Check
+    max_saccades = 0               # integer >= 0
+    min_saccades = 1               # integer >= 0, <= max_saccades
+    min_in_window_fraction = 0.9   # number in [0, 1]
+    lost = false                   # bool
+    final_mode = "scan"            # scan, smooth_pursuit, saccade or reacquire
+    min_saccade_rate_hz = 0.5      # number >= 0, <= max_saccade_rate_hz
+    max_saccade_rate_hz = 3.0      # number >= 0
+    saccades_near_direction_changes_s = 0.3   # number > 0
+    saccades_reacquire = true      # bool
+    lost_after_saccade = 1         # integer >= 1
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from oculomotor.automaton.config import Behavior, EstimatorTuning, ScanPolicy
+from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
+from oculomotor.errors import ConfigError
+from oculomotor.models.head import CameraSpec, HeadPlant
+from oculomotor.models.plant import AxisKind, AxisPlant
+from oculomotor.models.trajectory import Accelerate, Piecewise, Profile, Sinusoid, Still, Target
+from oculomotor.scenario.schema import (
+    FILE_KINDS,
+    OMIT,
+    RAD_PER_DEG,
+    Section,
+    Validator,
+    describe,
+)
+from oculomotor.sim.config import (
+    CameraKind,
+    CameraMode,
+    Check,
+    Expectation,
+    EyeSpec,
+    Scenario,
+    StartMode,
+)
+
+__all__ = ["check_file", "load_behavior", "load_plant", "load_scenario", "resolve_reference"]
+
+PathLike = str | Path
+PROFILES: dict[str, type[Any]] = {
+    "still": Still,
+    "sinusoid": Sinusoid,
+    "accelerate": Accelerate,
+    "piecewise": Piecewise,
+}
+REFERENCE_KINDS = {"plants": "plant", "behaviors": "behavior"}
+
+
+def load_plant(path: PathLike) -> HeadPlant:
+    """A plant file -> :class:`HeadPlant` (``source`` = the path)."""
+    return _plant(str(path), _read(path))
+
+
+def load_behavior(path: PathLike) -> Behavior:
+    """A behaviour file -> :class:`Behavior` (``source`` = the path)."""
+    return _behavior(str(path), _read(path))
+
+
+def load_scenario(path: PathLike) -> Scenario:
+    """A scenario file, with the plant and behaviour it names, -> :class:`Scenario`."""
+    return _scenario(str(path), _read(path))
+
+
+def check_file(path: PathLike) -> object:
+    """Load any of the three kinds of file, told apart by its top-level table."""
+    data = _read(path)
+    kinds = [k for k in FILE_KINDS if isinstance(data.get(k), dict)]
+    if len(kinds) != 1:
+        got = f"[{'], ['.join(kinds)}]" if kinds else f"top-level keys {list(data)}"
+        raise ConfigError(
+            f"expected exactly one top-level table [plant], [behavior] or [scenario]; got {got}",
+            file=str(path),
+        )
+    build = {"plant": _plant, "behavior": _behavior, "scenario": _scenario}[kinds[0]]
+    return build(str(path), data)
+
+
+def resolve_reference(kind: str, ref: str, scenario_path: PathLike) -> Path:
+    """The file a scenario's ``head.plant`` (``kind="plants"``) or ``head.behavior``
+    (``kind="behaviors"``) names.
+
+    A reference ending in ``.toml`` or containing ``/`` is a path relative to the scenario file's
+    directory. A bare name ``NAME`` is looked up as ``<dir>/<kind>/NAME.toml`` for ``<dir>`` the
+    scenario's directory, then each of its parents in turn; the first that exists wins.
+    """
+    if kind not in REFERENCE_KINDS:
+        raise ValueError(f"kind must be one of {list(REFERENCE_KINDS)}, got {kind!r}")
+    key = f"head.{REFERENCE_KINDS[kind]}"
+    base = Path(scenario_path).absolute().parent
+    if not isinstance(ref, str) or not ref.strip():
+        raise ConfigError(
+            f"expected a file name or path, got {describe(ref)}", file=str(scenario_path), key=key
+        )
+    if ref.endswith(".toml") or "/" in ref:
+        tried = [base / ref]
+    else:
+        tried = [d / kind / f"{ref}.toml" for d in (base, *base.parents)]
+    for candidate in tried:
+        if candidate.is_file():
+            return candidate
+    raise ConfigError(
+        f"{REFERENCE_KINDS[kind]} file {ref!r} not found; tried: {', '.join(map(str, tried))}",
+        file=str(scenario_path),
+        key=key,
+    )
+
+
+# --- reading and locating errors -------------------------------------------------------------
+
+
+def _read(path: PathLike) -> dict[str, Any]:
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"expected UTF-8 text, got {exc.reason} at byte {exc.start}", file=str(path)
+        ) from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        at = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
+        if at:
+            msg = f"line {at.group(1)}, column {at.group(2)}: {msg[: at.start()]}"
+        raise ConfigError(f"TOML syntax error at {msg}", file=str(path)) from exc
+
+
+@contextmanager
+def _located(file: str, sec: Section) -> Iterator[None]:
+    """Re-raise an object's own check with the file and the file's dotted key."""
+    try:
+        yield
+    except ConfigError as exc:
+        if exc.file is not None:
+            raise
+        raise ConfigError(exc.detail, file=file, key=sec.map_key(exc.key) or None) from exc
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"bad value: {exc}", file=file, key=sec.path or None) from exc
+
+
+def _root(file: str, kind: str, data: dict[str, Any]) -> Section:
+    return Validator(file).table(FILE_KINDS[kind], data, "")
+
+
+# --- builders --------------------------------------------------------------------------------
+
+
+def _axis(file: str, sec: Section) -> AxisPlant:
+    v = sec.values
+    lo, hi = v[sec.given("range_deg", "range_steps")]
+    tau, res = v.get("time_constant_s", OMIT), v["resolution_arcsec"]
+    with _located(file, sec):
+        return AxisPlant(
+            kind=AxisKind(v["kind"]),
+            angle_min_rad=lo,
+            angle_max_rad=hi,
+            max_rate_rad_s=v[sec.given("max_speed_deg_s", "max_speed_steps_s")],
+            max_accel_rad_s2=v[sec.given("max_accel_deg_s2", "max_accel_steps_s2")],
+            time_constant_s=0.0 if tau is OMIT else tau,
+            resolution_rad=0.0 if res is OMIT else res,
+        )
+
+
+def _plant(file: str, data: dict[str, Any]) -> HeadPlant:
+    root = _root(file, "plant", data)
+    cam, axes = root.values["camera"], root.values["axes"]
+    with _located(file, cam):
+        camera = CameraSpec(**cam.kwargs())
+    pan, tilt = _axis(file, axes.values["pan"]), _axis(file, axes.values["tilt"])
+    with _located(file, root):
+        return HeadPlant(
+            name=root.values["plant"].values["name"], pan=pan, tilt=tilt, camera=camera, source=file
+        )
+
+
+def _tuning(file: str, sec: Section, cls: type[Any]) -> Any:
+    kw = sec.kwargs()
+    if "norm" in kw:
+        kw["norm"] = Norm(kw["norm"])
+    with _located(file, sec):
+        return cls(**kw)
+
+
+def _behavior(file: str, data: dict[str, Any]) -> Behavior:
+    root = _root(file, "behavior", data)
+    v = root.values
+    pursuit = _tuning(file, v["pursuit"], PursuitTuning)
+    saccade = _tuning(file, v["saccade"], SaccadeTuning)
+    estimator = _tuning(file, v["estimator"], EstimatorTuning)
+    scan = _tuning(file, v["scan"], ScanPolicy)
+    extra = v["reacquire"].kwargs()
+    timeout = v["saccade"].values["timeout_s"]
+    if timeout is not OMIT:
+        extra["saccade_timeout_s"] = timeout
+    with _located(file, root):
+        return Behavior(
+            name=v["behavior"].values["name"],
+            pursuit=pursuit,
+            saccade=saccade,
+            estimator=estimator,
+            scan=scan,
+            source=file,
+            **extra,
+        )
+
+
+def _profile(file: str, sec: Section) -> Profile:
+    with _located(file, sec):
+        return PROFILES[sec.values["kind"]](**sec.kwargs())
+
+
+def _eyes(file: str, head: Section, plant: HeadPlant) -> tuple[EyeSpec, ...]:
+    eyes, seen = [], set()
+    for sec in head.values["eyes"]:
+        kw = sec.kwargs()
+        if kw["name"] in seen:
+            raise ConfigError(
+                f"expected a unique eye name, got {kw['name']!r} twice",
+                file=file,
+                key=sec.key("name"),
+            )
+        seen.add(kw["name"])
+        if "start" in kw:
+            kw["start"] = StartMode(kw["start"])
+        for axis_name, attr in (("pan", "pan_rad"), ("tilt", "tilt_rad")):
+            axis = getattr(plant, axis_name)
+            angle = kw.get(attr, 0.0)
+            if not axis.angle_min_rad <= angle <= axis.angle_max_rad:
+                lo, hi = axis.angle_min_rad / RAD_PER_DEG, axis.angle_max_rad / RAD_PER_DEG
+                raise ConfigError(
+                    f"expected an angle inside the plant's {axis_name} range [{lo:.1f}, "
+                    f"{hi:.1f}] deg, got {angle / RAD_PER_DEG:g}",
+                    file=file,
+                    key=sec.key(f"{axis_name}_deg"),
+                )
+        with _located(file, sec):
+            eyes.append(EyeSpec(**kw))
+    return tuple(eyes)
+
+
+def _expectations(file: str, sec: Section) -> tuple[Expectation, ...]:
+    v = sec.values
+    for low, high in (
+        ("min_saccades", "max_saccades"),
+        ("min_saccade_rate_hz", "max_saccade_rate_hz"),
+    ):
+        if v[low] is not OMIT and v[high] is not OMIT and v[low] > v[high]:
+            raise ConfigError(
+                f"expected {low} <= {high} (= {v[high]:g}), got {v[low]:g}",
+                file=file,
+                key=sec.key(low),
+            )
+    return tuple(Expectation(check=Check(name), limit=v[name]) for name in sec.present)
+
+
+def _scenario(file: str, data: dict[str, Any]) -> Scenario:
+    root = _root(file, "scenario", data)
+    meta, head, v = root.values["scenario"], root.values["head"], root.values
+    plant = load_plant(resolve_reference("plants", head.values["plant"], file))
+    behavior = load_behavior(resolve_reference("behaviors", head.values["behavior"], file))
+    eyes = _eyes(file, head, plant)
+    cam = v["camera"].kwargs()
+    if "kind" in cam:
+        cam["kind"] = CameraKind(cam["kind"])
+    with _located(file, v["camera"]):
+        camera = CameraMode(**cam)
+    targets = []
+    for sec in v["targets"]:
+        profiles = {k: _profile(file, sec.values[k]) for k in ("azimuth", "elevation")}
+        with _located(file, sec):
+            targets.append(Target(range_m=sec.values["range_m"], **profiles))
+    with _located(file, root):
+        return Scenario(
+            name=meta.values["name"],
+            duration_s=meta.values["duration_s"],
+            seed=meta.values["seed"],
+            head=plant,
+            behavior=behavior,
+            eyes=eyes,
+            targets=tuple(targets),
+            camera=camera,
+            expectations=_expectations(file, v["expect"]),
+            description=meta.values["description"],
+            source=file,
+        )

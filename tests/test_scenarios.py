@@ -1,0 +1,118 @@
+"""Every scenario runs and its [expect] holds; runs are repeatable; the CLI contract."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import oculomotor
+from oculomotor.cli import main
+from oculomotor.sim.metrics import check_expectations, summary
+from oculomotor.sim.run import build_head_laws
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").rglob("*.toml"))
+_RESULTS: dict[Path, tuple] = {}
+
+
+def run(path: Path):
+    if path not in _RESULTS:
+        sc = oculomotor.load_scenario(path)
+        _RESULTS[path] = (sc, oculomotor.simulate(sc))
+    return _RESULTS[path]
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_scenario_expectations_hold(path):
+    sc, res = run(path)
+    assert sc.expectations, f"{path} has no [expect] checks"
+    checks = check_expectations(sc, res)
+    failed = [c for c in checks if not c.passed]
+    assert not failed, failed
+
+
+def test_saccade_rate_does_not_decrease_with_acceleration():
+    accel = sorted(
+        (p for p in SCENARIOS if p.stem.startswith("accel-")),
+        key=lambda p: int(p.stem.split("-")[1]),
+    )
+    assert len(accel) >= 4
+    rates = []
+    for p in accel:
+        sc, res = run(p)
+        rates.append(len(res.saccades("left")) / res.sim_time_s)
+    assert all(b >= a for a, b in zip(rates, rates[1:], strict=False)), rates
+    assert rates[-1] > rates[0]
+
+
+def test_low_frequency_needs_no_saccade_high_frequency_does():
+    sins = sorted(p for p in SCENARIOS if p.stem.startswith("sinusoid-"))
+    assert len(sins) >= 4
+    counts = [len(run(p)[1].saccades("left")) for p in sins]
+    assert counts[0] == 0 and counts[-1] >= 1
+
+
+def test_same_seed_identical_arrays():
+    path = ROOT / "scenarios" / "paper" / "accel-130.toml"
+    sc = oculomotor.load_scenario(path)
+    sc = dataclasses.replace(sc, camera=dataclasses.replace(sc.camera,
+                                                            noise_rad=math.radians(0.05)))
+    laws = build_head_laws(sc)
+    a = oculomotor.simulate(sc, laws=laws)
+    b = oculomotor.simulate(sc, laws=laws)
+    for name, arr in a.eyes["left"].arrays().items():
+        np.testing.assert_array_equal(arr, b.eyes["left"].arrays()[name], err_msg=name)
+    assert [t.__dict__ for t in a.transitions] == [t.__dict__ for t in b.transitions]
+    c = oculomotor.simulate(dataclasses.replace(sc, seed=sc.seed + 1), laws=laws)
+    assert not np.array_equal(a.eyes["left"].err_pan, c.eyes["left"].err_pan)
+
+
+def test_transitions_are_recorded_with_numbers():
+    sc, res = run(ROOT / "scenarios" / "paper" / "accel-130.toml")
+    causes = [t.cause for t in res.transitions]
+    assert causes[:3] == ["pursuit_failed", "saccade_timeout", "not_found"] or \
+        causes[:3] == ["pursuit_failed", "landed", "not_found"]
+    first = res.transitions[0]
+    assert first.source == "smooth_pursuit" and first.target == "saccade"
+    assert "pan_v_bar_deg_s2" in first.numbers and first.tick >= 0
+    modes = res.eyes["left"].mode
+    assert modes[first.tick + 1] == oculomotor.Mode.SACCADE
+
+
+def test_cli_run_json(capsys):
+    path = ROOT / "scenarios" / "paper" / "accel-20.toml"
+    code = main(["run", str(path), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["passed"] is True
+    assert {"scenario", "passed", "sim_time_s", "wall_time_s", "eyes", "expectations"} <= set(out)
+    eye = out["eyes"]["left"]
+    assert {"saccades", "in_window_fraction", "lost", "time_in_mode_s"} <= set(eye)
+    assert set(eye["time_in_mode_s"]) == {"scan", "smooth_pursuit", "saccade", "reacquire"}
+    for e in out["expectations"]:
+        assert {"check", "passed", "value", "limit"} <= set(e)
+
+
+def test_cli_exit_1_when_an_expectation_fails(tmp_path, capsys):
+    src = (ROOT / "scenarios" / "paper" / "accel-130.toml").read_text()
+    src = src.replace("lost = true", "lost = false")
+    bad = tmp_path / "scenarios" / "x.toml"
+    bad.parent.mkdir()
+    bad.write_text(src.replace('plant = "ptu-d46-17.5"',
+                               f'plant = "{ROOT / "plants" / "ptu-d46-17.5.toml"}"')
+                   .replace('behavior = "paper"',
+                            f'behavior = "{ROOT / "behaviors" / "paper.toml"}"'))
+    assert main(["run", str(bad)]) == 1
+    assert "FAILED" in capsys.readouterr().out
+
+
+def test_summary_matches_result():
+    sc, res = run(ROOT / "scenarios" / "paper" / "accel-80.toml")
+    s = summary(sc, res, check_expectations(sc, res))
+    assert s["eyes"]["left"]["saccades"] == len(res.saccades("left"))
+    assert math.isclose(sum(s["eyes"]["left"]["time_in_mode_s"].values()), res.sim_time_s,
+                        rel_tol=1e-9, abs_tol=1e-3)
