@@ -77,6 +77,7 @@ def test_transitions_are_recorded_with_numbers():
     causes = [t.cause for t in res.transitions]
     assert causes[:3] == ["pursuit_failed", "saccade_timeout", "not_found"] or \
         causes[:3] == ["pursuit_failed", "landed", "not_found"]
+    assert all(type(t.cause) is str and type(t.source) is str for t in res.transitions)
     first = res.transitions[0]
     assert first.source == "smooth_pursuit" and first.target == "saccade"
     assert "pan_v_bar_deg_s2" in first.numbers and first.tick >= 0
@@ -95,6 +96,16 @@ def test_cli_run_json(capsys):
     assert set(eye["time_in_mode_s"]) == {"scan", "smooth_pursuit", "saccade", "reacquire"}
     for e in out["expectations"]:
         assert {"check", "passed", "value", "limit"} <= set(e)
+    assert out["transitions"] == []  # pursuit alone at 20 deg/s^2
+
+
+def test_cli_run_json_lists_transitions(capsys):
+    path = ROOT / "scenarios" / "paper" / "accel-130.toml"
+    main(["run", str(path), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    first = out["transitions"][0]
+    assert first["cause"] == "pursuit_failed" and first["eye"] == "left"
+    assert {"tick", "time_s", "source", "target", "numbers"} <= set(first)
 
 
 def test_cli_exit_1_when_an_expectation_fails(tmp_path, capsys):

@@ -99,6 +99,7 @@ class EyeController:
         self._tick = 0
         self._time = 0.0
         self._cause_numbers: dict[str, object] = {}
+        self._cause = ""
         self.chart = EyeChart(self._on_change, start=start)
         self.mode = self.chart.mode
         self._kf: list[KalmanState | None] = [None, None]
@@ -135,13 +136,14 @@ class EyeController:
                 eye=self.name,
                 source=source,
                 target=target,
-                cause=event,
+                cause=self._cause,
                 numbers=dict(self._cause_numbers),
             )
         )
 
     def _send(self, event: Event, **numbers: object) -> None:
         self._cause_numbers = numbers
+        self._cause = event.value
         self.chart.send(event.value)
         self.mode = self.chart.mode
         self._enter(self.mode)
