@@ -170,7 +170,8 @@ def test_good_tree_loads_with_units_converted(tree: Path) -> None:
     b = sc.behavior
     assert b.pursuit.window_rad == pytest.approx(math.radians(3.0))
     assert b.pursuit.v_max_rad_s2 == pytest.approx(math.radians(30.0))
-    assert b.saccade.landing_rate_rad_s == pytest.approx(math.radians(90.0))
+    assert b.saccade.landing_rate_rad_s == pytest.approx(math.radians(60.0))
+    assert b.pursuit.max_accel_rad_s2 == pytest.approx(math.radians(90.0))
     assert b.scan.fixations[0] == pytest.approx((math.radians(-60.0), 0.0))
     assert b.reacquire_radius_rad == pytest.approx(math.radians(3.0))
     assert b.saccade_timeout_s == tomllib.loads(BEHAVIOR.read_text())["saccade"]["timeout_s"]

@@ -197,3 +197,37 @@ def test_law_reports_infeasibility_as_status(pursuit):
     assert info.status is LawStatus.INFEASIBLE and u == 0.0
     u, info = law(np.array([0.0, 0.0, np.nan, 0.0]))
     assert not info.feasible
+
+
+def test_inf_norm_pursuit_builds_and_holds_the_window(pan_model):
+    import dataclasses
+
+    from oculomotor.control.tuning import Norm
+
+    tuning = dataclasses.replace(PAPER.pursuit, norm=Norm.INF)
+    law = OnlinePursuitLaw(build_pursuit(pan_model, tuning))
+    rng = np.random.default_rng(2)
+    w = tuning.window_rad
+    starts = _sample_feasible(law, rng, 10, w)
+    for x0 in starts:
+        x = x0.copy()
+        for v in rng.choice([-1.0, 1.0], size=30) * tuning.v_max_rad_s2:
+            u, info = law(x)
+            assert info.feasible and np.isfinite(info.cost)
+            x = pan_model.step(x, u, v)
+            assert abs(x[2]) <= w + 1e-7
+
+
+def test_pursuit_acceleration_cap_is_respected(pan_model):
+    import dataclasses
+
+    cap = math.radians(70)
+    tuning = dataclasses.replace(PAPER.pursuit, max_accel_rad_s2=cap)
+    law = OnlinePursuitLaw(build_pursuit(pan_model, tuning))
+    du = pan_model.axis.servo_input_step(TS, cap)
+    rng = np.random.default_rng(4)
+    for x in _sample_feasible(law, rng, 30, tuning.window_rad):
+        u, _ = law(x)
+        rate_next = pan_model.step(x, u, 0.0)[1]
+        assert abs(u - x[1]) <= du + 1e-9
+        assert abs(rate_next - x[1]) <= cap * TS + 1e-9

@@ -37,8 +37,9 @@ def test_scenario_expectations_hold(path):
 
 
 def test_saccade_rate_does_not_decrease_with_acceleration():
+    """Among the trackable ones (those that expect the target never lost)."""
     accel = sorted(
-        (p for p in SCENARIOS if p.stem.startswith("accel-")),
+        (p for p in SCENARIOS if p.stem.startswith("accel-") and not run(p)[1].lost("left")),
         key=lambda p: int(p.stem.split("-")[1]),
     )
     assert len(accel) >= 4
@@ -52,13 +53,16 @@ def test_saccade_rate_does_not_decrease_with_acceleration():
 
 def test_low_frequency_needs_no_saccade_high_frequency_does():
     sins = sorted(p for p in SCENARIOS if p.stem.startswith("sinusoid-"))
-    assert len(sins) >= 4
-    counts = [len(run(p)[1].saccades("left")) for p in sins]
+    assert len(sins) >= 5
+    results = [run(p)[1] for p in sins]
+    counts = [len(r.saccades("left")) for r in results]
     assert counts[0] == 0 and counts[-1] >= 1
+    # at the highest frequency the saccades bring the target back: never lost, in the window
+    assert not results[-1].lost("left") and results[-1].in_window_fraction("left") > 0.95
 
 
 def test_same_seed_identical_arrays():
-    path = ROOT / "scenarios" / "paper" / "accel-130.toml"
+    path = ROOT / "scenarios" / "paper" / "accel-400.toml"
     sc = oculomotor.load_scenario(path)
     sc = dataclasses.replace(sc, camera=dataclasses.replace(sc.camera,
                                                             noise_rad=math.radians(0.05)))
@@ -73,7 +77,7 @@ def test_same_seed_identical_arrays():
 
 
 def test_transitions_are_recorded_with_numbers():
-    sc, res = run(ROOT / "scenarios" / "paper" / "accel-130.toml")
+    sc, res = run(ROOT / "scenarios" / "paper" / "accel-400.toml")
     causes = [t.cause for t in res.transitions]
     assert causes[:3] == ["pursuit_failed", "saccade_timeout", "not_found"] or \
         causes[:3] == ["pursuit_failed", "landed", "not_found"]
@@ -86,7 +90,7 @@ def test_transitions_are_recorded_with_numbers():
 
 
 def test_cli_run_json(capsys):
-    path = ROOT / "scenarios" / "paper" / "accel-20.toml"
+    path = ROOT / "scenarios" / "paper" / "accel-60.toml"
     code = main(["run", str(path), "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["passed"] is True
@@ -96,11 +100,11 @@ def test_cli_run_json(capsys):
     assert set(eye["time_in_mode_s"]) == {"scan", "smooth_pursuit", "saccade", "reacquire"}
     for e in out["expectations"]:
         assert {"check", "passed", "value", "limit"} <= set(e)
-    assert out["transitions"] == []  # pursuit alone at 20 deg/s^2
+    assert out["transitions"] == []  # pursuit alone at 60 deg/s^2
 
 
 def test_cli_run_json_lists_transitions(capsys):
-    path = ROOT / "scenarios" / "paper" / "accel-130.toml"
+    path = ROOT / "scenarios" / "paper" / "accel-400.toml"
     main(["run", str(path), "--json"])
     out = json.loads(capsys.readouterr().out)
     first = out["transitions"][0]
@@ -109,12 +113,12 @@ def test_cli_run_json_lists_transitions(capsys):
 
 
 def test_cli_exit_1_when_an_expectation_fails(tmp_path, capsys):
-    src = (ROOT / "scenarios" / "paper" / "accel-130.toml").read_text()
+    src = (ROOT / "scenarios" / "paper" / "accel-400.toml").read_text()
     src = src.replace("lost = true", "lost = false")
     bad = tmp_path / "scenarios" / "x.toml"
     bad.parent.mkdir()
-    bad.write_text(src.replace('plant = "ptu-d46-17.5"',
-                               f'plant = "{ROOT / "plants" / "ptu-d46-17.5.toml"}"')
+    bad.write_text(src.replace('plant = "ptu-d46-17.5-lab"',
+                               f'plant = "{ROOT / "plants" / "ptu-d46-17.5-lab.toml"}"')
                    .replace('behavior = "paper"',
                             f'behavior = "{ROOT / "behaviors" / "paper.toml"}"'))
     assert main(["run", str(bad)]) == 1
@@ -122,7 +126,7 @@ def test_cli_exit_1_when_an_expectation_fails(tmp_path, capsys):
 
 
 def test_summary_matches_result():
-    sc, res = run(ROOT / "scenarios" / "paper" / "accel-80.toml")
+    sc, res = run(ROOT / "scenarios" / "paper" / "accel-140.toml")
     s = summary(sc, res, check_expectations(sc, res))
     assert s["eyes"]["left"]["saccades"] == len(res.saccades("left"))
     assert math.isclose(sum(s["eyes"]["left"]["time_in_mode_s"].values()), res.sim_time_s,

@@ -54,18 +54,26 @@ class PursuitConstraints:
     c: np.ndarray
 
 
-def pursuit_constraints(model: TrackingModel, window_rad: float) -> PursuitConstraints:
+def pursuit_constraints(
+    model: TrackingModel, window_rad: float, accel_limit_rad_s2: float | None = None
+) -> PursuitConstraints:
+    """Window, rate, input and acceleration rows. ``accel_limit_rad_s2`` caps the acceleration
+    smooth pursuit may use below the unit's own (saccades keep the full authority)."""
     ax = model.axis
+    accel = ax.max_accel_rad_s2
+    if accel_limit_rad_s2 is not None:
+        accel = min(accel, accel_limit_rad_s2)
+    u_bound = accel if ax.kind is AxisKind.DOUBLE_INTEGRATOR else ax.input_bound
     rows: list[tuple[list[float], float, float]] = [
         ([0, 0, 1, 0], 0.0, window_rad),
         ([0, 0, -1, 0], 0.0, window_rad),
         ([0, 1, 0, 0], 0.0, ax.max_rate_rad_s),
         ([0, -1, 0, 0], 0.0, ax.max_rate_rad_s),
-        ([0, 0, 0, 0], 1.0, ax.input_bound),
-        ([0, 0, 0, 0], -1.0, ax.input_bound),
+        ([0, 0, 0, 0], 1.0, u_bound),
+        ([0, 0, 0, 0], -1.0, u_bound),
     ]
     if ax.kind is AxisKind.VELOCITY_SERVO:
-        da = ax.servo_input_step(model.period_s)
+        da = ax.servo_input_step(model.period_s, accel)
         rows += [([0, -1, 0, 0], 1.0, da), ([0, 1, 0, 0], -1.0, da)]
     return PursuitConstraints(
         C=np.array([r[0] for r in rows], dtype=float),

@@ -44,7 +44,7 @@ class PursuitProblem:
 
 
 def build_pursuit(model: TrackingModel, tuning: PursuitTuning) -> PursuitProblem:
-    cons = pursuit_constraints(model, tuning.window_rad)
+    cons = pursuit_constraints(model, tuning.window_rad, tuning.max_accel_rad_s2)
     terminal = robust_invariant_set(
         model, cons, tuning.v_max_rad_s2, np.array(tuning.lqr_q), tuning.lqr_r
     )

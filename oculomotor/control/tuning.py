@@ -43,8 +43,13 @@ class PursuitTuning:
     norm: Norm = Norm.ONE
     lqr_q: tuple[float, float, float] = (0.1, 30.0, 0.1)
     lqr_r: float = 1.0
+    # Smooth pursuit may use less acceleration than the unit has (None: all of it); saccades
+    # always use the unit's full authority.
+    max_accel_rad_s2: float | None = None
 
     def __post_init__(self) -> None:
+        if self.max_accel_rad_s2 is not None:
+            _check_pos("max_accel_deg_s2", self.max_accel_rad_s2)
         if not isinstance(self.horizon, int) or not 1 <= self.horizon <= 8:
             raise ConfigError(
                 f"expected an integer horizon in 1..8 (2^N scenario leaves), got {self.horizon!r}",

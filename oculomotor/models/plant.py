@@ -82,12 +82,13 @@ class AxisPlant:
             return self.max_accel_rad_s2
         return self.max_rate_rad_s
 
-    def servo_input_step(self, period_s: float) -> float:
+    def servo_input_step(self, period_s: float, accel_rad_s2: float | None = None) -> float:
         """Bound on ``|u - psi_dot|`` for a servo: the rate may change by at most
         ``max_accel * Ts`` over one period (the unit's configured acceleration, averaged over the
         period; the lag's peak acceleration at the start of a period is higher)."""
         alpha = math.exp(-period_s / self.time_constant_s)
-        return self.max_accel_rad_s2 * period_s / (1.0 - alpha)
+        accel = self.max_accel_rad_s2 if accel_rad_s2 is None else accel_rad_s2
+        return accel * period_s / (1.0 - alpha)
 
     def continuous_camera(self) -> tuple[float, float]:
         """``(a, b)`` with ``psi_ddot = a * psi_dot + b * u``."""

@@ -47,6 +47,7 @@ quantities; an optional key left out takes the dataclass default::
     r = 0.001                      # optional
     lqr_q = [0.1, 30.0, 0.1]       # optional, 3 weights >= 0
     lqr_r = 1.0                    # optional
+    max_accel_deg_s2 = 60.0        # optional: pursuit's acceleration cap (saccades use all)
 
     [saccade]                      # required -> SaccadeTuning
     n_max = 12                     # required

@@ -429,6 +429,7 @@ PURSUIT = Table(
         opt("r", FLT, "r", **NONNEG),
         opt("lqr_q", NUMS, "lqr_q", length=3, **NONNEG),
         opt("lqr_r", FLT, "lqr_r", **POS),
+        opt("max_accel_deg_s2", FLT, "max_accel_rad_s2", unit=DEG, **POS),
     )
 )
 SACCADE = Table(

@@ -124,8 +124,15 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
         "eyes": eyes,
         "expectations": [c.as_dict() for c in checks],
         "transitions": [
-            {"tick": tr.tick, "time_s": round(tr.time_s, 6), "eye": tr.eye, "source": tr.source,
-             "target": tr.target, "cause": tr.cause, "numbers": tr.numbers}
+            {
+                "tick": tr.tick,
+                "time_s": round(tr.time_s, 6),
+                "eye": tr.eye,
+                "source": tr.source,
+                "target": tr.target,
+                "cause": tr.cause,
+                "numbers": tr.numbers,
+            }
             for tr in result.transitions
         ],
     }
