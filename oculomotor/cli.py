@@ -73,6 +73,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = simulate(scenario, laws=laws, progress=None if quiet else _progress(sys.stderr))
     checks = check_expectations(scenario, result)
     summ = summary(scenario, result, checks)
+    if args.png is not None:
+        from oculomotor.viz.figures import plot_run
+
+        summ["figure"] = str(plot_run(result, args.png))
+        if not quiet:
+            print(f"figure written to {args.png}", file=sys.stderr)
     if args.json:
         print(json.dumps(summ, default=_json_default))
     else:
@@ -115,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scenario, check its [expect] table")
     r.add_argument("scenario", type=Path)
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--png", type=Path, default=None, help="write a paper-style figure (PNG)")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")
     c.add_argument("files", nargs="+", type=Path)

@@ -131,3 +131,13 @@ def test_summary_matches_result():
     assert s["eyes"]["left"]["saccades"] == len(res.saccades("left"))
     assert math.isclose(sum(s["eyes"]["left"]["time_in_mode_s"].values()), res.sim_time_s,
                         rel_tol=1e-9, abs_tol=1e-3)
+
+
+def test_cli_png_figure(tmp_path, capsys):
+    out = tmp_path / "fig" / "run.png"
+    path = ROOT / "scenarios" / "paper" / "accel-140.toml"
+    assert main(["run", str(path), "--json", "--png", str(out)]) == 0
+    summary_ = json.loads(capsys.readouterr().out)
+    assert summary_["figure"] == str(out)
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000

@@ -1,0 +1,1 @@
+"""Pictures of runs: paper-style matplotlib figures."""

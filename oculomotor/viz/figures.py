@@ -1,0 +1,86 @@
+"""Paper-style figures (matplotlib, Agg backend: no display needed).
+
+As in the paper's Figs. 4 and 5: target (dashed) and camera (solid) angle against time, with
+saccades drawn thicker and each saccade onset marked by a triangle below or above the line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from oculomotor.automaton.chart import Mode
+from oculomotor.sim.result import SimResult
+
+MODE_COLOURS = {
+    Mode.SCAN: "#999999",
+    Mode.SMOOTH_PURSUIT: "#1f77b4",
+    Mode.SACCADE: "#d62728",
+    Mode.REACQUIRE: "#ff7f0e",
+}
+
+
+def plot_run(result: SimResult, path: str | Path, *, axis: str = "pan") -> Path:
+    """Write one PNG per run: angle traces per eye plus a mode strip. Returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    if axis not in ("pan", "tilt"):
+        raise ValueError(f"axis must be 'pan' or 'tilt', got {axis!r}")
+    eyes = list(result.eyes)
+    fig, axes = plt.subplots(
+        2 * len(eyes),
+        1,
+        figsize=(9, 3.2 * len(eyes) + 0.8),
+        sharex=True,
+        gridspec_kw={"height_ratios": [4, 0.6] * len(eyes)},
+    )
+    t = result.t
+    for k, name in enumerate(eyes):
+        tr = result.eyes[name]
+        ax, strip = axes[2 * k], axes[2 * k + 1]
+        cam = np.degrees(getattr(tr, axis))
+        tgt = np.degrees(getattr(tr, f"target_{axis}"))
+        ax.plot(t, tgt, "k--", lw=1.2, label="target")
+        ax.plot(t, cam, color="#1f77b4", lw=1.4, label="camera")
+        sacc = tr.mode == Mode.SACCADE.value
+        ax.plot(t, np.where(sacc, cam, np.nan), color="#d62728", lw=3.2, label="saccade")
+        span = max(float(np.ptp(np.r_[cam, tgt])), 1.0)
+        for tr_ in result.saccades(name):
+            i = min(tr_.tick, len(t) - 1)
+            below = tgt[i] >= cam[i]
+            y = cam[i] - 0.06 * span if below else cam[i] + 0.06 * span
+            ax.plot(t[i], y, "^" if below else "v", color="#d62728", ms=7)
+        ax.set_ylabel(f"{axis} (deg)")
+        ax.set_title(f"{result.scenario} - eye '{name}'", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        cmap = ListedColormap([MODE_COLOURS[m] for m in Mode])
+        dt = result.period_s
+        strip.imshow(
+            tr.mode[None, :],
+            aspect="auto",
+            cmap=cmap,
+            vmin=-0.5,
+            vmax=len(Mode) - 0.5,
+            extent=(t[0], t[-1] + dt, 0, 1),
+            interpolation="nearest",
+        )
+        for m in Mode:
+            strip.plot([], [], "s", color=MODE_COLOURS[m], label=m.label)
+        strip.set_yticks([])
+        strip.set_ylim(0, 1)
+        strip.legend(
+            loc="upper right", bbox_to_anchor=(1, -0.35), fontsize=7, ncol=4, frameon=False
+        )
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
