@@ -141,3 +141,20 @@ def test_cli_png_figure(tmp_path, capsys):
     assert summary_["figure"] == str(out)
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_cli_exit_2_when_controllers_cannot_be_built(tmp_path, capsys):
+    (tmp_path / "plants").mkdir()
+    (tmp_path / "behaviors").mkdir()
+    (tmp_path / "scenarios").mkdir()
+    for sub, name in (("plants", "ptu-d46-17.5-lab.toml"), ("behaviors", "paper.toml")):
+        (tmp_path / sub / name).write_text((ROOT / sub / name).read_text())
+    beh = tmp_path / "behaviors" / "paper.toml"
+    beh.write_text(beh.read_text().replace("landing_rate_deg_s = 60.0",
+                                           "landing_rate_deg_s = 140.0"))
+    sc = tmp_path / "scenarios" / "x.toml"
+    sc.write_text((ROOT / "scenarios" / "paper" / "accel-60.toml").read_text())
+    assert main(["run", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert "T_set is not inside the smooth-pursuit feasible set" in err
+    assert "landing_rate_deg_s" in err
