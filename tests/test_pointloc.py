@@ -1,0 +1,46 @@
+"""Point location equals a brute-force search on polyhedral partitions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from oculomotor.control.pointloc import PointLocator
+from oculomotor.control.polytope import Polytope
+
+
+def voronoi_partition(rng, n, d):
+    """Voronoi cells of n random sites in [-1, 1]^d (a partition of the box)."""
+    sites = rng.uniform(-1, 1, (n, d))
+    regions = []
+    for i in range(n):
+        others = np.delete(sites, i, axis=0)
+        A = others - sites[i]
+        b = 0.5 * (np.sum(others**2, axis=1) - np.sum(sites[i] ** 2))
+        box = Polytope.box(-np.ones(d), np.ones(d))
+        regions.append((np.vstack([A, box.H]), np.concatenate([b, box.h])))
+    return regions
+
+
+@pytest.mark.parametrize("d,n", [(2, 60), (4, 50)])
+def test_locate_matches_brute_force(d, n):
+    rng = np.random.default_rng(d)
+    regions = voronoi_partition(rng, n, d)
+    loc = PointLocator(regions, -np.ones(d), np.ones(d), leaf_size=4, min_gain=0.97)
+    assert loc.depth_stats()["leaves"] > 1
+    for p in rng.uniform(-1.2, 1.2, (3000, d)):
+        k = loc.locate(p)
+        ref = loc.locate_brute(p)
+        assert (k == -1) == (ref == -1), (p, k, ref)
+        if k >= 0:
+            A, b = regions[k]
+            assert np.all(A @ p <= b + 1e-9)
+
+
+def test_empty_partition_and_outside_points():
+    loc = PointLocator([], -np.ones(2), np.ones(2))
+    assert loc.locate(np.zeros(2)) == -1
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    loc = PointLocator([(A, np.array([0.5, 0.5, 0.5, 0.5]))], -np.ones(2), np.ones(2))
+    assert loc.locate(np.zeros(2)) == 0
+    assert loc.locate(np.array([0.9, 0.0])) == -1
