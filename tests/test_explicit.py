@@ -1,0 +1,90 @@
+"""Explicit laws compiled from the project's own CasADi LPs agree with the online solver."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+from oculomotor.control.cache import DiskCache
+from oculomotor.control.explicit import ExplicitLaw, compile_lp
+from oculomotor.control.law import LawStatus
+from oculomotor.control.lp import OnlineLP, SolveStatus
+from oculomotor.control.saccade import build_saccades
+from oculomotor.models.plant import tracking_model
+from oculomotor.scenario import load_behavior, load_plant
+
+ROOT = Path(__file__).resolve().parents[1]
+PTU = load_plant(ROOT / "plants" / "ptu-d46-17.5.toml")
+PAPER = load_behavior(ROOT / "behaviors" / "paper.toml")
+MODEL = tracking_model(PTU.pan, PTU.camera.period_s, PAPER.pursuit.target_speed_time_constant_s)
+LOWER = np.array([PTU.pan.angle_min_rad, -2.6, -0.05, -0.3, -0.5])
+UPPER = -LOWER
+
+
+def lp_cost_with_fixed_input(lp, p, iu, u):
+    M = lp.matrices()
+    g = M.Gp @ p + M.g0
+    fin_u, fin_l = np.isfinite(M.ubg), np.isfinite(M.lbg)
+    A_ub = np.vstack([M.Gz[fin_u], -M.Gz[fin_l]])
+    b_ub = np.concatenate([M.ubg[fin_u] - g[fin_u], -(M.lbg[fin_l] - g[fin_l])])
+    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+              for lo, hi in zip(M.lbx, M.ubx, strict=True)]
+    bounds[iu] = (u, u)
+    res = scipy.optimize.linprog(M.c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    assert res.status == 0, res.message
+    return float(res.fun + M.d @ p)
+
+
+@pytest.fixture(scope="module")
+def saccade_n1(tmp_path_factory):
+    problems = build_saccades(MODEL, PAPER.saccade, None)
+    lp = problems.horizons[0]
+    cache = DiskCache(tmp_path_factory.mktemp("cache"))
+    compiled = compile_lp(lp, LOWER, UPPER, u_index=lp.labels["u"].start, cache=cache)
+    return lp, compiled, cache
+
+
+def test_explicit_saccade_agrees_with_online(saccade_n1):
+    lp, compiled, _ = saccade_n1
+    assert compiled.n_regions > 1
+    law = ExplicitLaw(compiled, horizon=1)
+    online = OnlineLP(lp)
+    iu = lp.labels["u"].start
+    rng = np.random.default_rng(0)
+    # sample near the feasible set: states one step before landing
+    n_feasible = 0
+    bound = PTU.pan.input_bound
+    for _ in range(3000):
+        p = rng.uniform(LOWER, UPPER)
+        p[2] = rng.uniform(-0.03, 0.03)
+        p[3] = rng.uniform(-0.15, 0.15)
+        p[1] = rng.uniform(-1.2, 1.2)
+        sol = online.solve(p)
+        u, info = law(p)
+        assert (sol.status is SolveStatus.OPTIMAL) == info.feasible, (p, sol.status, info)
+        if not info.feasible:
+            continue
+        n_feasible += 1
+        if abs(u - sol.z[iu]) > 1e-6 * bound:
+            # LP optimiser not unique: with u_0 fixed to the explicit input the LP must stay
+            # feasible and reach the same optimum
+            fixed = lp_cost_with_fixed_input(lp, p, iu, u)
+            assert abs(fixed - sol.cost) <= 1e-6 * max(1.0, abs(sol.cost)), (fixed, sol.cost)
+    assert n_feasible > 200
+    assert law(np.array([0.0, 0.0, 0.3, 0.0, 0.0]))[1].status is LawStatus.INFEASIBLE
+
+
+def test_cache_hit_and_miss(saccade_n1):
+    lp, compiled, cache = saccade_n1
+    again = compile_lp(lp, LOWER, UPPER, u_index=lp.labels["u"].start, cache=cache)
+    assert again.from_cache and again.key == compiled.key
+    np.testing.assert_array_equal(again.A_all, compiled.A_all)
+    tuned = dataclasses.replace(PAPER.saccade, landing_window_rad=math.radians(0.4))
+    lp2 = build_saccades(MODEL, tuned, None).horizons[0]
+    other = compile_lp(lp2, LOWER, UPPER, u_index=lp2.labels["u"].start, cache=cache)
+    assert not other.from_cache and other.key != compiled.key
