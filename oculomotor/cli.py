@@ -114,6 +114,18 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 2 if bad else 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from oculomotor.bench import default_scenario_path, format_bench, run_bench
+    from oculomotor.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario or default_scenario_path())
+    if not args.json:
+        print(f"benchmarking on {scenario.name} (laws are built first) ...", file=sys.stderr)
+    res = run_bench(scenario, max_calls=args.calls)
+    print(json.dumps(res) if args.json else format_bench(res))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -126,6 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")
     c.add_argument("files", nargs="+", type=Path)
     c.set_defaults(func=cmd_check)
+    b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
+    b.add_argument("scenario", type=Path, nargs="?", default=None)
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.add_argument("--calls", type=int, default=400, help="recorded law calls replayed")
+    b.set_defaults(func=cmd_bench)
     return p
 
 

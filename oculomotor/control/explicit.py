@@ -9,9 +9,12 @@ cached keyed by a hash of the problem data, the box, epsilon and the solver vers
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -81,6 +84,25 @@ class CompiledLP:
         }
 
 
+@contextlib.contextmanager
+def _native_stdout_to_stderr() -> Iterator[None]:
+    """Native solvers (qpOASES prints a licence banner) must not write into our stdout, which
+    may carry JSON: point file descriptor 1 at 2 while they run."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):  # no real stdout (e.g. captured): nothing to protect
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def compile_lp(
     lp: ParametricLP,
     lower: np.ndarray,
@@ -115,7 +137,8 @@ def compile_lp(
     # a parameter the LP ignores is pinned to a thin slab: the partition is a cylinder along it
     lo[free] = mid[free] - 1e-3
     hi[free] = mid[free] + 1e-3
-    sol = solve_mpqp(from_lp_matrices(M, eps), lo, hi, progress=progress)
+    with _native_stdout_to_stderr():
+        sol = solve_mpqp(from_lp_matrices(M, eps), lo, hi, progress=progress)
     regs = sol.regions
     d = lower.size
     A_all = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
