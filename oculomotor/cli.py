@@ -114,6 +114,42 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 2 if bad else 0
 
 
+def cmd_compile(args: argparse.Namespace) -> int:
+    from oculomotor.compile_laws import compile_all, format_table, jobs_for
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.scenario import check_file, load_plant, resolve_reference
+
+    obj = check_file(args.file)
+    from oculomotor.automaton.config import Behavior
+    from oculomotor.sim.config import Scenario
+
+    if isinstance(obj, Scenario):
+        head, behavior = obj.head, obj.behavior
+    elif isinstance(obj, Behavior):
+        plant = resolve_reference("plants", args.plant, args.file)
+        head, behavior = load_plant(plant), obj
+    else:
+        raise ConfigError(
+            f"expected a scenario or behavior file, got a {type(obj).__name__} file",
+            file=args.file,
+        )
+    max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
+    if max_n < 0:
+        raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
+    cache = DiskCache(args.cache)
+    jobs = jobs_for(head, behavior, max_n, with_pursuit=args.laws in ("all", "pursuit"))
+    if args.laws == "pursuit":
+        jobs = [j for j in jobs if j.label.startswith("pursuit")]
+    print(
+        f"compiling {len(jobs)} explicit laws for {head.name} / {behavior.name} "
+        f"into {cache.folder}",
+        file=sys.stderr,
+    )
+    results = compile_all(jobs, cache, max_regions=args.max_regions)
+    print(format_table(results))
+    return 0 if all(c.complete for _, c in results) else 1
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from oculomotor.bench import default_scenario_path, format_bench, run_bench
     from oculomotor.scenario import load_scenario
@@ -138,6 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")
     c.add_argument("files", nargs="+", type=Path)
     c.set_defaults(func=cmd_check)
+    k = sub.add_parser("compile", help="build and cache explicit laws, with progress")
+    k.add_argument("file", type=Path, help="a scenario, or a behavior (with --plant)")
+    k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
+    k.add_argument("--max-n", type=int, default=None, help="saccade horizons 1..N (default n_max)")
+    k.add_argument("--cache", type=Path, default=None, help="cache folder")
+    k.add_argument("--laws", choices=("all", "pursuit", "saccade"), default="all")
+    k.add_argument(
+        "--max-regions",
+        type=int,
+        default=5000,
+        help="stop a build at this many regions (it is then reported incomplete)",
+    )
+    k.set_defaults(func=cmd_compile)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")

@@ -51,7 +51,7 @@ def saccade_n1(tmp_path_factory):
 
 def test_explicit_saccade_agrees_with_online(saccade_n1):
     lp, compiled, _ = saccade_n1
-    assert compiled.n_regions > 1
+    assert compiled.n_regions > 1 and compiled.complete
     law = ExplicitLaw(compiled, horizon=1)
     online = OnlineLP(lp)
     iu = lp.labels["u"].start
@@ -82,9 +82,24 @@ def test_explicit_saccade_agrees_with_online(saccade_n1):
 def test_cache_hit_and_miss(saccade_n1):
     lp, compiled, cache = saccade_n1
     again = compile_lp(lp, LOWER, UPPER, u_index=lp.labels["u"].start, cache=cache)
-    assert again.from_cache and again.key == compiled.key
+    assert again.from_cache and again.key == compiled.key and again.complete
     np.testing.assert_array_equal(again.A_all, compiled.A_all)
     tuned = dataclasses.replace(PAPER.saccade, landing_window_rad=math.radians(0.4))
     lp2 = build_saccades(MODEL, tuned, None).horizons[0]
     other = compile_lp(lp2, LOWER, UPPER, u_index=lp2.labels["u"].start, cache=cache)
     assert not other.from_cache and other.key != compiled.key
+
+
+def test_cli_compile_builds_then_hits_the_cache(tmp_path, capsys):
+    from oculomotor.cli import main
+
+    scenario = ROOT / "scenarios" / "paper" / "accel-60.toml"
+    args = ["compile", str(scenario), "--laws", "saccade", "--max-n", "1",
+            "--cache", str(tmp_path)]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert "saccade-N1-pan" in first and " new " in first and "yes" in first
+    assert main(args) == 0
+    second = capsys.readouterr().out
+    assert " hit " in second and " new " not in second
+    assert list(tmp_path.glob("saccade_N1-*.npz"))

@@ -56,6 +56,7 @@ class CompiledLP:
     build_time_s: float
     from_cache: bool
     path: Path | None
+    complete: bool = True  # False: the solver left facet pieces unresolved (holes possible)
 
     @property
     def n_regions(self) -> int:
@@ -112,6 +113,7 @@ def compile_lp(
     eps: float = DEFAULT_EPS,
     cache: DiskCache | None = None,
     progress: Callable[[int, int], None] | None = None,
+    max_regions: int | None = None,
 ) -> CompiledLP:
     """Build (or load from ``cache``) the explicit solution of ``lp`` over the box."""
     lower = np.asarray(lower, dtype=float)
@@ -128,6 +130,7 @@ def compile_lp(
                 build_time_s=float(meta["build_time_s"]),
                 from_cache=True,
                 path=cache.path(lp.name, key),
+                complete=bool(meta.get("complete", False)),
                 **arrays,
             )
     t0 = time.perf_counter()
@@ -138,7 +141,9 @@ def compile_lp(
     lo[free] = mid[free] - 1e-3
     hi[free] = mid[free] + 1e-3
     with _native_stdout_to_stderr():
-        sol = solve_mpqp(from_lp_matrices(M, eps), lo, hi, progress=progress)
+        sol = solve_mpqp(
+            from_lp_matrices(M, eps), lo, hi, progress=progress, max_regions=max_regions
+        )
     regs = sol.regions
     d = lower.size
     A_all = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
@@ -164,6 +169,7 @@ def compile_lp(
         free=free.astype(np.int64),
         build_time_s=build,
         from_cache=False,
+        complete=bool(sol.stats.get("complete", False)),
         path=None,
     )
     if cache is not None:
@@ -171,7 +177,12 @@ def compile_lp(
             lp.name,
             key,
             out.arrays(),
-            {"build_time_s": build, "regions": out.n_regions, "solver": SOLVER_VERSION},
+            {
+                "build_time_s": build,
+                "regions": out.n_regions,
+                "solver": SOLVER_VERSION,
+                "complete": out.complete,
+            },
         )
         out = CompiledLP(**{**out.__dict__, "path": path})
     log.info("%s: %d regions in %.1f s", lp.name, out.n_regions, build)
