@@ -230,7 +230,7 @@ class EyeController:
         self._memo.clear()
         pose = (cams[0][0], cams[1][0])
         ballistic = self.mode is Mode.SACCADE
-        if self.mode is Mode.SCAN and not self._dwelling():
+        if self.mode is Mode.SCAN and not self._landed_goal:
             meas = None  # scanning saccades are ballistic too
         self._estimate(pose, None if ballistic else meas)
         for _ in range(MAX_MICROSTEPS):
@@ -241,9 +241,6 @@ class EyeController:
                 f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {k} (Zeno loop)"
             )
         return self._act(cams)
-
-    def _dwelling(self) -> bool:
-        return self._landed_goal
 
     def _pursuit(self, cams: tuple[tuple[float, float], ...]) -> list[AxisOutput]:
         out = []

@@ -204,19 +204,25 @@ class ExplicitLaw:
             compiled.upper,
         )
 
-    def locate(self, p: np.ndarray) -> int:
+    def _pin(self, p: np.ndarray) -> np.ndarray:
+        """A copy of ``p`` with the parameters the LP ignores set to the box centre."""
         q = np.array(p, dtype=float)
         if self._free.size:
             q[self._free] = self._mid[self._free]
+        return q
+
+    def _locate_pinned(self, q: np.ndarray) -> int:
         if np.any(q < self.compiled.lower) or np.any(q > self.compiled.upper):
             return -1
         return self.locator.locate(q)
 
+    def locate(self, p: np.ndarray) -> int:
+        """Region index holding ``p``, or -1 (infeasible or outside the compiled box)."""
+        return self._locate_pinned(self._pin(p))
+
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        q = np.array(p, dtype=float)
-        if self._free.size:
-            q[self._free] = self._mid[self._free]
-        i = self.locate(q)
+        q = self._pin(p)
+        i = self._locate_pinned(q)
         if i < 0:
             return 0.0, LawInfo(LawStatus.INFEASIBLE, self.horizon, np.inf)
         c = self.compiled

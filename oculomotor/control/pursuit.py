@@ -22,7 +22,7 @@ from oculomotor.control.invariant import (
     robust_invariant_set,
 )
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import LPSolution, OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.tuning import PursuitTuning
 from oculomotor.models.plant import TrackingModel
 
@@ -109,6 +109,3 @@ class OnlinePursuitLaw:
             return float(sol.z[self._iu]), LawInfo(LawStatus.OPTIMAL, N, sol.cost)
         status = LawStatus.INFEASIBLE if sol.status is SolveStatus.INFEASIBLE else LawStatus.FAILED
         return 0.0, LawInfo(status, N, np.inf)
-
-    def solve_full(self, p: np.ndarray) -> LPSolution:
-        return self._solver.solve(p)

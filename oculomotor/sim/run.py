@@ -8,7 +8,6 @@ later without touching the loop.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +19,7 @@ from oculomotor.automaton.chart import Mode, Transition
 from oculomotor.automaton.eye import AxisLaws, EyeController, Measurement
 from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
 from oculomotor.control.saccade import OnlineMinTimeSaccadeLaw, build_saccades
+from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.estimator import KalmanConfig
 from oculomotor.models.head import HeadPlant
@@ -114,8 +114,6 @@ def simulate(
     """Run a scenario. ``laws`` (pan, tilt) default to online laws built from the behaviour."""
     wall0 = time.perf_counter()
     if scenario.camera.kind is not CameraKind.IDEAL:
-        from oculomotor.errors import ConfigError
-
         raise ConfigError(
             f"camera kind '{scenario.camera.kind.value}' is not available yet; use 'ideal'",
             file=scenario.source or None,
@@ -189,7 +187,3 @@ def simulate(
         transitions=transitions,
         wall_time_s=time.perf_counter() - wall0,
     )
-
-
-def deg(x: float) -> float:
-    return math.degrees(x)
