@@ -456,3 +456,76 @@ def test_rejects_indefinite_hessian():
     qp = StandardQP(H=np.zeros((1, 1)), c=[1.0], A=[[1.0]], b=[1.0], S=[[1.0]])
     with pytest.raises(ValueError, match="positive definite"):
         solve_mpqp(qp, [-1.0], [1.0])
+
+
+# ---------------------------------------------------------------------------- internals
+
+
+def test_counter_lp_matches_linprog():
+    """The direct HiGHS backend: optimal, infeasible and unbounded LPs, equalities, bounds."""
+    from oculomotor.control.mpqp_geometry import Counter
+
+    counter = Counter()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        n, m = 4, 12
+        A = rng.normal(size=(m, n))
+        b = rng.uniform(0.1, 1.0, m)
+        c = rng.normal(size=n)
+        Aeq = rng.normal(size=(1, n))
+        beq = np.array([0.05])
+        bounds = [(-2.0, 2.0), (None, 1.0), (-1.0, None), (None, None)]
+        ref = scipy.optimize.linprog(c, A_ub=A, b_ub=b, A_eq=Aeq, b_eq=beq, bounds=bounds)
+        res = counter.lp(c, A, b, bounds, Aeq, beq)
+        assert res.status == ref.status
+        if ref.status == 0:
+            assert res.fun == pytest.approx(ref.fun, abs=1e-8)
+            assert np.all(A @ res.x <= b + 1e-7)
+    infeasible = counter.lp(np.ones(2), np.array([[1.0, 1.0]]), np.array([-1.0]), [(0, None)] * 2)
+    assert infeasible.status == 2 and np.all(np.isnan(infeasible.x))
+    unbounded = counter.lp(np.array([-1.0, 0.0]), None, None, [(None, None)] * 2)
+    assert unbounded.status == 3
+    assert counter.lps == 22
+
+
+def test_hull_rows_and_vertices():
+    """Qhull's irredundant rows agree with an LP per row; the vertices lie in the set, each on
+    at least ``n`` rows."""
+    from oculomotor.control.mpqp_geometry import Counter, hull, irredundant, normalise
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 4):
+        A = rng.normal(size=(40, n))
+        b = rng.uniform(0.2, 1.0, 40)
+        A, b, _, _ = normalise(A, b)
+        out = hull(A, b, np.zeros(n))
+        assert out is not None
+        keep, V = out
+        keep_lp = irredundant(A, b, np.full(n, 1e-3), Counter())  # 1e-3: not the Qhull path
+        np.testing.assert_array_equal(keep, keep_lp)
+        slack = b[:, None] - A @ V.T
+        assert np.min(slack) >= -1e-9
+        assert np.all(np.sum(slack <= 1e-9, axis=0) >= n)
+
+
+def test_unused_parameter_gives_a_cylinder():
+    """A parameter nothing depends on is left out of the exploration: the regions are those of
+    the other parameters, extended over its range by its two box rows."""
+    A = np.array([[1.0, 1.0], [0.0, 1.0]])
+    B = np.array([[0.5], [1.0]])
+    qp2 = condensed_mpc(A, B, 3, 5.0, 1.0)
+    pad = lambda M: np.hstack([M, np.zeros((M.shape[0], 1))])  # noqa: E731
+    qp3 = StandardQP(
+        H=qp2.H, c=qp2.c, A=qp2.A, b=qp2.b, S=pad(qp2.S), Cp=pad(qp2.Cp),
+        param_A=pad(qp2.param_A), param_b=qp2.param_b,
+    )  # fmt: skip
+    sol2 = solve_mpqp(qp2, [-6.0, -6.0], [6.0, 6.0])
+    sol3 = solve_mpqp(qp3, [-6.0, -6.0, -1.0], [6.0, 6.0, 2.0])
+    assert sol3.stats["complete"] and len(sol3.regions) == len(sol2.regions)
+    for r in sol3.regions:
+        assert np.all(r.F[:, 2] == 0.0)
+        box = np.abs(r.A[:, 2]) == 1.0
+        assert box.sum() == 2 and np.all(r.A[~box, 2] == 0.0)
+    n_feas, _ = coverage_and_agreement(qp3, sol3, 3000, z_scale=1.0, seed=8)
+    assert n_feas > 500
+    assert sol3.locate(np.array([0.1, 0.1, 2.5])) is None  # outside the box of the third

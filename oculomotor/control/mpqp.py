@@ -11,7 +11,9 @@ continuous and piecewise affine over polyhedral *critical regions* (Bemporad et 
 
 Method (geometric exploration, after Tøndel, Johansen & Bemporad 2003 and Spjøtvold et al.)
 -----------------------------------------------------------------------------------------
-Everything runs in a parameter scaled to the unit box, with equalities eliminated.
+Everything runs in a parameter scaled to the unit box, with equalities eliminated and the
+parameters nothing depends on left out (the partition is a cylinder along them: each region
+gets their box rows back). Every LP goes straight to HiGHS (``highspy``, one reused instance).
 
 1. An interior feasible parameter (one LP) seeds the exploration.
 2. At a parameter ``p`` the QP is solved (qpOASES via CasADi). The *tight* rows ``J`` may be
@@ -22,33 +24,50 @@ Everything runs in a parameter scaled to the unit box, with equalities eliminate
    (``A_J' lam = -grad``, ``lam >= 0``); that set extended by the tight rows that keep it
    independent (a weakly active row may belong to the region on the far side); other vertices
    of the multiplier polyhedron (LPs with random costs); each for three tight-row tolerances.
-   The first whose region holds ``p`` wins. If none does, the point is solved again as the
+   The first whose region holds ``p`` wins. A candidate whose region rows exclude ``p`` (by
+   more than ``1e-7``) is not built there (it cannot win; if it is a region at all, the
+   exploration meets it where it is), and active sets found to have no full-dimensional
+   region are remembered. If no candidate holds ``p``, the point is solved again as the
    least-norm optimiser of the LP ``min (c + Cp p)'z`` (HiGHS, then a well-scaled QP): for an
    epsilon-regularised LP with a tiny eps this is the regularised optimiser, which a QP solver
    cannot resolve directly (its gradient differences are of order eps).
 3. For ``K`` the KKT system gives ``z(p)``, ``lam(p)`` affine (null-space method, which stays
    accurate for ``H = eps I``). The critical region is ``{p : inactive rows hold, lam >= 0,
-   p in the domain}``; rows constant in ``p`` (e.g. duplicates of active rows) are dropped,
-   rows implied by the box dropped, then the rest reduced to an irredundant set (Qhull on
-   the polar points, LPs as a fallback). A region whose Chebyshev ball is smaller than
-   ``1e-8`` (of the unit box) is lower dimensional and discarded; another ``K`` is tried.
-   Every kept region is a certificate in itself (its KKT conditions hold on all of it, up to
-   rounding), so a wrong guess can only cost time, never a wrong law.
+   p in the domain}``, each inequality relaxed by its rounding error (``1e-14`` of the terms
+   it is computed from: without it, a multiplier identically zero up to rounding, whose
+   tiny gradient puts its boundary anywhere, leaves gaps that no computed region covers);
+   rows constant in ``p`` (e.g. duplicates of active rows) are dropped, rows implied by the
+   box dropped. A region whose Chebyshev ball (one LP, on the rows nearest a point of the
+   region, grown until the ball crosses none) is smaller than ``1e-8`` (of the unit box) is
+   lower dimensional and discarded; another ``K`` is tried. Otherwise one Qhull halfspace
+   intersection from the Chebyshev centre gives the irredundant rows and the vertices
+   (checked: every vertex satisfies every row and lies on ``d`` of them; LPs as a fallback).
+   Each facet's vertices give its centre (their mean, in its relative interior) and a
+   radius (the in-plane ball there, a lower bound of the Chebyshev radius; an LP only when
+   that bound is below ``1e-7``). Every kept region is a certificate in itself (its KKT
+   conditions hold on all of it, up to rounding), so a wrong guess can only cost time,
+   never a wrong law.
 4. Exactness of coverage does not rely on the facet-to-facet property. Each facet not on the
    domain boundary is kept as a list of *pieces* (polytopes in the facet plane) not yet known
    to be covered. For a piece: step a small distance (``1e-5`` of the unit box, smaller when
-   that misses) across it from its Chebyshev centre; take the region found there (an already
-   known one, or a new one from step 2-3); subtract it from the piece (vertex test, then the
-   set difference as disjoint sub-pieces) and queue what is left. A step that lands in an
-   infeasible parameter triggers an LP for how far feasibility reaches across: zero means the
-   piece is on the boundary of the feasible set (then, by convexity, all of it is). When a
-   step finds nothing usable it is retried with smaller steps and lateral jitter.
+   that misses) across it from its centre; take the region found there: an already known one
+   (point location through bounding boxes), else the neighbour that the active-set change of
+   the facet predicts (a vanishing multiplier leaves; a primal row joins, with the row the
+   dual ratio test designates leaving if need be; no QP needed when it holds the point), else
+   a new one from step 2-3. Subtract it from the piece (vertex test, then the set difference
+   as disjoint sub-pieces) and queue what is left. A step that lands in an infeasible
+   parameter (no row can leave in the ratio test, or the QP fails) triggers an LP for how far
+   feasibility reaches across: zero means the piece is on the boundary of the feasible set
+   (then, by convexity, all of it is). When a step finds nothing usable it is retried with
+   smaller steps and lateral jitter, aimed at the widest gap the region found leaves, and
+   at last the known regions touching the piece itself are tried.
    When every piece is resolved (``stats["complete"]``), the union of the regions has no
    full-dimensional hole: its boundary inside the domain lies on the boundary of the
    feasible set, up to pieces narrower than ``1e-7`` of the unit box and gaps thinner than
    ``1e-7`` between a facet and the region beyond it (counted as
-   ``events["gaps_within_tolerance"]``). Pieces that could not be resolved are counted in
-   ``events["unresolved_pieces"]`` and make ``complete`` False.
+   ``events["gaps_within_tolerance"]``). Pieces that could not be resolved (also pieces
+   split 64 times) are counted in ``events["unresolved_pieces"]`` and make ``complete``
+   False.
 5. Optionally, a sampling check explores from any sampled feasible parameter left uncovered
    (``sample_check`` samples; counted in ``stats["events"]["found_by_sampling"]``).
 """
@@ -332,22 +351,33 @@ def solve_mpqp(
         raise ValueError(f"domain bounds must have shape ({d},)")
     if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(upper > lower)):
         raise ValueError("the domain must be a finite box with upper > lower")
+    # parameters nothing depends on are left out: the partition is a cylinder along them
+    Cp, Seq, pA = np.asarray(qp.Cp), np.asarray(qp.Seq), np.asarray(qp.param_A)
+    used = np.flatnonzero(
+        np.any(qp.S != 0.0, axis=0)
+        | np.any(Seq != 0.0, axis=0)
+        | np.any(Cp != 0.0, axis=0)
+        | np.any(pA != 0.0, axis=0)
+    )
+    if used.size == 0:
+        used = np.arange(d)
     red = Reduced(
-        qp.H, qp.c, np.asarray(qp.Cp), qp.A, qp.b, qp.S, np.asarray(qp.Aeq), np.asarray(qp.beq),
-        np.asarray(qp.Seq), np.asarray(qp.param_A), np.asarray(qp.param_b), lower, upper,
+        qp.H, qp.c, Cp[:, used], qp.A, qp.b, qp.S[:, used], np.asarray(qp.Aeq),
+        np.asarray(qp.beq), Seq[:, used], pA[:, used], np.asarray(qp.param_b), lower[used],
+        upper[used],
     )  # fmt: skip
     ex = Explorer(red, tol, progress, seed)
     if not red.empty:
         theta0, margin = red.interior_point(ex.counter)
         seeded = margin > 1e-9 and ex.seed(theta0)
         if not seeded:  # no interior point found by the LP: try samples
-            for x in ex.rng.uniform(-1.0, 1.0, (200, d)):
+            for x in ex.rng.uniform(-1.0, 1.0, (200, red.d)):
                 if red.in_domain(x) and ex.seed(x):
                     break
         ex.run(max_regions)
         if sample_check and (max_regions is None or len(ex.regions) < max_regions):
             ex.sample_check(sample_check)
-    regions = tuple(_to_p_space(red, r) for r in ex.regions)
+    regions = tuple(_lift(_to_p_space(red, r), used, lower, upper) for r in ex.regions)
     stats: dict[str, Any] = {
         "build_time_s": time.perf_counter() - t0,
         "qps_solved": ex.counter.qps,
@@ -360,6 +390,27 @@ def solve_mpqp(
         "complete": not ex.queue and ex.events["unresolved_pieces"] == 0,
     }
     return ExplicitSolution(regions, d, qp.n_vars, (lower, upper), stats)
+
+
+def _lift(reg: Region, used: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> Region:
+    """A region of the parameters ``used`` as the cylinder over the box along the others."""
+    d = lower.size
+    if used.size == d:
+        return reg
+    free = np.setdiff1d(np.arange(d), used)
+    m, k = reg.A.shape[0], free.size
+    A = np.zeros((m + 2 * k, d))
+    A[:m, used] = reg.A
+    A[m + np.arange(k), free] = 1.0
+    A[m + k + np.arange(k), free] = -1.0
+    b = np.concatenate([reg.b, upper[free], -lower[free]])
+    F = np.zeros((reg.F.shape[0], d))
+    F[:, used] = reg.F
+    lam_F = None
+    if reg.lam_F is not None:
+        lam_F = np.zeros((reg.lam_F.shape[0], d))
+        lam_F[:, used] = reg.lam_F
+    return Region(A, b, F, reg.f, reg.active, lam_F, reg.lam_f)
 
 
 def _to_p_space(red: Reduced, reg: Any) -> Region:

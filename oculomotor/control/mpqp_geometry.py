@@ -6,10 +6,12 @@ Every LP goes through :class:`Counter` so the solver can report how many it solv
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
+import highspy
 import numpy as np
-import scipy.optimize
 import scipy.spatial
 
 #: Row norms below this are "no row" (the row is a constant inequality).
@@ -17,25 +19,108 @@ ZERO_ROW = 1e-11
 
 
 @dataclass
+class LPResult:
+    """What :meth:`Counter.lp` returns (the fields of scipy's ``linprog`` result it needs).
+
+    status : 0 optimal, 1 iteration or time limit, 2 infeasible, 3 unbounded, 4 other failure;
+    x : (n,) the optimiser (nan unless optimal); fun : the optimal cost (nan unless optimal).
+    """
+
+    status: int
+    x: np.ndarray
+    fun: float
+
+
+_STATUS = {
+    highspy.HighsModelStatus.kOptimal: 0,
+    highspy.HighsModelStatus.kIterationLimit: 1,
+    highspy.HighsModelStatus.kTimeLimit: 1,
+    highspy.HighsModelStatus.kInfeasible: 2,
+    highspy.HighsModelStatus.kUnbounded: 3,
+}
+
+
+@dataclass
 class Counter:
-    """LP/QP counts and degeneracy events met while building a solution."""
+    """LP/QP counts met while building a solution, and the LP solver.
+
+    LPs go straight to one reused HiGHS instance (dual simplex, presolve off: these LPs are
+    small and dense, and scipy's ``linprog`` wrapper costs several times the solve itself).
+    """
 
     lps: int = 0
     qps: int = 0
+    _highs: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def _solver(self) -> Any:
+        if self._highs is None:
+            # the bare pybind class: no Python callback layer (nor its banner on stdout)
+            h = highspy._core._Highs()
+            h.setOptionValue("output_flag", False)
+            h.setOptionValue("presolve", "off")
+            self._highs = h
+        return self._highs
 
     def lp(
         self,
         c: np.ndarray,
         A_ub: np.ndarray | None,
         b_ub: np.ndarray | None,
-        bounds: list[tuple[float | None, float | None]],
+        bounds: Sequence[tuple[float | None, float | None]] | np.ndarray,
         A_eq: np.ndarray | None = None,
         b_eq: np.ndarray | None = None,
-    ) -> scipy.optimize.OptimizeResult:
+    ) -> LPResult:
+        """``min c'x s.t. A_ub x <= b_ub, A_eq x = b_eq, bounds`` (pairs, None = infinite, or
+        an (n, 2) array with infinities), like ``scipy.optimize.linprog``."""
         self.lps += 1
-        return scipy.optimize.linprog(
-            c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs"
-        )
+        c = np.asarray(c, dtype=float)
+        n = c.size
+        B = np.array(bounds, dtype=float).reshape(n, 2)  # None -> nan
+        lo = np.where(np.isnan(B[:, 0]), -np.inf, B[:, 0])
+        hi = np.where(np.isnan(B[:, 1]), np.inf, B[:, 1])
+        mats = []
+        rlo = []
+        rhi = []
+        if A_ub is not None and np.size(A_ub):
+            mats.append(np.asarray(A_ub, dtype=float).reshape(-1, n))
+            bu = np.asarray(b_ub, dtype=float).ravel()
+            rlo.append(np.full(bu.size, -np.inf))
+            rhi.append(bu)
+        if A_eq is not None and np.size(A_eq):
+            mats.append(np.asarray(A_eq, dtype=float).reshape(-1, n))
+            be = np.asarray(b_eq, dtype=float).ravel()
+            rlo.append(be)
+            rhi.append(be)
+        if mats:
+            A = mats[0] if len(mats) == 1 else np.vstack(mats)
+            row_lo = rlo[0] if len(rlo) == 1 else np.concatenate(rlo)
+            row_hi = rhi[0] if len(rhi) == 1 else np.concatenate(rhi)
+        else:
+            A = np.zeros((0, n))
+            row_lo = row_hi = np.zeros(0)
+        m = A.shape[0]
+        r, k = np.nonzero(A)
+        start = np.zeros(m + 1, dtype=np.int32)
+        np.cumsum(np.bincount(r, minlength=m), out=start[1:])
+        h = self._solver()
+        # rowwise matrix (format 2), minimise (sense 1), all columns continuous
+        h.passModel(
+            n, m, r.size, 2, 1, 0.0, c, lo, hi, row_lo, row_hi,
+            start, k.astype(np.int32), A[r, k], np.zeros(n, dtype=np.int32),
+        )  # fmt: skip
+        h.run()
+        ms = h.getModelStatus()
+        if ms == highspy.HighsModelStatus.kUnboundedOrInfeasible:
+            # tell them apart with a feasibility problem (zero cost)
+            h.changeColsCost(n, np.arange(n, dtype=np.int32), np.zeros(n))
+            h.run()
+            feas = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+            return LPResult(3 if feas else 2, np.full(n, np.nan), np.nan)
+        status = _STATUS.get(ms, 4)
+        if status != 0:
+            return LPResult(status, np.full(n, np.nan), np.nan)
+        x = np.asarray(h.getSolution().col_value, dtype=float)
+        return LPResult(0, x, float(c @ x))
 
 
 def normalise(
@@ -54,18 +139,47 @@ def normalise(
 
 
 def chebyshev(
-    A: np.ndarray, b: np.ndarray, counter: Counter, cap: float = 1.0
+    A: np.ndarray,
+    b: np.ndarray,
+    counter: Counter,
+    cap: float = 1.0,
+    hint: np.ndarray | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """Centre and radius (capped at ``cap``) of the largest ball in ``{A x <= b}``.
 
     Rows must be unit norm. ``(None, -inf)`` when empty. In zero dimensions the "ball" is the
-    point itself (radius ``cap`` when every row holds).
+    point itself (radius ``cap`` when every row holds). With many rows and a ``hint`` (a
+    point in or near the set), the LP is solved on the rows nearest the hint, adding the rows
+    the ball crosses until it crosses none (the same optimum, from smaller LPs).
     """
-    n = A.shape[1]
+    m, n = A.shape
     if n == 0:
         return (np.zeros(0), cap) if np.all(b >= -1e-9) else (None, -np.inf)
-    if A.shape[0] == 0:
+    if m == 0:
         return np.zeros(n), cap
+    if hint is None or m <= 8 * (n + 1):
+        return _chebyshev_lp(A, b, counter, cap)
+    k = 4 * (n + 1)
+    work = np.zeros(m, dtype=bool)
+    work[np.argpartition(b - A @ hint, k)[:k]] = True
+    for _ in range(10):
+        c, r = _chebyshev_lp(A[work], b[work], counter, cap)
+        if c is None:
+            break
+        cross = (A @ c + r - b > 1e-9) & ~work
+        if not np.any(cross):
+            return c, r
+        idx = np.flatnonzero(cross)
+        if idx.size > k:
+            idx = idx[np.argpartition(-(A[idx] @ c + r - b[idx]), k)[:k]]
+        work[idx] = True
+    return _chebyshev_lp(A, b, counter, cap)
+
+
+def _chebyshev_lp(
+    A: np.ndarray, b: np.ndarray, counter: Counter, cap: float
+) -> tuple[np.ndarray | None, float]:
+    n = A.shape[1]
     c = np.zeros(n + 1)
     c[-1] = -1.0
     Aub = np.hstack([A, np.ones((A.shape[0], 1))])
@@ -116,7 +230,7 @@ def irredundant(A: np.ndarray, b: np.ndarray, centre: np.ndarray, counter: Count
             out[j] = sign * -res.fun if res.status == 0 else sign * np.inf
     mid = (bhi + blo) / 2.0
     half = (bhi - blo) / 2.0
-    cand = np.flatnonzero(A @ mid + np.abs(A) @ half > b - 1e-12)
+    cand = np.flatnonzero(A @ mid + np.abs(A) @ half > b - 1e-9)
     keep = np.zeros(m, dtype=bool)
     keep[cand] = True
     for i in (int(k) for k in cand):
@@ -128,10 +242,41 @@ def irredundant(A: np.ndarray, b: np.ndarray, centre: np.ndarray, counter: Count
     return np.flatnonzero(keep)
 
 
+def hull(
+    A: np.ndarray, b: np.ndarray, centre: np.ndarray, tol: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Irredundant rows and vertices of the bounded ``{A x <= b}`` (unit rows, no duplicates,
+    ``n >= 2``) from one Qhull halfspace intersection at the interior point ``centre``.
+
+    Returns ``(keep, V)``: ``keep`` indexes the rows Qhull finds irredundant, ``V`` (k, n) the
+    vertices. None when Qhull fails or its answer does not check out: a vertex violates a row
+    by more than ``tol`` (which also catches a needed row taken for redundant: the vertices
+    of the kept rows would leave the set) or lies on fewer than ``n`` rows.
+    """
+    n = A.shape[1]
+    try:
+        hs = scipy.spatial.HalfspaceIntersection(np.hstack([A, -b[:, None]]), centre)
+    except (scipy.spatial.QhullError, ValueError):
+        return None
+    V = np.asarray(hs.intersections)
+    if V.shape[0] <= n or not np.all(np.isfinite(V)):
+        return None
+    slack = b[:, None] - A @ V.T  # (m, k)
+    if float(np.min(slack)) < -tol or np.any(np.sum(slack <= tol, axis=0) < n):
+        return None
+    # the halfspaces on the facets of the dual hull (scipy's dual_vertices fails on
+    # non-simplicial facets)
+    keep = np.unique(np.concatenate([np.asarray(f, dtype=int) for f in hs.dual_facets]))
+    return keep, V
+
+
 def null_basis(a: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (n, n-1) of the hyperplane directions orthogonal to unit ``a``."""
-    q, _ = np.linalg.qr(a.reshape(-1, 1), mode="complete")
-    return q[:, 1:]
+    """Orthonormal basis (n, n-1) of the hyperplane directions orthogonal to unit ``a``: the
+    last columns of the Householder reflection that maps ``a`` to a multiple of ``e_0``."""
+    v = np.array(a, dtype=float)
+    v[0] += 1.0 if v[0] >= 0.0 else -1.0
+    H = np.eye(v.size) - (2.0 / float(v @ v)) * np.outer(v, v)
+    return H[:, 1:]
 
 
 def restrict(
@@ -183,6 +328,27 @@ def vertices(G: np.ndarray, g: np.ndarray, centre: np.ndarray) -> np.ndarray | N
     return V
 
 
+def ccw(V: np.ndarray) -> np.ndarray:
+    """The vertices (k, 2) of a convex polygon in counter-clockwise order."""
+    c = V.mean(axis=0)
+    return V[np.argsort(np.arctan2(V[:, 1] - c[1], V[:, 0] - c[0]))]
+
+
+def clip(P: np.ndarray, a: np.ndarray, beta: float) -> np.ndarray:
+    """The convex polygon ``P`` (k, 2), counter-clockwise, cut to ``a'y <= beta``
+    (Sutherland-Hodgman); (0, 2) when nothing is left."""
+    s = P @ a - beta
+    out = []
+    k = P.shape[0]
+    for i in range(k):
+        j = (i + 1) % k
+        if s[i] <= 0.0:
+            out.append(P[i])
+        if (s[i] < 0.0 < s[j]) or (s[j] < 0.0 < s[i]):
+            out.append(P[i] + s[i] / (s[i] - s[j]) * (P[j] - P[i]))
+    return np.array(out).reshape(-1, 2)
+
+
 def rows_cutting(
     G: np.ndarray,
     g: np.ndarray,
@@ -191,12 +357,14 @@ def rows_cutting(
     gc: np.ndarray,
     counter: Counter,
     tol: float,
+    V: np.ndarray | None = None,
 ) -> np.ndarray:
     """Indices of the rows of ``{Gc y <= gc}`` violated somewhere in ``{G y <= g}`` by more
-    than ``tol`` (vertex test, LP per row as a fallback)."""
+    than ``tol`` (vertex test, LP per row as a fallback); ``V``: its vertices if known."""
     if Gc.shape[0] == 0:
         return np.zeros(0, dtype=int)
-    V = vertices(G, g, centre)
+    if V is None:
+        V = vertices(G, g, centre)
     if V is not None:
         viol = np.max(V @ Gc.T - gc[None, :], axis=0)
         return np.flatnonzero(viol > tol)

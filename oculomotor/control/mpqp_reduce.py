@@ -23,6 +23,8 @@ import numpy as np
 from oculomotor.control.mpqp_geometry import Counter, normalise
 
 QPOASES_OPTS: dict[str, Any] = {"printLevel": "none", "error_on_fail": False}
+#: Relative rounding error assumed for the values of a region's inequalities.
+NOISE = 1e-14
 
 
 @dataclass
@@ -127,6 +129,8 @@ class Reduced:
         self.b = bw[idx] / wn[idx]  # (m,)
         self.S = Sw[idx] / wn[idx, None]  # (m, d)
         self.m = idx.size
+        self._abs_A = np.abs(self.A)
+        self._abs_S = np.abs(self.S).sum(axis=1)
         PA, Pb, _, ok = normalise(pA, pb)
         if not ok:
             self.empty = True
@@ -141,8 +145,11 @@ class Reduced:
     def in_domain(self, theta: np.ndarray, tol: float = 0.0) -> bool:
         return bool(np.all(self.P @ theta <= self.q + tol))
 
-    def solve_point(self, theta: np.ndarray, counter: Counter) -> tuple[str, np.ndarray]:
-        """``("optimal", w)``, ``("infeasible", nan)`` or ``("failed", nan)`` at ``theta``."""
+    def solve_point(
+        self, theta: np.ndarray, counter: Counter, classify: bool = True
+    ) -> tuple[str, np.ndarray]:
+        """``("optimal", w)``, ``("infeasible", nan)`` or ``("failed", nan)`` at ``theta``;
+        without ``classify``, ``("unknown", nan)`` instead of the last two (no phase-1 LP)."""
         counter.qps += 1
         g = self.c + self.Cp @ theta
         if self.m == 0:
@@ -164,6 +171,8 @@ class Reduced:
             w = np.asarray(res["x"]).ravel()
             if np.all(self.A @ w <= ub + 1e-7 * (1.0 + np.abs(ub))):
                 return "optimal", w
+        if not classify:
+            return "unknown", np.full(self.nw, np.nan)
         # tell infeasible from failed with a phase-1 LP
         return ("failed" if self.feasible(theta, counter) else "infeasible"), np.full(
             self.nw, np.nan
@@ -291,11 +300,13 @@ class Reduced:
         """
         d = self.d
         W = law.W
-        inact = np.setdiff1d(np.arange(self.m), np.array(law.K, dtype=int))
-        AW = self.A[inact] @ W
-        pc = AW[:, :d] - self.S[inact]
-        pr = self.b[inact] - AW[:, d]
-        p_scale = 1.0 + np.abs(self.S[inact]).sum(axis=1) + np.abs(AW[:, :d]).sum(axis=1)
+        mask = np.ones(self.m, dtype=bool)
+        mask[list(law.K)] = False
+        inact = np.flatnonzero(mask)
+        AW = self.A @ W
+        pc = (AW[:, :d] - self.S)[mask]
+        pr = (self.b - AW[:, d])[mask]
+        p_scale = (1.0 + self._abs_S + np.abs(AW[:, :d]).sum(axis=1))[mask]
         dc = -law.Lam[:, :d]
         dr = law.Lam[:, d]
         hn = float(np.linalg.norm(self.H, 2)) if self.nw else 0.0
@@ -304,8 +315,21 @@ class Reduced:
             (hn * (np.abs(W[:, :d]).sum() + 1.0) + np.abs(self.Cp).sum() + 1e-300)
             / max(law.sigma_min, 1e-12),
         )
+        # Rounding: each inequality is relaxed by the error its value carries (about
+        # NOISE times the terms it is computed from). A region then extends over the
+        # parameters where its KKT conditions hold to within rounding, rather than stopping
+        # at a boundary row whose gradient is so small (e.g. a multiplier identically zero
+        # up to rounding) that its position is decided by rounding alone, which would leave
+        # gaps that no computed region covers.
+        p_noise = NOISE * (p_scale + (np.abs(self.b) + self._abs_A @ np.abs(W[:, d]))[mask])
+        d_noise = np.full(
+            len(law.K),
+            NOISE
+            * (np.abs(self.c).sum() + hn * np.abs(W[:, d]).sum() + np.abs(self.Cp).sum())
+            / max(law.sigma_min, 1e-12),
+        )
         coef = np.vstack([pc, dc, self.P])
-        rhs = np.concatenate([pr, dr, self.q])
+        rhs = np.concatenate([pr + p_noise, dr + d_noise, self.q])
         scale = np.concatenate([p_scale, d_scale, np.ones(self.P.shape[0])])
         origin = np.concatenate(
             [inact, self.m + np.arange(len(law.K)), -np.ones(self.P.shape[0], dtype=int)]
