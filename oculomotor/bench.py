@@ -16,9 +16,10 @@ from typing import Any
 import numpy as np
 
 from oculomotor.automaton.eye import AxisLaws
+from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import Law, LawInfo
 from oculomotor.sim.config import Scenario
-from oculomotor.sim.run import build_head_laws, simulate
+from oculomotor.sim.run import build_head_laws, head_laws, simulate
 
 
 @dataclass
@@ -54,11 +55,20 @@ def time_calls(
     return out
 
 
-def run_bench(scenario: Scenario, *, max_calls: int = 400) -> dict[str, Any]:
-    laws = build_head_laws(scenario)
+def run_bench(
+    scenario: Scenario,
+    *,
+    max_calls: int = 400,
+    cache: DiskCache | None = None,
+    peers: bool = True,
+) -> dict[str, Any]:
+    """Explicit and online laws of ``scenario``'s behaviour side by side (and the do-mpc peer
+    for the pursuit when it is installed and ``peers``)."""
+    explicit = head_laws(scenario, "explicit", cache)
+    online = build_head_laws(scenario)
     rec = [
         AxisLaws(model=a.model, pursuit=Recording(a.pursuit), saccade=Recording(a.saccade))
-        for a in laws
+        for a in explicit
     ]
     ticks: list[float] = []
     last = [time.perf_counter()]
@@ -69,90 +79,78 @@ def run_bench(scenario: Scenario, *, max_calls: int = 400) -> dict[str, Any]:
         last[0] = now
 
     simulate(scenario, laws=(rec[0], rec[1]), progress=progress)
-    t0 = time.perf_counter()
-    result = simulate(scenario, laws=laws)
-    wall = time.perf_counter() - t0
-    n_ticks = len(result.t) * len(result.eyes)
+    throughput = {}
+    for name, laws in (("explicit", explicit), ("online-highs", online)):
+        t0 = time.perf_counter()
+        result = simulate(scenario, laws=laws)
+        throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
     rows: list[dict[str, Any]] = []
-    for axis, r in zip(("pan", "tilt"), rec, strict=True):
+    peer = _peer_pursuit(online[0]) if peers else None
+    for axis, r, e, o in zip(("pan", "tilt"), rec, explicit, online, strict=True):
         for kind in ("pursuit", "saccade"):
             wrapper = getattr(r, kind)
             assert isinstance(wrapper, Recording)
             calls = wrapper.calls[:max_calls]
             if not calls:
                 continue
-            p50, p99 = percentiles_us(time_calls(wrapper.law, calls))
-            rows.append(
-                {
-                    "law": f"{kind}-{axis}",
-                    "backend": "online-highs",
-                    "calls": len(calls),
-                    "p50_us": round(p50, 1),
-                    "p99_us": round(p99, 1),
-                }
-            )
-    rows += _explicit_vs_online(scenario, laws[0], rec[0], max_calls)
+            backends: list[tuple[str, Callable[[np.ndarray], Any], int]] = [
+                ("explicit", getattr(e, kind), 3),
+                ("online-highs", getattr(o, kind), 1),
+            ]
+            if kind == "pursuit" and axis == "pan" and peer is not None:
+                backends.append(("do-mpc", peer, 1))
+            for backend, fn, repeat in backends:
+                some = calls if backend != "do-mpc" else calls[: min(len(calls), 100)]
+                p50, p99 = percentiles_us(time_calls(fn, some, repeat))
+                rows.append(
+                    {
+                        "law": f"{kind}-{axis}",
+                        "backend": backend,
+                        "calls": len(some),
+                        "p50_us": round(p50, 1),
+                        "p99_us": round(p99, 1),
+                    }
+                )
     t50, t99 = percentiles_us(ticks[1:])
     ratios = []
     by_law: dict[str, dict[str, dict[str, Any]]] = {}
     for row in rows:
         by_law.setdefault(row["law"], {})[row["backend"]] = row
-    for name, backends in by_law.items():
-        if "explicit" in backends and "online-highs" in backends:
-            o, e = backends["online-highs"], backends["explicit"]
-            ratios.append(
-                {
-                    "law": name,
-                    "online_over_explicit_p50": round(o["p50_us"] / e["p50_us"], 1),
-                    "online_over_explicit_p99": round(o["p99_us"] / e["p99_us"], 1),
-                }
-            )
+    for name, backends_ in by_law.items():
+        ex = backends_["explicit"]
+        for other in ("online-highs", "do-mpc"):
+            if other in backends_:
+                o_ = backends_[other]
+                ratios.append(
+                    {
+                        "law": name,
+                        "versus": other,
+                        "p50_ratio": round(o_["p50_us"] / ex["p50_us"], 1),
+                        "p99_ratio": round(o_["p99_us"] / ex["p99_us"], 1),
+                    }
+                )
     return {
         "scenario": scenario.name,
         "laws": rows,
         "ratios": ratios,
         "tick": {"p50_us": round(t50, 1), "p99_us": round(t99, 1)},
-        "sim_ticks_per_s": round(n_ticks / wall, 1),
+        "sim_ticks_per_s": round(throughput["explicit"], 1),
+        "sim_ticks_per_s_online": round(throughput["online-highs"], 1),
+        "peer": "do-mpc" if peer is not None else "not installed (pip install -e '.[bench]')",
     }
 
 
-def _explicit_vs_online(
-    scenario: Scenario, axis_laws: AxisLaws, rec: AxisLaws, max_calls: int
-) -> list[dict[str, Any]]:
-    """The one-step saccade LP (N=1) online and explicit, on the recorded saccade inputs."""
-    from oculomotor.control.cache import DiskCache
-    from oculomotor.control.explicit import ExplicitLaw, compile_lp
-    from oculomotor.control.lp import OnlineLP
-    from oculomotor.control.saccade import build_saccades
-
-    model = axis_laws.model
-    ax = model.axis
-    lp = build_saccades(model, scenario.behavior.saccade, None).horizons[0]
-    lower = np.array([ax.angle_min_rad, -ax.max_rate_rad_s, -0.05, -0.3, -0.5])
-    upper = np.array([ax.angle_max_rad, ax.max_rate_rad_s, 0.05, 0.3, 0.5])
-    compiled = compile_lp(lp, lower, upper, u_index=lp.labels["u"].start, cache=DiskCache())
-    explicit = ExplicitLaw(compiled, horizon=1)
-    online = OnlineLP(lp)
-    wrapper = rec.saccade
-    assert isinstance(wrapper, Recording)
-    calls = [np.clip(p, lower, upper) for p in wrapper.calls[:max_calls]]
-    if not calls:
-        return []
-    out = []
-    e50, e99 = percentiles_us(time_calls(explicit, calls, repeat=3))
-    o50, o99 = percentiles_us(time_calls(online.solve, calls))
-    for backend, p50, p99 in (("online-highs", o50, o99), ("explicit", e50, e99)):
-        out.append(
-            {
-                "law": "saccade-N1-pan",
-                "backend": backend,
-                "calls": len(calls),
-                "p50_us": round(p50, 1),
-                "p99_us": round(p99, 1),
-                "regions": compiled.n_regions if backend == "explicit" else None,
-            }
-        )
-    return out
+def _peer_pursuit(axis_laws: AxisLaws) -> Callable[[np.ndarray], Any] | None:
+    """do-mpc's robust multi-stage MPC of the same pursuit problem, if installed."""
+    try:
+        from oculomotor.peers.do_mpc_pursuit import DoMpcPursuit
+    except ImportError:
+        return None
+    law = axis_laws.pursuit
+    problem = getattr(law, "problem", None)
+    if problem is None:
+        return None
+    return DoMpcPursuit(problem)
 
 
 def format_bench(res: dict[str, Any]) -> str:
@@ -166,15 +164,18 @@ def format_bench(res: dict[str, Any]) -> str:
             f"{r['p50_us']:>10.1f}{r['p99_us']:>10.1f}"
         )
     for q in res["ratios"]:
+        label = f"{q['versus']} / explicit"
         lines.append(
-            f"  {q['law']:<16}{'online / explicit':<22}{'':>7}"
-            f"{q['online_over_explicit_p50']:>9.1f}x{q['online_over_explicit_p99']:>9.1f}x"
+            f"  {q['law']:<16}{label:<22}{'':>7}{q['p50_ratio']:>9.1f}x{q['p99_ratio']:>9.1f}x"
         )
     lines.append(
-        f"  full control tick of one eye (measure, IK, estimator, guards, laws, plant):"
-        f" p50 {res['tick']['p50_us']:.0f} us, p99 {res['tick']['p99_us']:.0f} us"
+        f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"
+        f" plant): p50 {res['tick']['p50_us']:.0f} us, p99 {res['tick']['p99_us']:.0f} us"
     )
-    lines.append(f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s")
+    lines.append(
+        f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s explicit,"
+        f" {res['sim_ticks_per_s_online']:.0f} online; peer: {res['peer']}"
+    )
     return "\n".join(lines)
 
 

@@ -58,18 +58,22 @@ def _table(summary: dict, checks: list) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from oculomotor.control.cache import DiskCache
     from oculomotor.scenario import load_scenario
     from oculomotor.sim.metrics import check_expectations, summary
-    from oculomotor.sim.run import build_head_laws, simulate
+    from oculomotor.sim.run import head_laws, simulate
 
     scenario = load_scenario(args.scenario)
     quiet = args.json
+    backend = "online" if args.online else "explicit"
+    cache = DiskCache(args.cache)
     if not quiet:
+        where = "solved online" if args.online else f"explicit, cache {cache.folder}"
         print(
-            f"building laws for {scenario.head.name} / {scenario.behavior.name} ...",
+            f"building laws for {scenario.head.name} / {scenario.behavior.name} ({where}) ...",
             file=sys.stderr,
         )
-    laws = build_head_laws(scenario)
+    laws = head_laws(scenario, backend, cache)
     result = simulate(scenario, laws=laws, progress=None if quiet else _progress(sys.stderr))
     checks = check_expectations(scenario, result)
     summ = summary(scenario, result, checks)
@@ -137,9 +141,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
     if max_n < 0:
         raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
     cache = DiskCache(args.cache)
-    jobs = jobs_for(head, behavior, max_n, with_pursuit=args.laws in ("all", "pursuit"))
-    if args.laws == "pursuit":
-        jobs = [j for j in jobs if j.label.startswith("pursuit")]
+    kinds = ("pursuit", "saccade", "fallback") if args.laws == "all" else (args.laws,)
+    jobs = jobs_for(head, behavior, max_n, kinds=kinds)
     print(
         f"compiling {len(jobs)} explicit laws for {head.name} / {behavior.name} "
         f"into {cache.folder}",
@@ -157,7 +160,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario or default_scenario_path())
     if not args.json:
         print(f"benchmarking on {scenario.name} (laws are built first) ...", file=sys.stderr)
-    res = run_bench(scenario, max_calls=args.calls)
+    from oculomotor.control.cache import DiskCache
+
+    res = run_bench(scenario, max_calls=args.calls, cache=DiskCache(args.cache))
     print(json.dumps(res) if args.json else format_bench(res))
     return 0
 
@@ -170,6 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", type=Path)
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--png", type=Path, default=None, help="write a paper-style figure (PNG)")
+    r.add_argument(
+        "--online",
+        action="store_true",
+        help="solve the LPs online (HiGHS) instead of the explicit laws (the default)",
+    )
+    r.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")
     c.add_argument("files", nargs="+", type=Path)
@@ -179,11 +190,11 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
     k.add_argument("--max-n", type=int, default=None, help="saccade horizons 1..N (default n_max)")
     k.add_argument("--cache", type=Path, default=None, help="cache folder")
-    k.add_argument("--laws", choices=("all", "pursuit", "saccade"), default="all")
+    k.add_argument("--laws", choices=("all", "pursuit", "saccade", "fallback"), default="all")
     k.add_argument(
         "--max-regions",
         type=int,
-        default=5000,
+        default=None,
         help="stop a build at this many regions (it is then reported incomplete)",
     )
     k.set_defaults(func=cmd_compile)
@@ -191,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--calls", type=int, default=400, help="recorded law calls replayed")
+    b.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
     b.set_defaults(func=cmd_bench)
     return p
 

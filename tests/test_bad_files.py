@@ -169,7 +169,7 @@ def test_good_tree_loads_with_units_converted(tree: Path) -> None:
     ]
     b = sc.behavior
     assert b.pursuit.window_rad == pytest.approx(math.radians(3.0))
-    assert b.pursuit.v_max_rad_s2 == pytest.approx(math.radians(30.0))
+    assert b.pursuit.v_max_rad_s2 == pytest.approx(math.radians(20.0))
     assert b.saccade.landing_rate_rad_s == pytest.approx(math.radians(60.0))
     assert b.pursuit.max_accel_rad_s2 == pytest.approx(math.radians(90.0))
     assert b.scan.fixations[0] == pytest.approx((math.radians(-60.0), 0.0))
@@ -217,7 +217,7 @@ UNKNOWN = [
     ("plant", "[camera]", "[camra]\n[camera]", "camra", "'camera'"),
     ("behavior", 'name = "paper"', 'nme = "paper"', "behavior.nme", "'name'"),
     ("behavior", "window_deg = 3.0", "windw_deg = 3.0", "pursuit.windw_deg", "'window_deg'"),
-    ("behavior", "\nn_max = 12", "\nnmax = 12", "saccade.nmax", "'n_max'"),
+    ("behavior", "\nn_max = 3", "\nnmax = 3", "saccade.nmax", "'n_max'"),
     ("behavior", "[reacquire]", "[estimator]\nmeas_std = 1\n[reacquire]", "estimator.meas_std",
      "'meas_std_deg'"),
     ("behavior", "frames = 3", "frame = 3", "reacquire.frame", "'frames'"),
@@ -243,8 +243,8 @@ WRONG_TYPE = [
      "expected a number > 0", "got str 'abc'"),
     ("plant", "frame_rate_hz = 30.0", "frame_rate_hz = true", "camera.frame_rate_hz",
      "expected a number", "got bool true"),
-    ("behavior", "horizon = 3", "horizon = 3.0", "pursuit.horizon", "expected an integer",
-     "got float 3.0"),
+    ("behavior", "horizon = 2", "horizon = 2.0", "pursuit.horizon", "expected an integer",
+     "got float 2.0"),
     ("plant", "width_px = 640", 'width_px = "640"', "camera.width_px", "expected an integer",
      "got str '640'"),
     ("scenario", 'name = "right"', "name = 2", "head.eyes[1].name", "expected a string",
@@ -314,8 +314,8 @@ BAD_VALUE = [
     ("scenario", 'name = "right"', 'name = "left"', "head.eyes[1].name",
      "expected a unique eye name", "got 'left' twice"),
     # checks made by the objects themselves, re-raised with the file's key
-    ("behavior", "horizon = 3", "horizon = 9", "pursuit.horizon", "1..8", "got 9"),
-    ("behavior", "\nn_max = 12", "\nn_max = 61", "saccade.n_max", "1..60", "got 61"),
+    ("behavior", "horizon = 2", "horizon = 9", "pursuit.horizon", "1..8", "got 9"),
+    ("behavior", "\nn_max = 3", "\nn_max = 61", "saccade.n_max", "1..60", "got 61"),
     ("scenario", "[[1.0, 5.0], [0.5, -5.0]]", "[[1.0, 5.0], [-0.5, -5.0]]",
      "targets[1].azimuth.segments[1]", "expected duration_s >= 0", "got -0.5"),
 ]

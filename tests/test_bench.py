@@ -1,27 +1,41 @@
-"""``oculomotor bench --json``: the documented shape, and clean JSON on stdout even while a
-native solver prints its banner during a first (uncached) build."""
+"""``oculomotor bench --json``: the documented shape, every default law explicit and online side
+by side (and the do-mpc peer for the pursuit), and clean JSON on stdout even while a native
+solver prints its banner during an (uncached) build."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 
 def test_bench_json_shape_and_clean_stdout(tmp_path):
-    env = dict(os.environ, OCULOMOTOR_CACHE=str(tmp_path / "cache"))
+    # the suite's cache minus the smallest law, so one build (with its banner) happens here
+    shared = Path(os.environ["OCULOMOTOR_CACHE"])
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for f in shared.glob("*"):
+        if not f.name.startswith("saccade_N1-"):
+            shutil.copy(f, cache / f.name)
+    env = dict(os.environ, OCULOMOTOR_CACHE=str(cache))
     proc = subprocess.run(
-        [sys.executable, "-m", "oculomotor.cli", "bench", "--json", "--calls", "20"],
-        capture_output=True, text=True, env=env, timeout=300, check=False,
-    )
+        [sys.executable, "-m", "oculomotor.cli", "bench", "--json", "--calls", "30"],
+        capture_output=True, text=True, env=env, timeout=900, check=False,
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert {"laws", "tick", "sim_ticks_per_s"} <= set(out)
     for row in out["laws"]:
         assert {"law", "backend", "p50_us", "p99_us"} <= set(row)
+        assert isinstance(row["law"], str) and isinstance(row["backend"], str)
         assert row["p50_us"] > 0 and row["p99_us"] >= row["p50_us"] * 0.999
-    backends = {r["backend"] for r in out["laws"] if r["law"] == "saccade-N1-pan"}
-    assert {"online-highs", "explicit"} <= backends
-    assert out["tick"]["p99_us"] > 0 and out["sim_ticks_per_s"] > 0
-    assert list((tmp_path / "cache").glob("saccade_N1-*.npz"))
+    pairs = {(r["law"], r["backend"]) for r in out["laws"]}
+    for law in ("pursuit-pan", "saccade-pan", "pursuit-tilt"):
+        assert {(law, "explicit"), (law, "online-highs")} <= pairs, law
+    assert ("pursuit-pan", "do-mpc") in pairs
+    assert {"p50_us", "p99_us"} <= set(out["tick"]) and out["tick"]["p99_us"] > 0
+    assert out["sim_ticks_per_s"] > 0
+    assert list(cache.glob("saccade_N1-*.npz"))  # the missing law was built and cached

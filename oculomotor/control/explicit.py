@@ -10,25 +10,30 @@ cached keyed by a hash of the problem data, the box, epsilon and the solver vers
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import os
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.optimize
+import scipy.spatial
 
 from oculomotor.control.cache import DiskCache, cache_key
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import ParametricLP
+from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
-from oculomotor.control.pointloc import PointLocator
+from oculomotor.control.pointloc import HyperplaneTree, bounding_box, region_vertices
+from oculomotor.control.polytope import Polytope
+from oculomotor.errors import ControllerBuildError
 
 log = logging.getLogger(__name__)
 
-SOLVER_VERSION = "mpqp-1"
+SOLVER_VERSION = "mpqp-3"
 DEFAULT_EPS = 1e-6
 
 
@@ -53,6 +58,10 @@ class CompiledLP:
     cost_gain: np.ndarray
     cost_offset: np.ndarray
     free: np.ndarray
+    u_index: int
+    boxes: np.ndarray  # (R, 2, d): each region's bounding box
+    verts: np.ndarray  # (V, d): the regions' vertices, stacked (for the point locator)
+    vstarts: np.ndarray  # (R + 1,): region i's vertices are verts[vstarts[i]:vstarts[i+1]]
     build_time_s: float
     from_cache: bool
     path: Path | None
@@ -81,6 +90,9 @@ class CompiledLP:
                 "cost_gain",
                 "cost_offset",
                 "free",
+                "boxes",
+                "verts",
+                "vstarts",
             )
         }
 
@@ -100,8 +112,15 @@ def _native_stdout_to_stderr() -> Iterator[None]:
         yield
     finally:
         sys.stdout.flush()
+        _flush_c_stdio()  # printf output still buffered in the C library goes to fd 2 too
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def _flush_c_stdio() -> None:
+    # no C library handle (unusual platforms): nothing to flush
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).fflush(None)
 
 
 def compile_lp(
@@ -127,6 +146,7 @@ def compile_lp(
             return CompiledLP(
                 name=lp.name,
                 key=key,
+                u_index=u_index,
                 build_time_s=float(meta["build_time_s"]),
                 from_cache=True,
                 path=cache.path(lp.name, key),
@@ -153,6 +173,15 @@ def compile_lp(
     u_offset = np.array([r.f[u_index] for r in regs])
     cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
     cost_offset = np.array([M.c @ r.f for r in regs])
+    vlist = [region_vertices(r.A, r.b, lo, hi) for r in regs]
+    boxes = np.array(
+        [
+            bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])
+            for r, V in zip(regs, vlist, strict=True)
+        ]
+    ).reshape(-1, 2, d)
+    verts = np.vstack([V for V in vlist if V is not None] or [np.zeros((0, d))])
+    vstarts = np.cumsum([0] + [0 if V is None else V.shape[0] for V in vlist]).astype(np.int64)
     build = time.perf_counter() - t0
     out = CompiledLP(
         name=lp.name,
@@ -167,6 +196,10 @@ def compile_lp(
         cost_gain=cost_gain,
         cost_offset=cost_offset,
         free=free.astype(np.int64),
+        u_index=u_index,
+        boxes=boxes,
+        verts=verts,
+        vstarts=vstarts,
         build_time_s=build,
         from_cache=False,
         complete=bool(sol.stats.get("complete", False)),
@@ -189,43 +222,180 @@ def compile_lp(
     return out
 
 
-class ExplicitLaw:
-    """``law(p) -> (u, info)`` by point location in a :class:`CompiledLP`."""
+def feasible_box(
+    lp: ParametricLP, cap_lower: np.ndarray, cap_upper: np.ndarray, margin: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding box of the LP's feasible parameters ``{p : some z is feasible}`` within the cap
+    box (2 d LPs in ``(z, p)``), widened by ``margin`` (relative) but never beyond the cap.
 
-    def __init__(self, compiled: CompiledLP, horizon: int | None):
+    Compiling over this box rather than a guessed one means the explicit law's feasible set is
+    the LP's whole feasible set (within the cap): no feasible parameter lies outside it.
+    Raises :class:`ControllerBuildError` when no parameter in the cap is feasible.
+    """
+    M = lp.matrices()
+    lo_c = np.asarray(cap_lower, dtype=float)
+    hi_c = np.asarray(cap_upper, dtype=float)
+    nz, d = M.Gz.shape[1], M.Gp.shape[1]
+    G = np.hstack([M.Gz, M.Gp])
+    up = np.isfinite(M.ubg)
+    dn = np.isfinite(M.lbg)
+    A_ub = np.vstack([G[up], -G[dn]])
+    b_ub = np.concatenate([M.ubg[up] - M.g0[up], M.g0[dn] - M.lbg[dn]])
+    bounds = [
+        (None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
+        for a, b in zip(M.lbx, M.ubx, strict=True)
+    ] + list(zip(lo_c, hi_c, strict=True))
+    lo, hi = lo_c.copy(), hi_c.copy()
+    for i in range(d):
+        for sign in (1.0, -1.0):
+            c = np.zeros(nz + d)
+            c[nz + i] = sign
+            res = scipy.optimize.linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+            if res.status == 2:
+                raise ControllerBuildError(
+                    f"{lp.name}: no parameter in the box {lo_c.tolist()} .. {hi_c.tolist()} "
+                    "is feasible"
+                )
+            if res.status != 0:
+                continue  # keep the cap on this side
+            v = float(res.x[nz + i])
+            if sign > 0:
+                lo[i] = v
+            else:
+                hi[i] = v
+    pad = margin * np.maximum(hi - lo, 1e-9)
+    lo = np.maximum(lo - pad, lo_c)
+    hi = np.minimum(hi + pad, hi_c)
+    # a parameter the LP ignores keeps the cap (it is pinned at compile time)
+    free = ~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0)
+    lo[free], hi[free] = lo_c[free], hi_c[free]
+    return lo, hi
+
+
+class ExplicitLaw:
+    """``law(p) -> (u, info)`` by point location in a :class:`CompiledLP`.
+
+    With ``clip`` the parameter is first projected onto the compiled box (for a law that is
+    feasible everywhere, such as the saccade fallback, whose box is a cap, not its feasible
+    set); without, a parameter outside the box is infeasible (the box then contains the LP's
+    feasible set, see :func:`feasible_box`).
+    """
+
+    def __init__(
+        self,
+        compiled: CompiledLP,
+        horizon: int | None,
+        *,
+        clip: bool = False,
+        backstop: OnlineLP | None = None,
+    ):
         self.compiled = compiled
         self.n_params = int(compiled.lower.size)
         self.horizon = horizon
+        self.clip = clip
+        # An incomplete build (facet pieces left unresolved) may have holes: a parameter in
+        # no region is then solved online by ``backstop`` rather than reported infeasible.
+        self.backstop = backstop
+        self.backstop_calls = 0
+        self._iu = int(compiled.u_index) if backstop is not None else -1
         self._mid = 0.5 * (compiled.lower + compiled.upper)
         self._free = compiled.free
-        self.locator = PointLocator(
+        vs = compiled.vstarts
+        self.locator = HyperplaneTree(
             [compiled.region(i) for i in range(compiled.n_regions)],
-            compiled.lower,
-            compiled.upper,
+            [
+                compiled.verts[vs[i] : vs[i + 1]] if vs[i + 1] > vs[i] else None
+                for i in range(compiled.n_regions)
+            ],
         )
 
     def _pin(self, p: np.ndarray) -> np.ndarray:
-        """A copy of ``p`` with the parameters the LP ignores set to the box centre."""
+        """A copy of ``p`` with the parameters the LP ignores set to the box centre (and,
+        with ``clip``, projected onto the box)."""
         q = np.array(p, dtype=float)
+        if self.clip:
+            np.clip(q, self.compiled.lower, self.compiled.upper, out=q)
         if self._free.size:
             q[self._free] = self._mid[self._free]
         return q
 
+    def _in_box(self, q: np.ndarray) -> bool:
+        return not (np.any(q < self.compiled.lower) or np.any(q > self.compiled.upper))
+
     def _locate_pinned(self, q: np.ndarray) -> int:
-        if np.any(q < self.compiled.lower) or np.any(q > self.compiled.upper):
+        if not self._in_box(q):
             return -1
         return self.locator.locate(q)
 
     def locate(self, p: np.ndarray) -> int:
-        """Region index holding ``p``, or -1 (infeasible or outside the compiled box)."""
+        """Region index holding ``p``, or -1 (infeasible or outside the compiled box; with a
+        backstop, possibly a hole of an incomplete build)."""
         return self._locate_pinned(self._pin(p))
+
+    def feasible(self, p: np.ndarray) -> bool:
+        """Whether ``p`` is in the law's feasible set (the backstop decides in holes)."""
+        return self(p)[1].status is LawStatus.OPTIMAL
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         q = self._pin(p)
         i = self._locate_pinned(q)
         if i < 0:
+            if self.backstop is not None and self._in_box(q):
+                self.backstop_calls += 1
+                sol = self.backstop.solve(q)
+                if sol.status is SolveStatus.OPTIMAL:
+                    return float(sol.z[self._iu]), LawInfo(
+                        LawStatus.OPTIMAL, self.horizon, sol.cost
+                    )
             return 0.0, LawInfo(LawStatus.INFEASIBLE, self.horizon, np.inf)
         c = self.compiled
         u = float(c.u_gain[i] @ q + c.u_offset[i])
         cost = float(c.cost_gain[i] @ q + c.cost_offset[i])
         return u, LawInfo(LawStatus.OPTIMAL, self.horizon, cost)
+
+
+class ExplicitMinTimeSaccadeLaw:
+    """Minimum-time selection over explicit laws (paper II-C): the smallest ``N`` whose
+    feasible set ``K_N`` holds ``p`` (a point location per horizon, smallest first), else the
+    fallback. ``p = [x (4), v_bar]`` : (5,), clipped to ``domain`` (see
+    :func:`oculomotor.control.saccade.saccade_domain`) first. Same answers as
+    :class:`oculomotor.control.saccade.OnlineMinTimeSaccadeLaw`."""
+
+    n_params = 5
+
+    def __init__(
+        self,
+        t_set: Polytope,
+        horizons: Sequence[ExplicitLaw],
+        fallback: ExplicitLaw,
+        domain: tuple[np.ndarray, np.ndarray],
+    ) -> None:
+        self.t_set = t_set
+        self.horizons = tuple(horizons)
+        self.fallback = fallback
+        self.domain = domain
+
+    def horizon_at(self, p: np.ndarray) -> int | None:
+        """The smallest ``N`` with ``p`` in ``K_N`` (0 when landed), or None."""
+        p = np.asarray(p, dtype=float)
+        if self.t_set.contains(p[:4]):
+            return 0
+        p = np.clip(p, *self.domain)
+        for N, law in enumerate(self.horizons, start=1):
+            if law.feasible(p):
+                return N
+        return None
+
+    def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
+        p = np.asarray(p, dtype=float)
+        if self.t_set.contains(p[:4]):
+            return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
+        p = np.clip(p, *self.domain)
+        for law in self.horizons:
+            u, info = law(p)
+            if info.status is LawStatus.OPTIMAL:
+                return u, info
+        u, info = self.fallback(p)
+        if info.status is LawStatus.OPTIMAL:
+            return u, LawInfo(LawStatus.FALLBACK, None, info.cost)
+        return 0.0, LawInfo(LawStatus.FAILED, None, np.inf)

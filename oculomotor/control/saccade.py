@@ -6,7 +6,7 @@ terminal constraint ``x_N in T_set``. At run time the law applies the feasible L
 smallest ``N``; with no model mismatch the state then lies in ``T_set`` after exactly ``N`` steps.
 If no horizon is feasible, a fallback LP without terminal set and with a heavy weight on the
 position error is applied (its angle range is softened, so it is always feasible).
-Parameter ``p = [psi, psi_dot, e, e_dot, v_bar]``.
+Parameter ``p = [psi, psi_dot, e, e_dot, v_bar]``, clipped to :func:`saccade_domain` first.
 """
 
 from __future__ import annotations
@@ -24,11 +24,25 @@ from oculomotor.control.polytope import Polytope
 from oculomotor.control.pursuit import OnlinePursuitLaw, PursuitProblem
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.errors import ControllerBuildError
-from oculomotor.models.plant import AxisKind, TrackingModel
+from oculomotor.models.plant import AxisKind, AxisPlant, TrackingModel
 
 log = logging.getLogger(__name__)
 
 SOFT_RANGE_WEIGHT = 1e4
+
+# The saccade laws' domain (both backends clip their parameter to it): errors up to
+# DOMAIN_ERROR_RAD, error rates up to the unit's rate, target accelerations up to the unit's
+# acceleration. Beyond these the target outruns the unit, and no saccade lands on it anyway.
+DOMAIN_ERROR_RAD = 0.5
+
+
+def saccade_domain(axis: AxisPlant) -> tuple[np.ndarray, np.ndarray]:
+    """The box ``(lower, upper)`` of ``p = [psi, psi_dot, e, e_dot, v_bar]`` the saccade laws
+    are defined on; a parameter outside is clipped to it first."""
+    r, a = axis.max_rate_rad_s, axis.max_accel_rad_s2
+    lo = np.array([axis.angle_min_rad, -r, -DOMAIN_ERROR_RAD, -r, -a])
+    hi = np.array([axis.angle_max_rad, r, DOMAIN_ERROR_RAD, r, a])
+    return lo, hi
 
 
 def landing_set(tuning: SaccadeTuning) -> Polytope:
@@ -157,15 +171,18 @@ class OnlineMinTimeSaccadeLaw:
         self._fallback = OnlineLP(problems.fallback)
         self._iu = [lp.labels["u"].start for lp in problems.horizons]
         self._iu_fb = problems.fallback.labels["u"].start
+        self.domain = saccade_domain(problems.model.axis)
 
     def feasible_horizons(self, p: np.ndarray) -> list[bool]:
         """Feasibility of every horizon's LP at ``p`` (for tests and diagnostics)."""
-        return [s.solve(p).status is SolveStatus.OPTIMAL for s in self._solvers]
+        q = np.clip(np.asarray(p, dtype=float), *self.domain)
+        return [s.solve(q).status is SolveStatus.OPTIMAL for s in self._solvers]
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         p = np.asarray(p, dtype=float)
         if self.problems.t_set.contains(p[:4]):
             return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
+        p = np.clip(p, *self.domain)
         failed = False
         for N, (solver, iu) in enumerate(zip(self._solvers, self._iu, strict=True), start=1):
             sol = solver.solve(p)

@@ -8,15 +8,17 @@ later without touching the loop.
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TextIO
 
 import numpy as np
 
 from oculomotor.automaton.chart import Mode, Transition
 from oculomotor.automaton.eye import AxisLaws, EyeController, Measurement
+from oculomotor.control.cache import DiskCache
 from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
 from oculomotor.control.saccade import OnlineMinTimeSaccadeLaw, build_saccades
 from oculomotor.errors import ConfigError
@@ -106,12 +108,40 @@ def _eye_angles(scenario: Scenario, position: np.ndarray, t: np.ndarray) -> np.n
     return out
 
 
+BACKENDS = ("explicit", "online")
+
+
+def head_laws(
+    scenario: Scenario,
+    backend: str = "explicit",
+    cache: DiskCache | None = None,
+    stream: TextIO | None = sys.stderr,
+) -> tuple[AxisLaws, AxisLaws]:
+    """The laws (pan, tilt) of a scenario's behaviour.
+
+    ``backend="explicit"`` (the default): piecewise-affine laws from the disk cache (``cache``,
+    default the user cache), compiled with a progress bar on ``stream`` where missing;
+    ``"online"``: the same LPs solved by HiGHS at every call.
+    """
+    if backend == "online":
+        return build_head_laws(scenario)
+    if backend != "explicit":
+        raise ConfigError(f"expected one of {list(BACKENDS)}, got {backend!r}", key="backend")
+    from oculomotor.compile_laws import explicit_laws
+
+    return build_head_laws(scenario, explicit_laws(cache, stream))
+
+
 def simulate(
     scenario: Scenario,
     laws: tuple[AxisLaws, AxisLaws] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    backend: str = "explicit",
+    cache: DiskCache | None = None,
 ) -> SimResult:
-    """Run a scenario. ``laws`` (pan, tilt) default to online laws built from the behaviour."""
+    """Run a scenario. ``laws`` (pan, tilt) default to :func:`head_laws` with ``backend``
+    (explicit laws, compiled and cached on first use, or ``"online"``)."""
     wall0 = time.perf_counter()
     if scenario.camera.kind is not CameraKind.IDEAL:
         raise ConfigError(
@@ -120,7 +150,7 @@ def simulate(
             key="camera.kind",
         )
     if laws is None:
-        laws = build_head_laws(scenario)
+        laws = head_laws(scenario, backend, cache)
     Ts = scenario.head.camera.period_s
     n = round(scenario.duration_s / Ts)
     t = np.arange(n) * Ts

@@ -1,0 +1,165 @@
+"""The default tuning's explicit laws, checked against the online LPs they were compiled from.
+
+For every law (pursuit, saccade horizons N = 1..n_max, fallback; pan and tilt where they
+differ): 10,000 parameters sampled in the LP's feasible set (hit-and-run, independent of the
+explicit solution) all fall in a region, and the explicit input agrees with the online one, or,
+where the LP's optimiser is not unique, is feasible with the online optimal cost; parameters
+outside the feasible set are reported infeasible. The minimum-time selection picks the online
+smallest feasible horizon on 1,000 samples.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+import oculomotor
+from oculomotor.compile_laws import compile_job, jobs_for
+from oculomotor.control.cache import DiskCache
+from oculomotor.control.explicit import ExplicitLaw
+from oculomotor.control.law import LawStatus
+from oculomotor.control.lp import OnlineLP, SolveStatus
+from oculomotor.sim.run import build_head_laws, head_laws
+from tests.feasible import sample_feasible
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
+N_FEASIBLE = 10_000
+N_OUTSIDE = 1_000
+TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    cache = DiskCache()
+    jobs = jobs_for(SCENARIO.head, SCENARIO.behavior)
+    return [(job, compile_job(job, cache, stream=None)) for job in jobs]
+
+
+def fixed_input_cost(M, p, iu, u):
+    """The LP's optimal cost with its first input fixed to ``u`` (None when infeasible)."""
+    g = M.Gp @ p + M.g0
+    fu, fl = np.isfinite(M.ubg), np.isfinite(M.lbg)
+    A_ub = np.vstack([M.Gz[fu], -M.Gz[fl]])
+    b_ub = np.concatenate([M.ubg[fu] - g[fu], -(M.lbg[fl] - g[fl])])
+    bounds = [
+        (lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+        for lo, hi in zip(M.lbx, M.ubx, strict=True)
+    ]
+    slack = 1e-9
+    bounds[iu] = (u - slack, u + slack)
+    res = scipy.optimize.linprog(M.c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    return None if res.status != 0 else float(res.fun + M.d @ p)
+
+
+def test_every_default_law_compiles_complete(compiled):
+    labels = {job.label for job, _ in compiled}
+    n_max = SCENARIO.behavior.saccade.n_max
+    assert "pursuit-pan" in labels and "fallback-pan" in labels
+    assert {f"saccade-N{N}-pan" for N in range(1, n_max + 1)} <= labels
+    for job, c in compiled:
+        assert c.complete and c.n_regions >= 1, job.label
+
+
+@pytest.mark.parametrize(
+    "label",
+    ["pursuit-pan", "saccade-N1-pan", "saccade-N2-pan", "saccade-N3-pan", "fallback-pan",
+     "saccade-N1-tilt", "saccade-N2-tilt", "saccade-N3-tilt", "fallback-tilt"],
+)  # fmt: skip
+def test_coverage_and_agreement(compiled, label):
+    found = [(j, c) for j, c in compiled if j.label == label]
+    if not found:
+        pytest.skip(f"{label} is shared with another axis's law")
+    job, c = found[0]
+    law = ExplicitLaw(c, job.horizon, clip=job.kind == "fallback")
+    online = OnlineLP(job.lp)
+    M = job.lp.matrices()
+    bound = job.lp.ubx[job.u_index]
+    rng = np.random.default_rng(7)
+    P = sample_feasible(job.lp, job.lower, job.upper, N_FEASIBLE, rng)
+    missing, disagree, tie_checked = [], [], 0
+    for p in P:
+        if law.locate(p) < 0:  # in no region (a backstop would hide it: ask the regions)
+            missing.append(p)
+            continue
+        u, info = law(p)
+        sol = online.solve(p)
+        assert sol.status is SolveStatus.OPTIMAL, (label, p, sol.raw_status)
+        u_on = float(sol.z[job.u_index])
+        if abs(u - u_on) <= TOL * bound:
+            continue
+        tie_checked += 1
+        cost = fixed_input_cost(M, p, job.u_index, u)
+        if cost is None or abs(cost - sol.cost) > TOL * max(1.0, abs(sol.cost)):
+            disagree.append((p, u, u_on, cost, sol.cost))
+    assert not missing, f"{label}: {len(missing)} feasible samples in no region, e.g. {missing[0]}"
+    assert not disagree, f"{label}: {len(disagree)} disagreements, e.g. {disagree[0]}"
+    # outside: uniform samples in the box that the online LP finds infeasible
+    Q = rng.uniform(job.lower, job.upper, (N_OUTSIDE, job.lower.size))
+    outside = 0
+    for q in Q:
+        if online.solve(q).status is SolveStatus.INFEASIBLE:
+            outside += 1
+            assert law.locate(q) < 0 and law(q)[1].status is LawStatus.INFEASIBLE, (label, q)
+    if job.kind != "fallback":  # the fallback is feasible everywhere
+        assert outside > 0, f"{label}: no infeasible sample drawn; the box is the feasible set?"
+
+
+def test_minimum_time_selection_matches_online(compiled):
+    rng = np.random.default_rng(11)
+    explicit = head_laws(SCENARIO, "explicit", stream=None)
+    online = build_head_laws(SCENARIO)
+    n_max = SCENARIO.behavior.saccade.n_max
+    for axis, name in enumerate(("pan", "tilt")):
+        ex, on = explicit[axis].saccade, online[axis].saccade
+        lp3 = next(j for j, _ in compiled if j.label == f"saccade-N{n_max}-{name}")
+        # half inside K_{n_max} (all horizons get exercised), half anywhere in the domain
+        P = np.vstack(
+            [
+                sample_feasible(lp3.lp, lp3.lower, lp3.upper, 500, rng),
+                rng.uniform(*on.domain, (500, 5)),
+            ]
+        )
+        seen = set()
+        for p in P:
+            feas = on.feasible_horizons(p)
+            want = 0 if on.problems.t_set.contains(p[:4]) else next(
+                (N for N, f in enumerate(feas, start=1) if f), None
+            )
+            got = ex.horizon_at(p)
+            assert got == want, (axis, p, got, want, feas)
+            seen.add(want)
+        assert {1, 2, 3, None} <= seen, seen
+
+
+@pytest.mark.parametrize("stem", ["sinusoid-0.60hz", "accel-180"])
+def test_explicit_and_online_runs_agree(compiled, stem):
+    """The default (explicit) run is the online run: same transitions, same trajectory."""
+    sc = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / f"{stem}.toml")
+    ex = oculomotor.simulate(sc)
+    on = oculomotor.simulate(sc, backend="online")
+    key = [(t.tick, t.source, t.target, t.cause) for t in ex.transitions]
+    assert key == [(t.tick, t.source, t.target, t.cause) for t in on.transitions]
+    assert len(ex.saccades("left")) >= 1
+    np.testing.assert_allclose(ex.eyes["left"].pan, on.eyes["left"].pan, atol=1e-6, rtol=0)
+
+
+def test_cli_run_online_and_explicit(compiled, capsys):
+    import json
+
+    from oculomotor.cli import main
+
+    path = str(ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
+    assert main(["run", path, "--json"]) == 0
+    explicit = json.loads(capsys.readouterr().out)
+    assert main(["run", path, "--json", "--online"]) == 0
+    online = json.loads(capsys.readouterr().out)
+    assert explicit["eyes"]["left"]["saccades"] == online["eyes"]["left"]["saccades"] >= 1
+
+
+def test_unknown_backend_is_a_clear_error():
+    with pytest.raises(oculomotor.ConfigError, match="backend"):
+        oculomotor.simulate(SCENARIO, backend="fast")
