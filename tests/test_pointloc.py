@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from oculomotor.control.pointloc import HyperplaneTree, PointLocator, region_vertices
+from oculomotor.control.pointloc import HyperplaneTree, region_vertices
 from oculomotor.control.polytope import Polytope
 
 
@@ -22,28 +22,14 @@ def voronoi_partition(rng, n, d):
     return regions
 
 
-@pytest.mark.parametrize("d,n", [(2, 60), (4, 50)])
-def test_locate_matches_brute_force(d, n):
-    rng = np.random.default_rng(d)
-    regions = voronoi_partition(rng, n, d)
-    loc = PointLocator(regions, -np.ones(d), np.ones(d), leaf_size=4, min_gain=0.97)
-    assert loc.depth_stats()["leaves"] > 1
-    for p in rng.uniform(-1.2, 1.2, (3000, d)):
-        k = loc.locate(p)
-        ref = loc.locate_brute(p)
-        assert (k == -1) == (ref == -1), (p, k, ref)
-        if k >= 0:
-            A, b = regions[k]
-            assert np.all(A @ p <= b + 1e-9)
-
-
 def test_empty_partition_and_outside_points():
-    loc = PointLocator([], -np.ones(2), np.ones(2))
-    assert loc.locate(np.zeros(2)) == -1
+    tree = HyperplaneTree([], [])
+    assert tree.locate(np.zeros(2)) == -1
     A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    loc = PointLocator([(A, np.array([0.5, 0.5, 0.5, 0.5]))], -np.ones(2), np.ones(2))
-    assert loc.locate(np.zeros(2)) == 0
-    assert loc.locate(np.array([0.9, 0.0])) == -1
+    b = np.array([0.5, 0.5, 0.5, 0.5])
+    tree = HyperplaneTree([(A, b)], [region_vertices(A, b, -np.ones(2), np.ones(2))])
+    assert tree.locate(np.zeros(2)) == 0
+    assert tree.locate(np.array([0.9, 0.0])) == -1
 
 
 @pytest.mark.parametrize("d,n", [(2, 80), (4, 60), (5, 60)])

@@ -1,17 +1,15 @@
-"""Fast point location in a polyhedral partition ``{p : A_i p <= b_i}``.
+"""Fast point location in a polyhedral partition ``{p : A_i p <= b_i}``
+(:class:`HyperplaneTree`), and the polyhedral helpers it needs.
 
-Offline, the parameter box is split recursively (a k-d tree over the regions' bounding boxes:
-split the widest side at the median of the region centres it holds) until a leaf meets at most
-``leaf_size`` regions. Each leaf keeps the stacked half-spaces of its candidate regions, so a
-query is a descent of a few comparisons plus one small matrix-vector product and a segmented
-maximum. Regions that straddle a split go to both sides, so nothing is lost: the answer equals a
-brute-force search over all regions (tested).
+A k-d tree over the regions' bounding boxes was tried first and dropped: the saccade laws'
+regions span the whole camera-angle range, so every axis-aligned cut straddles them and the
+4177 fallback regions stayed in one leaf (p50 183 us). Cuts along the regions' own facets
+separate them (p50 24 us).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
@@ -31,130 +29,6 @@ def bounding_box(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -
                 return np.full((2, d), np.nan)
             out[row, i] = res.x[i]
     return out
-
-
-@dataclass
-class _Node:
-    dim: int = -1
-    split: float = 0.0
-    left: _Node | None = None
-    right: _Node | None = None
-    regions: np.ndarray | None = None  # leaf: candidate region indices
-    H: np.ndarray | None = None  # leaf: stacked rows (m_leaf, d)
-    h: np.ndarray | None = None
-    starts: np.ndarray | None = None  # row offset of each candidate (for reduceat)
-
-
-class PointLocator:
-    """Locate ``p`` (d,) among regions; returns the index of a region containing it or -1."""
-
-    def __init__(
-        self,
-        regions: Sequence[tuple[np.ndarray, np.ndarray]],
-        lower: np.ndarray,
-        upper: np.ndarray,
-        *,
-        leaf_size: int = 8,
-        max_depth: int = 20,
-        min_gain: float = 0.8,
-        tol: float = 1e-9,
-        boxes: np.ndarray | None = None,
-    ):
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
-        self.tol = tol
-        self._A = [np.asarray(A, dtype=float) for A, _ in regions]
-        self._b = [np.asarray(b, dtype=float) for _, b in regions]
-        if boxes is None:
-            boxes = np.array(
-                [
-                    bounding_box(A, b, self.lower, self.upper)
-                    for A, b in zip(self._A, self._b, strict=True)
-                ]
-            ).reshape(len(self._A), 2, self.lower.size)
-        self.boxes = boxes
-        ok = ~np.isnan(boxes[:, 0, 0]) if len(boxes) else np.zeros(0, dtype=bool)
-        self.leaf_size = leaf_size
-        self.min_gain = min_gain
-        self._root = self._build(
-            np.nonzero(ok)[0], self.lower.copy(), self.upper.copy(), 0, max_depth
-        )
-
-    def _leaf(self, idx: np.ndarray) -> _Node:
-        if idx.size == 0:
-            return _Node(
-                regions=idx,
-                H=np.zeros((0, self.lower.size)),
-                h=np.zeros(0),
-                starts=np.zeros(0, dtype=np.intp),
-            )
-        H = np.vstack([self._A[i] for i in idx])
-        h = np.concatenate([self._b[i] for i in idx])
-        sizes = np.array([self._b[i].size for i in idx])
-        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-        return _Node(regions=idx, H=H, h=h, starts=starts)
-
-    def _build(
-        self, idx: np.ndarray, lo: np.ndarray, hi: np.ndarray, depth: int, max_depth: int
-    ) -> _Node:
-        if idx.size <= self.leaf_size or depth >= max_depth:
-            return self._leaf(idx)
-        dim = int(np.argmax(hi - lo))
-        centres = 0.5 * (self.boxes[idx, 0, dim] + self.boxes[idx, 1, dim])
-        split = float(np.median(centres))
-        if not lo[dim] < split < hi[dim]:
-            split = 0.5 * (lo[dim] + hi[dim])
-        left = idx[self.boxes[idx, 0, dim] <= split + self.tol]
-        right = idx[self.boxes[idx, 1, dim] >= split - self.tol]
-        if max(left.size, right.size) > self.min_gain * idx.size:
-            # the split hardly separates the regions (they straddle it): a leaf is cheaper
-            return self._leaf(idx)
-        lo_r, hi_l = lo.copy(), hi.copy()
-        hi_l[dim] = split
-        lo_r[dim] = split
-        return _Node(
-            dim=dim,
-            split=split,
-            left=self._build(left, lo, hi_l, depth + 1, max_depth),
-            right=self._build(right, lo_r, hi, depth + 1, max_depth),
-        )
-
-    def locate(self, p: np.ndarray) -> int:
-        node = self._root
-        while node.regions is None:
-            assert node.left is not None and node.right is not None
-            node = node.left if p[node.dim] <= node.split else node.right
-        if node.regions.size == 0:
-            return -1
-        assert node.H is not None and node.h is not None and node.starts is not None
-        viol = np.maximum.reduceat(node.H @ p - node.h, node.starts)
-        k = int(np.argmin(viol))
-        return int(node.regions[k]) if viol[k] <= self.tol else -1
-
-    def locate_brute(self, p: np.ndarray) -> int:
-        """Reference: the first region (by index) containing ``p``, or -1."""
-        for i, (A, b) in enumerate(zip(self._A, self._b, strict=True)):
-            if np.all(A @ p <= b + self.tol):
-                return i
-        return -1
-
-    def depth_stats(self) -> dict[str, float]:
-        leaves: list[int] = []
-
-        def walk(n: _Node, depth: int) -> None:
-            if n.regions is not None:
-                leaves.append(int(n.regions.size))
-                return
-            assert n.left is not None and n.right is not None
-            walk(n.left, depth + 1)
-            walk(n.right, depth + 1)
-
-        walk(self._root, 0)
-        return {
-            "leaves": len(leaves),
-            "max_candidates": max(leaves, default=0),
-            "mean_candidates": float(np.mean(leaves)) if leaves else 0.0,
-        }
 
 
 def region_vertices(
