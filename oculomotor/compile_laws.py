@@ -14,6 +14,7 @@ builds show a progress bar and land in the disk cache, so each is paid once.
 
 from __future__ import annotations
 
+import functools
 import logging
 import sys
 import time
@@ -58,8 +59,9 @@ class CompileJob:
     upper: np.ndarray
     u_index: int
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
+        """Identity of the law (LP data and box): computed once, it is looked up often."""
         return self.lp.matrices().digest() + self.lower.tobytes().hex() + self.upper.tobytes().hex()
 
 
