@@ -94,7 +94,7 @@ def run_bench(
             if not calls:
                 continue
             backends: list[tuple[str, Callable[[np.ndarray], Any], int]] = [
-                ("explicit", getattr(e, kind), 3),
+                ("explicit", getattr(e, kind), 10),
                 ("online-highs", getattr(o, kind), 1),
             ]
             if kind == "pursuit" and axis == "pan" and peer is not None:

@@ -226,7 +226,7 @@ def explicit_laws(
                 )
                 backstop = OnlineLP(job.lp)
             memo[job.digest] = ExplicitLaw(
-                c, job.horizon, clip=job.kind == "fallback", backstop=backstop
+                c, job.horizon, clip=job.kind == "fallback", backstop=backstop, tree_cache=cache
             )
         return memo[job.digest]
 

@@ -103,3 +103,70 @@ def test_cli_compile_builds_then_hits_the_cache(tmp_path, capsys):
     second = capsys.readouterr().out
     assert " hit " in second and " new " not in second
     assert list(tmp_path.glob("saccade_N1-*.npz"))
+
+
+def test_tree_and_hull_are_cached_with_the_law(saccade_n1, tmp_path, monkeypatch):
+    """The point-location tree is built once per law and cached; a cached tree answers as
+    the built one, and an entry that does not fit the regions is rebuilt, not trusted."""
+    import oculomotor.control.explicit as explicit
+
+    _, compiled, _ = saccade_n1
+    cache = DiskCache(tmp_path)
+    built = ExplicitLaw(compiled, horizon=1, tree_cache=cache)
+    assert len(list(tmp_path.glob("*-tree-*.npz"))) == 1
+    calls = []
+    real = explicit.HyperplaneTree
+
+    def counting(*args, **kwargs):
+        calls.append("arrays" in kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(explicit, "HyperplaneTree", counting)
+    loaded = ExplicitLaw(compiled, horizon=1, tree_cache=cache)
+    assert calls == [True]  # loaded from the cache, not built
+    assert loaded.part.hull_b.size == built.part.hull_b.size > 0
+    rng = np.random.default_rng(4)
+    for p in rng.uniform(LOWER, UPPER, (500, 5)) * np.array([1, 0.5, 0.05, 0.3, 1]):
+        assert loaded(p) == built(p)
+    # an entry for other regions (here: one region fewer) is not trusted
+    [entry] = tmp_path.glob("*-tree-*.npz")
+    with np.load(entry) as data:
+        arrays = {k: data[k] for k in data.files if k != "__meta__"}
+    arrays["lcand"] = arrays["lcand"] + compiled.n_regions
+    key = explicit.cache_key(explicit.TREE_VERSION, compiled.key)
+    cache.store(f"{compiled.name}-tree", key, arrays, {"tree": explicit.TREE_VERSION})
+    calls.clear()
+    again = ExplicitLaw(compiled, horizon=1, tree_cache=cache)
+    assert calls == [True, False]  # the misfit was refused and the tree rebuilt
+    p = np.array([0.0, 0.1, 0.01, 0.0, 0.0])
+    assert again(p) == built(p)
+
+
+def test_nan_parameter_is_infeasible_not_nan(saccade_n1):
+    _, compiled, _ = saccade_n1
+    for clip in (False, True):
+        law = ExplicitLaw(compiled, horizon=1, clip=clip)
+        u, info = law(np.array([0.0, np.nan, 0.0, 0.0, 0.0]))
+        assert info.status is LawStatus.INFEASIBLE and u == 0.0
+    with pytest.raises(ValueError, match=r"shape \(5,\)"):
+        law(np.zeros(4))
+
+
+def test_incomplete_build_is_backed_by_the_online_lp(saccade_n1):
+    """A build stopped early has holes; with a backstop a feasible parameter in a hole is
+    solved online (never reported infeasible), and the selection then goes law by law."""
+    lp, full, _ = saccade_n1
+    part = compile_lp(lp, LOWER, UPPER, u_index=lp.labels["u"].start, max_regions=3)
+    assert not part.complete and part.n_regions < full.n_regions
+    law = ExplicitLaw(part, horizon=1, backstop=OnlineLP(lp))
+    reference = ExplicitLaw(full, horizon=1)
+    rng = np.random.default_rng(5)
+    holes = 0
+    for p in rng.uniform(LOWER, UPPER, (2000, 5)) * np.array([1, 0.5, 0.05, 0.3, 1]):
+        u, info = law(p)
+        u_ref, info_ref = reference(p)
+        assert info.status is info_ref.status, p
+        if info.feasible:
+            assert abs(info.cost - info_ref.cost) <= 1e-6 * max(1.0, abs(info_ref.cost))
+            holes += law.locate(p) < 0
+    assert holes > 0 and law.backstop_calls >= holes

@@ -74,7 +74,7 @@ def test_coverage_and_agreement(compiled, label):
     if not found:
         pytest.skip(f"{label} is shared with another axis's law")
     job, c = found[0]
-    law = ExplicitLaw(c, job.horizon, clip=job.kind == "fallback")
+    law = ExplicitLaw(c, job.horizon, clip=job.kind == "fallback", tree_cache=DiskCache())
     online = OnlineLP(job.lp)
     M = job.lp.matrices()
     bound = job.lp.ubx[job.u_index]
@@ -132,6 +132,9 @@ def test_minimum_time_selection_matches_online(compiled):
             got = ex.horizon_at(p)
             assert got == want, (axis, p, got, want, feas)
             seen.add(want)
+            # the one compiled call equals the selection law by law, answer for answer
+            (u, info), (u_ref, info_ref) = ex(p), ex._call_by_law(p)
+            assert info == info_ref and abs(u - u_ref) <= 1e-12, (p, info, info_ref)
         assert {1, 2, 3, None} <= seen, seen
 
 

@@ -24,10 +24,17 @@ import scipy.optimize
 import scipy.spatial
 
 from oculomotor.control.cache import DiskCache, cache_key
+from oculomotor.control.fastloc import LANDED, LawPart, LawTable, TreeArrays
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
-from oculomotor.control.pointloc import HyperplaneTree, bounding_box, region_vertices
+from oculomotor.control.pointloc import (
+    TREE_VERSION,
+    HyperplaneTree,
+    bounding_box,
+    hull_rows,
+    region_vertices,
+)
 from oculomotor.control.polytope import Polytope
 from oculomotor.errors import ControllerBuildError
 
@@ -272,6 +279,64 @@ def feasible_box(
     return lo, hi
 
 
+def _tree(
+    compiled: CompiledLP, cache: DiskCache | None
+) -> tuple[HyperplaneTree, tuple[np.ndarray, np.ndarray]]:
+    """The law's point-location tree and hull rows (:func:`hull_rows`; none when a region
+    has no vertices, as the rows are only known valid at vertices): from ``cache`` when it
+    holds them for these regions, else built (2-10 s for a few thousand regions) and stored."""
+    regions = [compiled.region(i) for i in range(compiled.n_regions)]
+    kind, key = f"{compiled.name}-tree", cache_key(TREE_VERSION, compiled.key)
+    hit = cache.load(kind, key) if cache is not None else None
+    if hit is not None:
+        a = hit[0]
+        try:
+            arrays = TreeArrays(
+                root=int(a["root"]),
+                na=a["na"],
+                nb=a["nb"],
+                nch=a["nch"],
+                lptr=a["lptr"],
+                lcand=a["lcand"],
+            )
+            return HyperplaneTree(regions, arrays=arrays), (a["hull_H"], a["hull_h"])
+        except (KeyError, ValueError):
+            pass  # an entry that does not fit these regions: rebuilt below
+    vs = compiled.vstarts
+    tree = HyperplaneTree(
+        regions,
+        [
+            compiled.verts[vs[i] : vs[i + 1]] if vs[i + 1] > vs[i] else None
+            for i in range(compiled.n_regions)
+        ],
+    )
+    d = compiled.lower.size
+    every_region_has_vertices = bool(np.all(np.diff(vs) > 0))
+    hull = (
+        hull_rows(compiled.A_all, compiled.b_all, compiled.verts)
+        if every_region_has_vertices
+        else (np.zeros((0, d)), np.zeros(0))
+    )
+    if cache is not None:
+        t = tree.arrays
+        cache.store(
+            kind,
+            key,
+            {
+                "root": np.array(t.root),
+                "na": t.na,
+                "nb": t.nb,
+                "nch": t.nch,
+                "lptr": t.lptr,
+                "lcand": t.lcand,
+                "hull_H": hull[0],
+                "hull_h": hull[1],
+            },
+            {"tree": TREE_VERSION},
+        )
+    return tree, hull
+
+
 class ExplicitLaw:
     """``law(p) -> (u, info)`` by point location in a :class:`CompiledLP`.
 
@@ -288,6 +353,7 @@ class ExplicitLaw:
         *,
         clip: bool = False,
         backstop: OnlineLP | None = None,
+        tree_cache: DiskCache | None = None,
     ):
         self.compiled = compiled
         self.n_params = int(compiled.lower.size)
@@ -300,14 +366,24 @@ class ExplicitLaw:
         self._iu = int(compiled.u_index) if backstop is not None else -1
         self._mid = 0.5 * (compiled.lower + compiled.upper)
         self._free = compiled.free
-        vs = compiled.vstarts
-        self.locator = HyperplaneTree(
-            [compiled.region(i) for i in range(compiled.n_regions)],
-            [
-                compiled.verts[vs[i] : vs[i + 1]] if vs[i + 1] > vs[i] else None
-                for i in range(compiled.n_regions)
-            ],
+        self.locator, hull = _tree(compiled, tree_cache)
+        self.part = LawPart(
+            A=compiled.A_all,
+            b=compiled.b_all,
+            rptr=np.append(compiled.starts, compiled.b_all.size).astype(np.int64),
+            u_gain=compiled.u_gain,
+            u_offset=compiled.u_offset,
+            cost_gain=compiled.cost_gain,
+            cost_offset=compiled.cost_offset,
+            tree=self.locator.arrays,
+            lower=compiled.lower,
+            upper=compiled.upper,
+            clip=clip,
+            pinned=compiled.free,
+            hull_a=hull[0],
+            hull_b=hull[1],
         )
+        self.table = LawTable([self.part], tol=self.locator.tol)
 
     def _pin(self, p: np.ndarray) -> np.ndarray:
         """A copy of ``p`` with the parameters the LP ignores set to the box centre (and,
@@ -322,36 +398,30 @@ class ExplicitLaw:
     def _in_box(self, q: np.ndarray) -> bool:
         return not (np.any(q < self.compiled.lower) or np.any(q > self.compiled.upper))
 
-    def _locate_pinned(self, q: np.ndarray) -> int:
-        if not self._in_box(q):
-            return -1
-        return self.locator.locate(q)
-
     def locate(self, p: np.ndarray) -> int:
         """Region index holding ``p``, or -1 (infeasible or outside the compiled box; with a
         backstop, possibly a hole of an incomplete build)."""
-        return self._locate_pinned(self._pin(p))
+        k, r, _, _ = self.table.evaluate(p)
+        return r if k >= 0 else -1
 
     def feasible(self, p: np.ndarray) -> bool:
         """Whether ``p`` is in the law's feasible set (the backstop decides in holes)."""
         return self(p)[1].status is LawStatus.OPTIMAL
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        q = self._pin(p)
-        i = self._locate_pinned(q)
-        if i < 0:
-            if self.backstop is not None and self._in_box(q):
+        k, _, u, cost = self.table.evaluate(p)
+        if k >= 0:
+            return u, LawInfo(LawStatus.OPTIMAL, self.horizon, cost)
+        if self.backstop is not None:
+            q = self._pin(p)
+            if not np.any(np.isnan(q)) and self._in_box(q):
                 self.backstop_calls += 1
                 sol = self.backstop.solve(q)
                 if sol.status is SolveStatus.OPTIMAL:
                     return float(sol.z[self._iu]), LawInfo(
                         LawStatus.OPTIMAL, self.horizon, sol.cost
                     )
-            return 0.0, LawInfo(LawStatus.INFEASIBLE, self.horizon, np.inf)
-        c = self.compiled
-        u = float(c.u_gain[i] @ q + c.u_offset[i])
-        cost = float(c.cost_gain[i] @ q + c.cost_offset[i])
-        return u, LawInfo(LawStatus.OPTIMAL, self.horizon, cost)
+        return 0.0, LawInfo(LawStatus.INFEASIBLE, self.horizon, np.inf)
 
 
 class ExplicitMinTimeSaccadeLaw:
@@ -359,7 +429,12 @@ class ExplicitMinTimeSaccadeLaw:
     feasible set ``K_N`` holds ``p`` (a point location per horizon, smallest first), else the
     fallback. ``p = [x (4), v_bar]`` : (5,), clipped to ``domain`` (see
     :func:`oculomotor.control.saccade.saccade_domain`) first. Same answers as
-    :class:`oculomotor.control.saccade.OnlineMinTimeSaccadeLaw`."""
+    :class:`oculomotor.control.saccade.OnlineMinTimeSaccadeLaw`.
+
+    The landing test, the clip and all the locations run in one compiled call over the
+    stacked laws (:class:`oculomotor.control.fastloc.LawTable`). Only when a law has an online
+    backstop (an incomplete build) does the selection go law by law in Python.
+    """
 
     n_params = 5
 
@@ -374,10 +449,25 @@ class ExplicitMinTimeSaccadeLaw:
         self.horizons = tuple(horizons)
         self.fallback = fallback
         self.domain = domain
+        laws = (*self.horizons, fallback)
+        self.table: LawTable | None = None
+        if all(law.backstop is None for law in laws):
+            self.table = LawTable(
+                [law.part for law in laws],
+                landing=(t_set.H, t_set.h),
+                domain=domain,
+                tol=fallback.locator.tol,
+            )
+        self._horizon_of = [law.horizon for law in self.horizons]
 
     def horizon_at(self, p: np.ndarray) -> int | None:
         """The smallest ``N`` with ``p`` in ``K_N`` (0 when landed), or None."""
         p = np.asarray(p, dtype=float)
+        if self.table is not None:
+            k = self.table.evaluate(p)[0]
+            if k == LANDED:
+                return 0
+            return k + 1 if 0 <= k < len(self.horizons) else None
         if self.t_set.contains(p[:4]):
             return 0
         p = np.clip(p, *self.domain)
@@ -387,6 +477,19 @@ class ExplicitMinTimeSaccadeLaw:
         return None
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
+        if self.table is not None:
+            k, _, u, cost = self.table.evaluate(p)
+            if k >= 0:
+                if k < len(self._horizon_of):
+                    return u, LawInfo(LawStatus.OPTIMAL, self._horizon_of[k], cost)
+                return u, LawInfo(LawStatus.FALLBACK, None, cost)
+            if k == LANDED:
+                return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
+            return 0.0, LawInfo(LawStatus.FAILED, None, np.inf)
+        return self._call_by_law(p)
+
+    def _call_by_law(self, p: np.ndarray) -> tuple[float, LawInfo]:
+        """The selection law by law (used when a law has an online backstop)."""
         p = np.asarray(p, dtype=float)
         if self.t_set.contains(p[:4]):
             return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)

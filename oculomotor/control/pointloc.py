@@ -4,7 +4,8 @@
 A k-d tree over the regions' bounding boxes was tried first and dropped: the saccade laws'
 regions span the whole camera-angle range, so every axis-aligned cut straddles them and the
 4177 fallback regions stayed in one leaf (p50 183 us). Cuts along the regions' own facets
-separate them (p50 24 us).
+separate them (p50 24 us in Python). The search itself now runs compiled
+(:mod:`oculomotor.control.fastloc`): fallback p50 3 / p99 14 us on uniform samples.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.optimize
+
+from oculomotor.control.fastloc import TreeArrays, locate_kernel
 
 
 def bounding_box(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -61,23 +64,65 @@ def region_vertices(
     return V if np.all(np.isfinite(V)) else None
 
 
+TREE_VERSION = "hptree-2"  # bump when the tree's construction changes (cached trees)
+# Regions straddling a cut go down both sides. The build stops splitting once the regions it
+# has handled (summed over the nodes) reach BUDGET times their number, so a partition that
+# does not separate cannot blow the tree up. At 40 the large laws ran out of budget half-way
+# and ended in leaves of ~1000 regions (pursuit p99 30 us); at 200 none does.
+BUDGET = 200
+
+
+def hull_rows(
+    A: np.ndarray, b: np.ndarray, verts: np.ndarray, tol: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray]:
+    """Region facets that hold for every vertex of every region: ``(H, h)`` with unit rows.
+
+    When the union of the regions is convex (a parametric LP's feasible set is) and ``verts``
+    holds all their vertices, these rows describe that union's hull: every facet of the union
+    is a facet of some region, and a row valid at all vertices is valid on the whole union. A
+    point that violates one clearly lies in no region, which is decided without a search.
+    """
+    d = A.shape[1]
+    if A.shape[0] == 0 or verts.shape[0] == 0:
+        return np.zeros((0, d)), np.zeros(0)
+    nrm = np.linalg.norm(A, axis=1)
+    keep = nrm > 1e-12
+    An, bn = A[keep] / nrm[keep, None], b[keep] / nrm[keep]
+    _, first = np.unique(np.round(np.hstack([An, bn[:, None]]), 9), axis=0, return_index=True)
+    An, bn = An[np.sort(first)], bn[np.sort(first)]
+    # a few vertices reject most rows cheaply; the survivors are checked against all of them
+    few = verts[:: max(1, verts.shape[0] // 256)]
+    alive = np.nonzero((few @ An.T - bn).max(axis=0) <= tol)[0]
+    ok = np.zeros(bn.size, dtype=bool)
+    for s in range(0, alive.size, 512):
+        rows = alive[s : s + 512]
+        ok[rows] = (verts @ An[rows].T - bn[rows]).max(axis=0) <= tol
+    return np.ascontiguousarray(An[ok]), np.ascontiguousarray(bn[ok])
+
+
 class HyperplaneTree:
     """Point location by a binary tree over the regions' own facet hyperplanes.
 
-    Offline, each node picks, among a sample of its regions' facets (and the axis-aligned median
-    cuts), the hyperplane that best halves its regions, judged on their vertices: a region goes
-    to a side when part of it lies there (straddlers go to both, so nothing is lost). Leaves hold
-    at most ``leaf_size`` regions (or stop halving). Online, a query is one dot product per level
-    (plain Python: a handful of numbers is faster that way than through numpy) and one small
-    matrix-vector product at the leaf. Regions without vertices (degenerate) are put in every
-    leaf, so the answer always equals :meth:`locate_brute` (tested).
+    Offline, each node picks, among a sample of its regions' facets (each also moved to the
+    median of the regions' centres, and the axis-aligned median cuts), the hyperplane that
+    best halves its regions, judged on their vertices: a region goes to a side when part of it
+    lies there (straddlers go to both, so nothing is lost). Leaves hold at most ``leaf_size``
+    regions (or stop halving). Online, a query is one dot product per level
+    and a test of the leaf's candidates, lowest index first, in compiled code
+    (:func:`oculomotor.control.fastloc.locate_kernel`, on :attr:`arrays`). Regions without
+    vertices (degenerate) are put in every leaf, so the answer always equals
+    :meth:`locate_brute` (tested).
+
+    ``arrays``: a tree built before (e.g. loaded from the cache) for these same regions;
+    then ``vertices`` are not needed.
     """
 
     def __init__(
         self,
         regions: Sequence[tuple[np.ndarray, np.ndarray]],
-        vertices: Sequence[np.ndarray | None],
+        vertices: Sequence[np.ndarray | None] | None = None,
         *,
+        arrays: TreeArrays | None = None,
         leaf_size: int = 6,
         n_candidates: int = 24,
         max_depth: int = 24,
@@ -86,46 +131,126 @@ class HyperplaneTree:
         seed: int = 0,
     ):
         self.tol = tol
-        self.min_gain = min_gain
         self._A = [np.asarray(A, dtype=float) for A, _ in regions]
         self._b = [np.asarray(b, dtype=float) for _, b in regions]
-        self._V = list(vertices)
-        self._rng = np.random.default_rng(seed)
+        d = self._A[0].shape[1] if self._A else 0
+        if arrays is None:
+            if vertices is None:
+                raise ValueError("HyperplaneTree needs the regions' vertices or a built tree")
+            arrays = _Builder(
+                self._A,
+                self._b,
+                [None if V is None or len(V) == 0 else np.asarray(V, float) for V in vertices],
+                leaf_size,
+                n_candidates,
+                min_gain,
+                tol,
+                seed,
+            ).build(max_depth, d)
+        elif arrays.lcand.size and int(arrays.lcand.max()) >= len(self._A):
+            raise ValueError(
+                f"the tree refers to region {int(arrays.lcand.max())}, but there are only "
+                f"{len(self._A)} regions"
+            )
+        self.arrays = arrays
+        self._rows = (
+            np.vstack(self._A) if self._A else np.zeros((0, d)),
+            np.concatenate(self._b) if self._b else np.zeros(0),
+            np.cumsum([0] + [b.size for b in self._b]).astype(np.int64),
+        )
+
+    def locate(self, p: np.ndarray) -> int:
+        """The lowest-indexed region holding ``p`` (to ``tol``), or -1 (compiled code)."""
+        if not self._A:
+            return -1
+        t = self.arrays
+        A, b, rptr = self._rows
+        q = np.ascontiguousarray(p, dtype=np.float64)
+        return int(
+            locate_kernel(q, t.root, t.na, t.nb, t.nch, t.lptr, t.lcand, A, b, rptr, self.tol)
+        )
+
+    def locate_brute(self, p: np.ndarray) -> int:
+        """Reference: the first region (by index) containing ``p``, or -1."""
+        for i, (A, b) in enumerate(zip(self._A, self._b, strict=True)):
+            if np.all(A @ p <= b + self.tol):
+                return i
+        return -1
+
+    def depth_stats(self) -> dict[str, float]:
+        t = self.arrays
+        sizes = np.diff(t.lptr)
+        depths: list[int] = []
+        stack = [(t.root, 0)]
+        while stack:
+            n, depth = stack.pop()
+            if n < 0:
+                depths.append(depth)
+            else:
+                stack.extend([(int(t.nch[n, 0]), depth + 1), (int(t.nch[n, 1]), depth + 1)])
+        return {
+            "leaves": int(sizes.size),
+            "max_candidates": int(sizes.max(initial=0)),
+            "mean_candidates": float(sizes.mean()) if sizes.size else 0.0,
+            "max_depth": max(depths, default=0),
+        }
+
+
+class _Builder:
+    """The offline construction of a :class:`HyperplaneTree` (see there)."""
+
+    def __init__(
+        self,
+        A: list[np.ndarray],
+        b: list[np.ndarray],
+        V: list[np.ndarray | None],
+        leaf_size: int,
+        n_candidates: int,
+        min_gain: float,
+        tol: float,
+        seed: int,
+    ) -> None:
+        self._A, self._b, self._V = A, b, V
         self.leaf_size = leaf_size
         self.n_candidates = n_candidates
-        self._na: list[list[float]] = []  # node hyperplanes a'p <= beta -> left
+        self.min_gain = min_gain
+        self.tol = tol
+        self._rng = np.random.default_rng(seed)
+        self._na: list[np.ndarray] = []  # node hyperplanes a'p <= beta -> left
         self._nb: list[float] = []
         self._nl: list[int] = []  # child: >= 0 a node, < 0 the leaf -(k + 1)
         self._nr: list[int] = []
-        self._leaves: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-        n = len(self._A)
-        always = np.array([i for i in range(n) if self._V[i] is None], dtype=int)
-        self._always = always
-        idx = np.array([i for i in range(n) if self._V[i] is not None], dtype=int)
+        self._leaves: list[np.ndarray] = []
+        n = len(A)
+        self._always = np.array([i for i in range(n) if V[i] is None], dtype=int)
         # regions straddling cuts are copied down both sides: cap the total copies so a
         # partition that does not separate well cannot blow the tree up
-        self._budget = 40 * max(n, 1)
-        self._root = self._build(idx, 0, max_depth)
+        self._budget = BUDGET * max(n, 1)
+
+    def build(self, max_depth: int, d: int) -> TreeArrays:
+        idx = np.array([i for i, V in enumerate(self._V) if V is not None], dtype=int)
+        root = self._build(idx, 0, max_depth)
+        return TreeArrays(
+            root=root,
+            na=np.array(self._na, dtype=float) if self._na else np.zeros((0, d)),
+            nb=np.array(self._nb, dtype=float),
+            nch=np.array([self._nl, self._nr], dtype=np.int64).T.reshape(-1, 2).copy(),
+            lptr=np.cumsum([0] + [leaf.size for leaf in self._leaves]).astype(np.int64),
+            lcand=np.concatenate([*self._leaves, np.zeros(0, dtype=np.int64)]),
+        )
 
     def _leaf(self, idx: np.ndarray) -> int:
-        idx = np.concatenate([idx, self._always]).astype(int)
-        d = self._A[0].shape[1] if self._A else 0
-        if idx.size == 0:
-            self._leaves.append((idx, np.zeros((0, d)), np.zeros(0), np.zeros(0, dtype=np.intp)))
-        else:
-            H = np.vstack([self._A[i] for i in idx])
-            h = np.concatenate([self._b[i] for i in idx])
-            sizes = np.array([self._b[i].size for i in idx])
-            starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-            self._leaves.append((idx, H, h, starts))
+        # ascending, so the first candidate holding p is the lowest-indexed region holding it
+        self._leaves.append(np.unique(np.concatenate([idx, self._always]).astype(np.int64)))
         return -len(self._leaves)
 
     def _build(self, idx: np.ndarray, depth: int, max_depth: int) -> int:
         self._budget -= idx.size
         if idx.size <= self.leaf_size or depth >= max_depth or self._budget < 0:
             return self._leaf(idx)
-        V = np.vstack([self._V[i] for i in idx])
-        counts = np.array([self._V[i].shape[0] for i in idx])
+        Vs = [self._V[i] for i in idx]
+        V = np.vstack([v for v in Vs if v is not None])
+        counts = np.array([v.shape[0] for v in Vs if v is not None])
         vst = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
         d = V.shape[1]
         cands_a = [np.eye(d)[k] for k in range(d)]
@@ -136,6 +261,13 @@ class HyperplaneTree:
             r = int(self._rng.integers(A.shape[0]))
             cands_a.append(A[r])
             cands_b.append(float(b[r]))
+        # each sampled facet's normal also at the median of the regions' centres: it halves
+        # a family of thin parallel regions (the saccade laws'), where the facet itself,
+        # at one region's edge, barely separates anything
+        cen = np.add.reduceat(V, vst, axis=0) / counts[:, None]
+        for a in list(cands_a[d:]):
+            cands_a.append(a)
+            cands_b.append(float(np.median(cen @ a)))
         C = np.array(cands_a)
         beta = np.array(cands_b)
         vals = V @ C.T - beta[None, :]
@@ -148,7 +280,7 @@ class HyperplaneTree:
         if score[k] > self.min_gain * idx.size:  # the cut hardly separates: a leaf is cheaper
             return self._leaf(idx)
         node = len(self._nb)
-        self._na.append([float(x) for x in C[k]])
+        self._na.append(C[k])
         self._nb.append(float(beta[k]))
         self._nl.append(0)
         self._nr.append(0)
@@ -157,47 +289,3 @@ class HyperplaneTree:
         self._nl[node] = li
         self._nr[node] = ri
         return node
-
-    def locate(self, p: np.ndarray) -> int:
-        """Index of a region holding ``p`` (to ``tol``), or -1."""
-        n = self._root
-        if n >= 0:
-            pl = p.tolist()
-            na, nb, nl, nr = self._na, self._nb, self._nl, self._nr
-            while n >= 0:
-                s = 0.0
-                for ai, pi in zip(na[n], pl, strict=True):
-                    s += ai * pi
-                n = nl[n] if s <= nb[n] else nr[n]
-        idx, H, h, starts = self._leaves[-n - 1]
-        if idx.size == 0:
-            return -1
-        viol = np.maximum.reduceat(H @ p - h, starts)
-        k = int(np.argmin(viol))
-        return int(idx[k]) if viol[k] <= self.tol else -1
-
-    def locate_brute(self, p: np.ndarray) -> int:
-        """Reference: the first region (by index) containing ``p``, or -1."""
-        for i, (A, b) in enumerate(zip(self._A, self._b, strict=True)):
-            if np.all(A @ p <= b + self.tol):
-                return i
-        return -1
-
-    def depth_stats(self) -> dict[str, float]:
-        sizes = [leaf[0].size for leaf in self._leaves]
-        depths: list[int] = []
-
-        def walk(n: int, depth: int) -> None:
-            if n < 0:
-                depths.append(depth)
-                return
-            walk(self._nl[n], depth + 1)
-            walk(self._nr[n], depth + 1)
-
-        walk(self._root, 0)
-        return {
-            "leaves": len(sizes),
-            "max_candidates": max(sizes, default=0),
-            "mean_candidates": float(np.mean(sizes)) if sizes else 0.0,
-            "max_depth": max(depths, default=0),
-        }
