@@ -150,7 +150,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     )
     results = compile_all(jobs, cache, max_regions=args.max_regions)
     print(format_table(results))
-    return 0 if all(c.complete for _, c in results) else 1
+    return 0 if all(law.compiled.complete for _, law in results) else 1
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -186,20 +186,62 @@ def compile_job(
     return compiled
 
 
+def explicit_law(
+    job: CompileJob,
+    cache: DiskCache,
+    stream: TextIO | None = sys.stderr,
+    max_regions: int | None = None,
+) -> ExplicitLaw:
+    """One law ready to evaluate: compiled (or loaded), with its point-location tree (built
+    with a progress line, or loaded). An incomplete build gets an online backstop."""
+    c = compile_job(job, cache, stream, max_regions)
+    backstop = None
+    if not c.complete:
+        log.warning(
+            "%s: the explicit build left facet pieces unresolved; parameters in no "
+            "region are solved online",
+            job.label,
+        )
+        backstop = OnlineLP(job.lp)
+
+    def announce() -> None:
+        if stream is not None:
+            stream.write(f"  {job.label:<18} point-location tree ...")
+            stream.flush()
+
+    law = ExplicitLaw(
+        c,
+        job.horizon,
+        clip=job.kind == "fallback",
+        backstop=backstop,
+        tree_cache=cache,
+        announce=announce,
+    )
+    if stream is not None and law.tree_build_s is not None:
+        stream.write(f" {law.tree_build_s:.1f} s\n")
+        stream.flush()
+    return law
+
+
 def compile_all(
     jobs: list[CompileJob],
     cache: DiskCache,
     stream: TextIO = sys.stderr,
     max_regions: int | None = None,
-) -> list[tuple[CompileJob, CompiledLP]]:
-    return [(job, compile_job(job, cache, stream, max_regions)) for job in jobs]
+) -> list[tuple[CompileJob, ExplicitLaw]]:
+    return [(job, explicit_law(job, cache, stream, max_regions)) for job in jobs]
 
 
-def format_table(results: list[tuple[CompileJob, CompiledLP]]) -> str:
-    lines = [f"  {'law':<18}{'regions':>9}{'build s':>10}  {'cache':<5}  {'complete':<8}  path"]
-    for job, c in results:
+def format_table(results: list[tuple[CompileJob, ExplicitLaw]]) -> str:
+    lines = [
+        f"  {'law':<18}{'regions':>9}{'build s':>10}{'tree s':>8}  {'cache':<5}  "
+        f"{'complete':<8}  path"
+    ]
+    for job, law in results:
+        c = law.compiled
+        tree = "hit" if law.tree_build_s is None else f"{law.tree_build_s:.1f}"
         lines.append(
-            f"  {job.label:<18}{c.n_regions:>9}{c.build_time_s:>10.1f}  "
+            f"  {job.label:<18}{c.n_regions:>9}{c.build_time_s:>10.1f}{tree:>8}  "
             f"{'hit' if c.from_cache else 'new':<5}  {'yes' if c.complete else 'NO':<8}"
             f"  {c.path}"
         )
@@ -216,18 +258,7 @@ def explicit_laws(
 
     def law_for(job: CompileJob) -> ExplicitLaw:
         if job.digest not in memo:
-            c = compile_job(job, cache, stream)
-            backstop = None
-            if not c.complete:
-                log.warning(
-                    "%s: the explicit build left facet pieces unresolved; parameters in no "
-                    "region are solved online",
-                    job.label,
-                )
-                backstop = OnlineLP(job.lp)
-            memo[job.digest] = ExplicitLaw(
-                c, job.horizon, clip=job.kind == "fallback", backstop=backstop, tree_cache=cache
-            )
+            memo[job.digest] = explicit_law(job, cache, stream)
         return memo[job.digest]
 
     def factory(axis: AxisPlant, scenario: Scenario) -> AxisLaws:

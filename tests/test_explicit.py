@@ -97,11 +97,13 @@ def test_cli_compile_builds_then_hits_the_cache(tmp_path, capsys):
     args = ["compile", str(scenario), "--laws", "saccade", "--max-n", "1",
             "--cache", str(tmp_path)]
     assert main(args) == 0
-    first = capsys.readouterr().out
+    first, progress = capsys.readouterr()
     assert "saccade-N1-pan" in first and " new " in first and "yes" in first
+    assert "tree s" in first and "point-location tree" in progress and "regions in" in progress
     assert main(args) == 0
-    second = capsys.readouterr().out
+    second, progress = capsys.readouterr()
     assert " hit " in second and " new " not in second
+    assert "point-location tree" not in progress  # the tree came from the cache too
     assert list(tmp_path.glob("saccade_N1-*.npz"))
 
 
@@ -170,3 +172,25 @@ def test_incomplete_build_is_backed_by_the_online_lp(saccade_n1):
             assert abs(info.cost - info_ref.cost) <= 1e-6 * max(1.0, abs(info_ref.cost))
             holes += law.locate(p) < 0
     assert holes > 0 and law.backstop_calls >= holes
+
+
+def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
+    """What native solvers print during a build must not reach stdout (it may carry JSON);
+    qpOASES's licence notice (printed per solver object) is dropped, anything else is kept."""
+    import os
+
+    from oculomotor.control.explicit import _native_stdout_to_stderr
+
+    notice = (
+        "\nqpOASES -- An Implementation of the Online Active Set Strategy.\n"
+        "Copyright (C) 2007-2015 by Hans Joachim Ferreau, Andreas Potschka,\n\n"
+        "qpOASES is distributed under the terms of the \nGNU Lesser General Public License 2.1"
+        " ... See the GNU Lesser General Public License for more details.\n\n"
+    )
+    with _native_stdout_to_stderr():
+        os.write(1, notice.encode())
+        os.write(1, b"solver warning: something real\n")
+        os.write(1, notice.encode())
+    out, err = capfd.readouterr()
+    assert out == ""
+    assert "solver warning: something real" in err and "qpOASES" not in err

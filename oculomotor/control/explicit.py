@@ -13,7 +13,9 @@ import contextlib
 import ctypes
 import logging
 import os
+import re
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -104,24 +106,40 @@ class CompiledLP:
         }
 
 
+# qpOASES prints its licence notice each time a solver object is made, whatever its print
+# level: once per law built, into the middle of the progress lines.
+_QPOASES_BANNER = re.compile(
+    r"\n*qpOASES -- An Implementation of the Online Active Set Strategy\..*?"
+    r"for more details\.\n*",
+    re.DOTALL,
+)
+
+
 @contextlib.contextmanager
 def _native_stdout_to_stderr() -> Iterator[None]:
-    """Native solvers (qpOASES prints a licence banner) must not write into our stdout, which
-    may carry JSON: point file descriptor 1 at 2 while they run."""
+    """Native solvers must not write into our stdout, which may carry JSON: file descriptor
+    1 goes to a temporary file while they run; what they wrote, less qpOASES's licence
+    notice, is passed on to stderr afterwards."""
     try:
         sys.stdout.flush()
         saved = os.dup(1)
     except (OSError, ValueError):  # no real stdout (e.g. captured): nothing to protect
         yield
         return
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        _flush_c_stdio()  # printf output still buffered in the C library goes to fd 2 too
-        os.dup2(saved, 1)
-        os.close(saved)
+    with tempfile.TemporaryFile() as spool:
+        try:
+            os.dup2(spool.fileno(), 1)
+            yield
+        finally:
+            sys.stdout.flush()
+            _flush_c_stdio()  # printf output still buffered in the C library
+            os.dup2(saved, 1)
+            os.close(saved)
+            spool.seek(0)
+            text = _QPOASES_BANNER.sub("", spool.read().decode(errors="replace"))
+            if text.strip():
+                sys.stderr.write(text)
+                sys.stderr.flush()
 
 
 def _flush_c_stdio() -> None:
@@ -280,11 +298,14 @@ def feasible_box(
 
 
 def _tree(
-    compiled: CompiledLP, cache: DiskCache | None
-) -> tuple[HyperplaneTree, tuple[np.ndarray, np.ndarray]]:
+    compiled: CompiledLP,
+    cache: DiskCache | None,
+    announce: Callable[[], None] | None = None,
+) -> tuple[HyperplaneTree, tuple[np.ndarray, np.ndarray], float | None]:
     """The law's point-location tree and hull rows (:func:`hull_rows`; none when a region
     has no vertices, as the rows are only known valid at vertices): from ``cache`` when it
-    holds them for these regions, else built (2-10 s for a few thousand regions) and stored."""
+    holds them for these regions, else built (2-10 s for a few thousand regions; ``announce``
+    is called first) and stored. The third item is the build time, None when loaded."""
     regions = [compiled.region(i) for i in range(compiled.n_regions)]
     kind, key = f"{compiled.name}-tree", cache_key(TREE_VERSION, compiled.key)
     hit = cache.load(kind, key) if cache is not None else None
@@ -299,9 +320,12 @@ def _tree(
                 lptr=a["lptr"],
                 lcand=a["lcand"],
             )
-            return HyperplaneTree(regions, arrays=arrays), (a["hull_H"], a["hull_h"])
+            return HyperplaneTree(regions, arrays=arrays), (a["hull_H"], a["hull_h"]), None
         except (KeyError, ValueError):
             pass  # an entry that does not fit these regions: rebuilt below
+    if announce is not None:
+        announce()
+    t0 = time.perf_counter()
     vs = compiled.vstarts
     tree = HyperplaneTree(
         regions,
@@ -317,6 +341,7 @@ def _tree(
         if every_region_has_vertices
         else (np.zeros((0, d)), np.zeros(0))
     )
+    build_s = time.perf_counter() - t0
     if cache is not None:
         t = tree.arrays
         cache.store(
@@ -334,7 +359,7 @@ def _tree(
             },
             {"tree": TREE_VERSION},
         )
-    return tree, hull
+    return tree, hull, build_s
 
 
 class ExplicitLaw:
@@ -354,6 +379,7 @@ class ExplicitLaw:
         clip: bool = False,
         backstop: OnlineLP | None = None,
         tree_cache: DiskCache | None = None,
+        announce: Callable[[], None] | None = None,
     ):
         self.compiled = compiled
         self.n_params = int(compiled.lower.size)
@@ -366,7 +392,9 @@ class ExplicitLaw:
         self._iu = int(compiled.u_index) if backstop is not None else -1
         self._mid = 0.5 * (compiled.lower + compiled.upper)
         self._free = compiled.free
-        self.locator, hull = _tree(compiled, tree_cache)
+        # the point-location tree (loaded from ``tree_cache``, or built: ``announce`` is
+        # called first, ``tree_build_s`` says how long it took; None when loaded)
+        self.locator, hull, self.tree_build_s = _tree(compiled, tree_cache, announce)
         self.part = LawPart(
             A=compiled.A_all,
             b=compiled.b_all,
