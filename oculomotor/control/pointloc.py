@@ -64,7 +64,7 @@ def region_vertices(
     return V if np.all(np.isfinite(V)) else None
 
 
-TREE_VERSION = "hptree-2"  # bump when the tree's construction changes (cached trees)
+TREE_VERSION = "hptree-3"  # bump when the tree's construction changes (cached trees)
 # Regions straddling a cut go down both sides. The build stops splitting once the regions it
 # has handled (summed over the nodes) reach BUDGET times their number, so a partition that
 # does not separate cannot blow the tree up. At 40 the large laws ran out of budget half-way
@@ -253,28 +253,28 @@ class _Builder:
         counts = np.array([v.shape[0] for v in Vs if v is not None])
         vst = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
         d = V.shape[1]
-        cands_a = [np.eye(d)[k] for k in range(d)]
-        cands_b = [float(np.median(V[:, k])) for k in range(d)]
+        normals = [np.eye(d)[k] for k in range(d)]
+        offsets = [float(x) for x in np.median(V, axis=0)]
         pick = self._rng.choice(idx.size, size=min(self.n_candidates, idx.size), replace=False)
         for j in pick:
             A, b = self._A[idx[j]], self._b[idx[j]]
             r = int(self._rng.integers(A.shape[0]))
-            cands_a.append(A[r])
-            cands_b.append(float(b[r]))
-        # each sampled facet's normal also at the median of the regions' centres: it halves
-        # a family of thin parallel regions (the saccade laws'), where the facet itself,
-        # at one region's edge, barely separates anything
-        cen = np.add.reduceat(V, vst, axis=0) / counts[:, None]
-        for a in list(cands_a[d:]):
-            cands_a.append(a)
-            cands_b.append(float(np.median(cen @ a)))
-        C = np.array(cands_a)
-        beta = np.array(cands_b)
-        vals = V @ C.T - beta[None, :]
-        vmin = np.minimum.reduceat(vals, vst, axis=0)
-        vmax = np.maximum.reduceat(vals, vst, axis=0)
-        left = vmin <= self.tol
-        right = vmax >= -self.tol
+            normals.append(A[r])
+            offsets.append(float(b[r]))
+        N = np.array(normals)
+        # each region's extent [lo, hi] along every candidate normal (one pass over vertices)
+        proj = V @ N.T
+        lo = np.minimum.reduceat(proj, vst, axis=0)
+        hi = np.maximum.reduceat(proj, vst, axis=0)
+        # each sampled facet's normal is also tried at the median of the regions' mid-extents:
+        # that halves a family of thin parallel regions (the saccade laws'), where the facet
+        # itself, at one region's edge, barely separates anything
+        med = np.median(0.5 * (lo[:, d:] + hi[:, d:]), axis=0)
+        cols = np.concatenate([np.arange(N.shape[0]), np.arange(d, N.shape[0])])
+        C = N[cols]
+        beta = np.concatenate([offsets, med])
+        left = lo[:, cols] <= beta + self.tol
+        right = hi[:, cols] >= beta - self.tol
         score = np.maximum(left.sum(axis=0), right.sum(axis=0))
         k = int(np.argmin(score))
         if score[k] > self.min_gain * idx.size:  # the cut hardly separates: a leaf is cheaper
