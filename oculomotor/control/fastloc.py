@@ -34,7 +34,7 @@ HULL_MARGIN = 1e-6
 
 
 @numba.njit(cache=True, nogil=True)
-def locate_kernel(  # pragma: no cover - compiled; its py_func is what coverage sees
+def locate_kernel(
     q: np.ndarray,
     root: int,
     na: np.ndarray,
@@ -76,7 +76,7 @@ def locate_kernel(  # pragma: no cover - compiled; its py_func is what coverage 
 
 
 @numba.njit(cache=True, nogil=True)
-def evaluate_kernel(  # pragma: no cover - compiled; its py_func is what coverage sees
+def evaluate_kernel(
     p: np.ndarray,
     land_H: np.ndarray,
     land_h: np.ndarray,
