@@ -130,18 +130,24 @@ def test_tree_and_hull_are_cached_with_the_law(saccade_n1, tmp_path, monkeypatch
     rng = np.random.default_rng(4)
     for p in rng.uniform(LOWER, UPPER, (500, 5)) * np.array([1, 0.5, 0.05, 0.3, 1]):
         assert loaded(p) == built(p)
-    # an entry for other regions (here: one region fewer) is not trusted
+    # an entry that does not fit the regions is not trusted (the compiled search does not
+    # check bounds): regions it does not have, a child out of range, truncated leaves
     [entry] = tmp_path.glob("*-tree-*.npz")
     with np.load(entry) as data:
-        arrays = {k: data[k] for k in data.files if k != "__meta__"}
-    arrays["lcand"] = arrays["lcand"] + compiled.n_regions
+        good = {k: data[k] for k in data.files if k != "__meta__"}
     key = explicit.cache_key(explicit.TREE_VERSION, compiled.key)
-    cache.store(f"{compiled.name}-tree", key, arrays, {"tree": explicit.TREE_VERSION})
-    calls.clear()
-    again = ExplicitLaw(compiled, horizon=1, tree_cache=cache)
-    assert calls == [True, False]  # the misfit was refused and the tree rebuilt
     p = np.array([0.0, 0.1, 0.01, 0.0, 0.0])
-    assert again(p) == built(p)
+    for name, bad in [
+        ("lcand", good["lcand"] + compiled.n_regions),
+        ("root", np.array(10**6)),
+        ("lptr", good["lptr"][:-1]),
+        ("hull_H", good["hull_H"][:, :2]),
+    ]:
+        cache.store(f"{compiled.name}-tree", key, {**good, name: bad}, {"tree": "x"})
+        calls.clear()
+        again = ExplicitLaw(compiled, horizon=1, tree_cache=cache)
+        assert calls[-1] is False, name  # refused, then built from the vertices
+        assert again(p) == built(p)
 
 
 def test_nan_parameter_is_infeasible_not_nan(saccade_n1):

@@ -320,7 +320,10 @@ def _tree(
                 lptr=a["lptr"],
                 lcand=a["lcand"],
             )
-            return HyperplaneTree(regions, arrays=arrays), (a["hull_H"], a["hull_h"]), None
+            hull = (a["hull_H"], a["hull_h"])
+            if hull[0].shape != (hull[1].size, compiled.lower.size):
+                raise ValueError("hull rows of the wrong shape")
+            return HyperplaneTree(regions, arrays=arrays), hull, None
         except (KeyError, ValueError):
             pass  # an entry that does not fit these regions: rebuilt below
     if announce is not None:

@@ -147,11 +147,8 @@ class HyperplaneTree:
                 tol,
                 seed,
             ).build(max_depth, d)
-        elif arrays.lcand.size and int(arrays.lcand.max()) >= len(self._A):
-            raise ValueError(
-                f"the tree refers to region {int(arrays.lcand.max())}, but there are only "
-                f"{len(self._A)} regions"
-            )
+        else:
+            _check_fits(arrays, len(self._A), d)
         self.arrays = arrays
         self._rows = (
             np.vstack(self._A) if self._A else np.zeros((0, d)),
@@ -194,6 +191,24 @@ class HyperplaneTree:
             "mean_candidates": float(sizes.mean()) if sizes.size else 0.0,
             "max_depth": max(depths, default=0),
         }
+
+
+def _check_fits(t: TreeArrays, n_regions: int, d: int) -> None:
+    """Raise ValueError unless every index in ``t`` is in range: the compiled search does not
+    check bounds, so a tree from elsewhere (a cache entry) must fit these regions."""
+    n_nodes, n_leaves = t.nb.size, t.lptr.size - 1
+    problems = []
+    if t.na.shape != (n_nodes, d) or t.nch.shape != (n_nodes, 2):
+        problems.append(f"node arrays of shapes {t.na.shape}, {t.nch.shape} for {n_nodes} nodes")
+    if n_leaves < 1 or t.lptr[0] != 0 or t.lptr[-1] != t.lcand.size or np.any(np.diff(t.lptr) < 0):
+        problems.append("leaf pointers that do not index its candidates")
+    children = np.append(t.nch.ravel(), t.root)
+    if np.any(children >= n_nodes) or np.any(children < -n_leaves):
+        problems.append("a child that is neither one of its nodes nor one of its leaves")
+    if t.lcand.size and (int(t.lcand.max()) >= n_regions or int(t.lcand.min()) < 0):
+        problems.append(f"region {int(t.lcand.max())} of only {n_regions}")
+    if problems:
+        raise ValueError("the tree does not fit these regions: " + "; ".join(problems))
 
 
 class _Builder:
