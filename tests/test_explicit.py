@@ -196,7 +196,9 @@ def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
     with _native_stdout_to_stderr():
         os.write(1, notice.encode())
         os.write(1, b"solver warning: something real\n")
-        os.write(1, notice.encode())
+        print(notice)  # CasADi sends some native output through Python's sys.stdout
+        print("python-level warning")
     out, err = capfd.readouterr()
     assert out == ""
-    assert "solver warning: something real" in err and "qpOASES" not in err
+    assert "solver warning: something real" in err and "python-level warning" in err
+    assert "qpOASES" not in err

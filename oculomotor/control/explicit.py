@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import io
 import logging
 import os
 import re
@@ -117,26 +118,36 @@ _QPOASES_BANNER = re.compile(
 
 @contextlib.contextmanager
 def _native_stdout_to_stderr() -> Iterator[None]:
-    """Native solvers must not write into our stdout, which may carry JSON: file descriptor
-    1 goes to a temporary file while they run; what they wrote, less qpOASES's licence
-    notice, is passed on to stderr afterwards."""
-    try:
-        sys.stdout.flush()
-        saved = os.dup(1)
-    except (OSError, ValueError):  # no real stdout (e.g. captured): nothing to protect
-        yield
-        return
-    with tempfile.TemporaryFile() as spool:
+    """Native solvers must not write into our stdout, which may carry JSON. While they run,
+    file descriptor 1 goes to a temporary file and ``sys.stdout`` to a buffer (CasADi routes
+    some native printing through Python's ``sys.stdout``); what they wrote, less qpOASES's
+    licence notice, is passed on to stderr afterwards."""
+    py_out = sys.stdout
+    buffer = io.StringIO()
+    with contextlib.ExitStack() as stack:
+        saved = None
+        spool = None
         try:
+            py_out.flush()
+            saved = os.dup(1)
+        except (OSError, ValueError, AttributeError):  # no real descriptor 1: Python level only
+            pass
+        if saved is not None:
+            spool = stack.enter_context(tempfile.TemporaryFile())
             os.dup2(spool.fileno(), 1)
+        sys.stdout = buffer
+        try:
             yield
         finally:
-            sys.stdout.flush()
-            _flush_c_stdio()  # printf output still buffered in the C library
-            os.dup2(saved, 1)
-            os.close(saved)
-            spool.seek(0)
-            text = _QPOASES_BANNER.sub("", spool.read().decode(errors="replace"))
+            sys.stdout = py_out
+            text = buffer.getvalue()
+            if saved is not None and spool is not None:
+                _flush_c_stdio()  # printf output still buffered in the C library
+                os.dup2(saved, 1)
+                os.close(saved)
+                spool.seek(0)
+                text += spool.read().decode(errors="replace")
+            text = _QPOASES_BANNER.sub("", text)
             if text.strip():
                 sys.stderr.write(text)
                 sys.stderr.flush()
