@@ -202,3 +202,40 @@ def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
     assert out == ""
     assert "solver warning: something real" in err and "python-level warning" in err
     assert "qpOASES" not in err
+
+
+def test_region_vertices_from_the_solver_match_an_independent_enumeration(saccade_n1):
+    """compile_lp keeps the vertices the solver found (its Qhull call per region, mapped from
+    its scaled coordinates); they equal a fresh enumeration of each stored region. The box
+    is off-centre, so the map's offset matters."""
+    from oculomotor.control.pointloc import region_vertices
+
+    lp = saccade_n1[0]
+    lo, hi = LOWER * np.array([1, 1, 0.5, 1, 1]), UPPER * np.array([0.5, 1, 1, 0.5, 1])
+    compiled = compile_lp(lp, lo, hi, u_index=lp.labels["u"].start)
+    assert compiled.n_regions > 10
+    for i in range(compiled.n_regions):
+        A, b = compiled.region(i)
+        mine = compiled.verts[compiled.vstarts[i] : compiled.vstarts[i + 1]]
+        ref = region_vertices(A, b, lo, hi)
+        assert ref is not None and mine.shape[0] > 0, i
+        dist = np.linalg.norm(mine[:, None, :] - ref[None, :, :], axis=2)
+        assert dist.min(axis=1).max() < 1e-8 and dist.min(axis=0).max() < 1e-8, i
+
+
+def test_lifted_region_vertices_span_the_free_parameters():
+    """A parameter the problem ignores makes each region a cylinder over the box: its
+    vertices are the solver's vertices at every corner along the free parameters."""
+    from oculomotor.control.mpqp import Region, _lift
+    from oculomotor.control.pointloc import region_vertices
+
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0], [1.0, 1.0]])
+    b = np.array([1.0, 0.5, 1.0, 0.0, 1.5])
+    V = region_vertices(A, b, np.array([-0.5, 0.0]), np.array([1.0, 1.0]))
+    reg = Region(A, b, np.zeros((1, 2)), np.zeros(1), (), None, None, V)
+    used, lower, upper = np.array([0, 2]), np.array([-0.5, -3.0, 0.0]), np.array([1.0, 2.0, 1.0])
+    lifted = _lift(reg, used, lower, upper)
+    ref = region_vertices(lifted.A, lifted.b, lower, upper)
+    assert lifted.V.shape == ref.shape == (2 * V.shape[0], 3)
+    np.testing.assert_allclose(np.unique(lifted.V.round(9), axis=0),
+                               np.unique(ref.round(9), axis=0))

@@ -209,7 +209,8 @@ def compile_lp(
     u_offset = np.array([r.f[u_index] for r in regs])
     cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
     cost_offset = np.array([M.c @ r.f for r in regs])
-    vlist = [region_vertices(r.A, r.b, lo, hi) for r in regs]
+    # the solver's own vertices where it has them (Qhull per region); enumerated here else
+    vlist = [r.V if r.V is not None else region_vertices(r.A, r.b, lo, hi) for r in regs]
     boxes = np.array(
         [
             bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])

@@ -29,7 +29,8 @@ import numpy as np
 NONE = -1  # no law holds p
 LANDED = -2  # p[:n_landing] is in the landing set (checked before any law)
 # A point is outside a law's hull only beyond this distance: far above the region test's
-# tolerance, so the hull never rejects a point that some region would hold.
+# tolerance and the hull rows' own (1e-7), so the hull never rejects a point that some
+# region would hold.
 HULL_MARGIN = 1e-6
 
 

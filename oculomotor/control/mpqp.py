@@ -74,6 +74,7 @@ gets their box rows back). Every LP goes straight to HiGHS (``highspy``, one reu
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -253,6 +254,8 @@ class Region:
     F : (nz, d), f : (nz,): the optimiser ``z*(p) = F p + f`` inside.
     active : the active inequality rows (indices into ``StandardQP.A``), linearly independent.
     lam_F : (len(active), d), lam_f : (len(active),): their multipliers ``lam_F p + lam_f``.
+    V : (k, d) the region's vertices within the domain box, when the solver found them (its
+    Qhull call succeeded), else None.
     """
 
     A: np.ndarray
@@ -262,6 +265,7 @@ class Region:
     active: tuple[int, ...]
     lam_F: np.ndarray | None = None  # noqa: N815 (matrix naming)
     lam_f: np.ndarray | None = None
+    V: np.ndarray | None = None
 
     def contains(self, p: np.ndarray, tol: float = 1e-8) -> bool:
         return bool(np.all(self.A @ p <= self.b + tol))
@@ -410,7 +414,13 @@ def _lift(reg: Region, used: np.ndarray, lower: np.ndarray, upper: np.ndarray) -
     if reg.lam_F is not None:
         lam_F = np.zeros((reg.lam_F.shape[0], d))
         lam_F[:, used] = reg.lam_F
-    return Region(A, b, F, reg.f, reg.active, lam_F, reg.lam_f)
+    V = None
+    if reg.V is not None:  # the cylinder's vertices: each vertex at every corner along free
+        corners = np.array(list(itertools.product(*zip(lower[free], upper[free], strict=True))))
+        V = np.zeros((reg.V.shape[0] * corners.shape[0], d))
+        V[:, used] = np.repeat(reg.V, corners.shape[0], axis=0)
+        V[:, free] = np.tile(corners, (reg.V.shape[0], 1))
+    return Region(A, b, F, reg.f, reg.active, lam_F, reg.lam_f, V)
 
 
 def _to_p_space(red: Reduced, reg: Any) -> Region:
@@ -430,4 +440,5 @@ def _to_p_space(red: Reduced, reg: Any) -> Region:
     lam_f = reg.law.Lam[:, d] / scale - lam_F @ red.pc
     active = tuple(int(red.rows[k]) for k in K)
     order = np.argsort(active)
-    return Region(A, b, F, f, tuple(active[i] for i in order), lam_F[order], lam_f[order])
+    V = None if reg.V is None else red.pc[None, :] + reg.V * red.D[None, :]
+    return Region(A, b, F, f, tuple(active[i] for i in order), lam_F[order], lam_f[order], V)

@@ -68,6 +68,7 @@ class CReg:
     lo: np.ndarray  # (d,), (d,): a box holding the region
     hi: np.ndarray
     facets: list[Facet] = field(default_factory=list)
+    V: np.ndarray | None = None  # (k, d) its vertices (Qhull's, checked), when known
 
 
 @dataclass
@@ -324,7 +325,7 @@ class Explorer:
             lo, hi = np.full(d, -np.inf), np.full(d, np.inf)
         else:
             lo, hi = Vb.min(axis=0) - pad, Vb.max(axis=0) + pad
-        reg = CReg(A, b, origin < 0, law, centre, radius, origin, lo, hi)
+        reg = CReg(A, b, origin < 0, law, centre, radius, origin, lo, hi, V=V)
         slack = None if V is None else b[:, None] - A @ V.T  # (m, k)
         for i in range(A.shape[0]):
             if reg.on_domain[i]:

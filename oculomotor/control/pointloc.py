@@ -64,16 +64,17 @@ def region_vertices(
     return V if np.all(np.isfinite(V)) else None
 
 
-TREE_VERSION = "hptree-3"  # bump when the tree's construction changes (cached trees)
+TREE_VERSION = "hptree-4"  # bump when the tree's construction changes (cached trees)
 # Regions straddling a cut go down both sides. The build stops splitting once the regions it
 # has handled (summed over the nodes) reach BUDGET times their number, so a partition that
 # does not separate cannot blow the tree up. At 40 the large laws ran out of budget half-way
 # and ended in leaves of ~1000 regions (pursuit p99 30 us); at 200 none does.
 BUDGET = 200
+SPLIT_TOL = 1e-7
 
 
 def hull_rows(
-    A: np.ndarray, b: np.ndarray, verts: np.ndarray, tol: float = 1e-9
+    A: np.ndarray, b: np.ndarray, verts: np.ndarray, tol: float = SPLIT_TOL
 ) -> tuple[np.ndarray, np.ndarray]:
     """Region facets that hold for every vertex of every region: ``(H, h)`` with unit rows.
 
@@ -81,6 +82,9 @@ def hull_rows(
     holds all their vertices, these rows describe that union's hull: every facet of the union
     is a facet of some region, and a row valid at all vertices is valid on the whole union. A
     point that violates one clearly lies in no region, which is decided without a search.
+    A row counts as valid when no vertex violates it by more than ``tol`` (vertices carry
+    rounding errors); the hull test's margin (:data:`oculomotor.control.fastloc.HULL_MARGIN`)
+    is larger.
     """
     d = A.shape[1]
     if A.shape[0] == 0 or verts.shape[0] == 0:
@@ -229,7 +233,9 @@ class _Builder:
         self.leaf_size = leaf_size
         self.n_candidates = n_candidates
         self.min_gain = min_gain
-        self.tol = tol
+        # a region within SPLIT_TOL of a cut goes down both sides: its vertices carry
+        # rounding errors (Qhull in the solver's scaled coordinates: up to ~4e-9 seen)
+        self.tol = max(tol, SPLIT_TOL)
         self._rng = np.random.default_rng(seed)
         self._na: list[np.ndarray] = []  # node hyperplanes a'p <= beta -> left
         self._nb: list[float] = []
