@@ -9,5 +9,21 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("OCULOMOTOR_CACHE", str(ROOT / ".oculomotor-test-cache"))
+
+
+@pytest.fixture(scope="session")
+def default_law_cache() -> Path:
+    """The default tuning's explicit laws and their trees, built once into the shared cache
+    (tests that copy the cache need it full, or each copy would build them all again)."""
+    import oculomotor
+    from oculomotor.compile_laws import compile_all, jobs_for
+    from oculomotor.control.cache import DiskCache
+
+    sc = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
+    cache = DiskCache()
+    compile_all(jobs_for(sc.head, sc.behavior), cache, stream=None)
+    return cache.folder

@@ -9,12 +9,11 @@ import os
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 
-def test_bench_json_shape_and_clean_stdout(tmp_path):
+def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
     # the suite's cache minus the smallest law, so one build (with its banner) happens here
-    shared = Path(os.environ["OCULOMOTOR_CACHE"])
+    shared = default_law_cache
     cache = tmp_path / "cache"
     cache.mkdir()
     for f in shared.glob("*"):

@@ -33,8 +33,8 @@ TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
-def compiled():
-    cache = DiskCache()
+def compiled(default_law_cache):
+    cache = DiskCache(default_law_cache)
     jobs = jobs_for(SCENARIO.head, SCENARIO.behavior)
     return [(job, compile_job(job, cache, stream=None)) for job in jobs]
 
