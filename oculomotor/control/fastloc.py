@@ -35,24 +35,29 @@ HULL_MARGIN = 1e-6
 
 
 @numba.njit(cache=True, nogil=True)
-def locate_kernel(
-    q: np.ndarray,
-    root: int,
-    na: np.ndarray,
-    nb: np.ndarray,
-    nch: np.ndarray,
-    lptr: np.ndarray,
-    lcand: np.ndarray,
-    A: np.ndarray,
-    b: np.ndarray,
-    rptr: np.ndarray,
-    tol: float,
-) -> int:
+def _holds(H: np.ndarray, h: np.ndarray, start: int, stop: int, q: np.ndarray, tol: float) -> bool:
+    """Whether rows ``start..stop`` of ``H q <= h + tol`` all hold (stops at the first that
+    does not)."""
+    n = H.shape[1]
+    for row in range(start, stop):
+        s = 0.0
+        for j in range(n):
+            s += H[row, j] * q[j]
+        if s > h[row] + tol:
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def locate_kernel(q: np.ndarray, root: int, forest: tuple, tol: float) -> int:
     """The lowest-indexed region of the tree at ``root`` holding ``q`` (to ``tol``), or -1.
 
-    Nodes: ``na[n] . q <= nb[n]`` goes to ``nch[n, 0]``, else ``nch[n, 1]``; a child ``< 0`` is
-    leaf ``-(child + 1)``, whose candidates ``lcand[lptr[l]:lptr[l + 1]]`` are ascending.
+    ``forest = (na, nb, nch, lptr, lcand, A, b, rptr)``: nodes ``na[n] . q <= nb[n]`` go to
+    ``nch[n, 0]``, else ``nch[n, 1]``; a child ``< 0`` is leaf ``-(child + 1)``, whose
+    candidates ``lcand[lptr[l]:lptr[l + 1]]`` are ascending region indices; region ``r`` is
+    ``A[rptr[r]:rptr[r + 1]] q <= b[...]``.
     """
+    na, nb, nch, lptr, lcand, A, b, rptr = forest
     d = q.shape[0]
     n = root
     while n >= 0:
@@ -63,15 +68,7 @@ def locate_kernel(
     leaf = -n - 1
     for c in range(lptr[leaf], lptr[leaf + 1]):
         r = lcand[c]
-        inside = True
-        for row in range(rptr[r], rptr[r + 1]):
-            s = 0.0
-            for j in range(d):
-                s += A[row, j] * q[j]
-            if s > b[row] + tol:
-                inside = False
-                break
-        if inside:
+        if _holds(A, b, rptr[r], rptr[r + 1], q, tol):
             return r
     return -1
 
@@ -92,14 +89,7 @@ def evaluate_kernel(
     hptr: np.ndarray,
     hH: np.ndarray,
     hh: np.ndarray,
-    na: np.ndarray,
-    nb: np.ndarray,
-    nch: np.ndarray,
-    lptr: np.ndarray,
-    lcand: np.ndarray,
-    A: np.ndarray,
-    b: np.ndarray,
-    rptr: np.ndarray,
+    forest: tuple,
     ug: np.ndarray,
     uo: np.ndarray,
     cg: np.ndarray,
@@ -123,18 +113,9 @@ def evaluate_kernel(
     for j in range(d):
         if p[j] != p[j]:  # NaN would slip through every comparison below
             return NONE, -1, 0.0, 0.0
-    m = land_H.shape[1]
-    if land_H.shape[0] > 0:
-        landed = True
-        for row in range(land_H.shape[0]):
-            s = 0.0
-            for j in range(m):
-                s += land_H[row, j] * p[j]
-            if s > land_h[row] + 1e-9:
-                landed = False
-                break
-        if landed:
-            return LANDED, -1, 0.0, 0.0
+    # the landing set is over the first land_H.shape[1] entries of p
+    if land_H.shape[0] > 0 and _holds(land_H, land_h, 0, land_H.shape[0], p, 1e-9):
+        return LANDED, -1, 0.0, 0.0
     for k in range(root.shape[0]):
         outside = False
         for j in range(d):
@@ -148,16 +129,9 @@ def evaluate_kernel(
             q[j] = v
         if outside:
             continue
-        for row in range(hptr[k], hptr[k + 1]):  # the law's hull: a clear miss is no search
-            s = 0.0
-            for j in range(d):
-                s += hH[row, j] * q[j]
-            if s > hh[row] + HULL_MARGIN:
-                outside = True
-                break
-        if outside:
-            continue
-        r = locate_kernel(q, root[k], na, nb, nch, lptr, lcand, A, b, rptr, tol)
+        if not _holds(hH, hh, hptr[k], hptr[k + 1], q, HULL_MARGIN):
+            continue  # clearly outside the law's hull: no search
+        r = locate_kernel(q, root[k], forest, tol)
         if r >= 0:
             u = uo[r]
             cost = co[r]
@@ -286,14 +260,16 @@ class LawTable:
             hptr,
             c(hH),
             c(hh),
-            c(np.vstack(na) if node0 else np.zeros((0, d))),
-            c(np.concatenate(nb)),
-            c(np.vstack(nch) if node0 else np.zeros((0, 2), dtype=np.int64)),
-            c(np.concatenate(lptr)),
-            c(np.concatenate(lcand)),
-            c(np.vstack(A)),
-            c(np.concatenate(b)),
-            c(np.concatenate(rptr)),
+            (
+                c(np.vstack(na) if node0 else np.zeros((0, d))),
+                c(np.concatenate(nb)),
+                c(np.vstack(nch) if node0 else np.zeros((0, 2), dtype=np.int64)),
+                c(np.concatenate(lptr)),
+                c(np.concatenate(lcand)),
+                c(np.vstack(A)),
+                c(np.concatenate(b)),
+                c(np.concatenate(rptr)),
+            ),
             c(np.vstack(ug)),
             c(np.concatenate(uo)),
             c(np.vstack(cg)),

@@ -167,9 +167,8 @@ class HyperplaneTree:
         t = self.arrays
         A, b, rptr = self._rows
         q = np.ascontiguousarray(p, dtype=np.float64)
-        return int(
-            locate_kernel(q, t.root, t.na, t.nb, t.nch, t.lptr, t.lcand, A, b, rptr, self.tol)
-        )
+        forest = (t.na, t.nb, t.nch, t.lptr, t.lcand, A, b, rptr)
+        return int(locate_kernel(q, t.root, forest, self.tol))
 
     def locate_brute(self, p: np.ndarray) -> int:
         """Reference: the first region (by index) containing ``p``, or -1."""
