@@ -148,7 +148,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
         f"into {cache.folder}",
         file=sys.stderr,
     )
-    results = compile_all(jobs, cache, stream=sys.stderr, max_regions=args.max_regions)
+    results = compile_all(jobs, cache, max_regions=args.max_regions)
     print(format_table(results))
     return 0 if all(law.compiled.complete for _, law in results) else 1
 

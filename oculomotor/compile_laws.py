@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import functools
 import logging
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,6 +39,7 @@ from oculomotor.control.saccade import build_saccades, landing_set, saccade_doma
 from oculomotor.errors import ControllerBuildError
 from oculomotor.models.head import HeadPlant
 from oculomotor.models.plant import AxisPlant, TrackingModel, tracking_model
+from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.sim.config import Scenario
 
 log = logging.getLogger(__name__)
@@ -163,10 +163,11 @@ def _bar(stream: TextIO, label: str) -> Callable[[int, int], None]:
 def compile_job(
     job: CompileJob,
     cache: DiskCache | None,
-    stream: TextIO | None = sys.stderr,
+    stream: Stream = STDERR,
     max_regions: int | None = None,
 ) -> CompiledLP:
     """One law, from the cache or built with a progress line on ``stream`` (None: silent)."""
+    stream = resolve(stream)
     compiled = compile_lp(
         job.lp,
         job.lower,
@@ -189,11 +190,12 @@ def compile_job(
 def explicit_law(
     job: CompileJob,
     cache: DiskCache,
-    stream: TextIO | None = sys.stderr,
+    stream: Stream = STDERR,
     max_regions: int | None = None,
 ) -> ExplicitLaw:
     """One law ready to evaluate: compiled (or loaded), with its point-location tree (built
     with a progress line, or loaded). An incomplete build gets an online backstop."""
+    stream = resolve(stream)
     c = compile_job(job, cache, stream, max_regions)
     backstop = None
     if not c.complete:
@@ -226,7 +228,7 @@ def explicit_law(
 def compile_all(
     jobs: list[CompileJob],
     cache: DiskCache,
-    stream: TextIO = sys.stderr,
+    stream: Stream = STDERR,
     max_regions: int | None = None,
 ) -> list[tuple[CompileJob, ExplicitLaw]]:
     return [(job, explicit_law(job, cache, stream, max_regions)) for job in jobs]
@@ -249,10 +251,11 @@ def format_table(results: list[tuple[CompileJob, ExplicitLaw]]) -> str:
 
 
 def explicit_laws(
-    cache: DiskCache | None = None, stream: TextIO | None = sys.stderr
+    cache: DiskCache | None = None, stream: Stream = STDERR
 ) -> Callable[[AxisPlant, Scenario], AxisLaws]:
     """A factory of one axis's explicit laws: compiled (or loaded from ``cache``, default the
-    user cache) with progress on ``stream``. An incomplete build is refused."""
+    user cache) with progress on ``stream``. An incomplete build gets an online backstop
+    (and a warning)."""
     cache = DiskCache() if cache is None else cache
     memo: dict[str, ExplicitLaw] = {}
 

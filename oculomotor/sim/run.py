@@ -8,11 +8,10 @@ later without touching the loop.
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, TextIO
+from typing import Protocol
 
 import numpy as np
 
@@ -26,6 +25,7 @@ from oculomotor.models import kinematics as kin
 from oculomotor.models.estimator import KalmanConfig
 from oculomotor.models.head import HeadPlant
 from oculomotor.models.plant import AxisPlant, CameraAxisSim, tracking_model
+from oculomotor.progress import STDERR, Stream
 from oculomotor.sim.config import CameraKind, Scenario, StartMode
 from oculomotor.sim.result import EyeTrace, SimResult
 
@@ -115,7 +115,7 @@ def head_laws(
     scenario: Scenario,
     backend: str = "explicit",
     cache: DiskCache | None = None,
-    stream: TextIO | None = sys.stderr,
+    stream: Stream = STDERR,
 ) -> tuple[AxisLaws, AxisLaws]:
     """The laws (pan, tilt) of a scenario's behaviour.
 
