@@ -11,7 +11,7 @@ is a few dozen of them (copy, clip, box test, descent, leaf test, two dot produc
 minimum-time selection repeats that per horizon. The p99 of 50 us per call could not be met
 that way (58 us pursuit, 199 us selection). Compiled, a call is dominated by the dispatch
 itself. ``cache=True`` keeps the machine code on disk, so only the first process pays the
-compile (a few seconds).
+compile (about a second; loading it later takes 0.15 s).
 
 The kernels are plain loops over numpy arrays. The tests check them against references that
 share none of their code: a brute-force region search and the online LPs.
@@ -95,7 +95,6 @@ def evaluate_kernel(
     cg: np.ndarray,
     co: np.ndarray,
     tol: float,
-    q: np.ndarray,
 ) -> tuple[int, int, float, float]:
     """``(k, region, u, cost)``: the first law ``k`` whose region holds ``p``, or ``k`` =
     :data:`NONE` / :data:`LANDED` (then region -1 and u = 0).
@@ -106,10 +105,10 @@ def evaluate_kernel(
     projected onto the law's box ``[lo[k], hi[k]]``, else outside that box the law does not
     hold it; nor does it when ``q`` is clearly outside the law's hull ``hH[hptr[k]:hptr[k+1]]``
     (unit rows, see :func:`oculomotor.control.pointloc.hull_rows`), which saves searching
-    for a region that is not there. A parameter with a NaN entry is held by no law. ``q`` is scratch
-    space (d,).
+    for a region that is not there. A parameter with a NaN entry is held by no law.
     """
     d = p.shape[0]
+    q = np.empty(d)  # per call: one law object may serve several axes or threads
     for j in range(d):
         if p[j] != p[j]:  # NaN would slip through every comparison below
             return NONE, -1, 0.0, 0.0
@@ -276,14 +275,13 @@ class LawTable:
             c(np.concatenate(co)),
             float(tol),
         )
-        self._q = np.zeros(d)
 
     def evaluate(self, p: np.ndarray) -> tuple[int, int, float, float]:
         """``(k, region, u, cost)``; ``region`` is local to law ``k``. ``p`` : (d,) floats."""
         p = np.asarray(p, dtype=np.float64)
         if p.shape != (self.n_params,):
             raise ValueError(f"expected a parameter of shape ({self.n_params},), got {p.shape}")
-        k, r, u, cost = evaluate_kernel(p, *self._args, self._q)
+        k, r, u, cost = evaluate_kernel(p, *self._args)
         if k >= 0:
             r -= int(self.region_base[k])
         return int(k), int(r), float(u), float(cost)
