@@ -28,14 +28,18 @@ CFG = KalmanConfig(
 )
 
 
-def states() -> st.SearchStrategy[KalmanState]:
-    """States with a random mean and a random symmetric positive-definite covariance."""
+def states(skew: float = 0.0) -> st.SearchStrategy[KalmanState]:
+    """States with a random mean and a random symmetric positive-definite covariance, plus
+    an unsymmetric perturbation of up to ``skew`` per entry."""
 
     @st.composite
     def build(draw: st.DrawFn) -> KalmanState:
         mean = np.array([draw(finite(-3.0, 3.0)), draw(finite(-5.0, 5.0)), draw(finite(-20, 20))])
         L = np.array([[draw(finite(-1.0, 1.0)) for _ in range(3)] for _ in range(3)])
-        return KalmanState(mean, L @ L.T + 1e-6 * np.eye(3))
+        P = L @ L.T + 1e-6 * np.eye(3)
+        if skew:
+            P = P + np.array([[draw(finite(-skew, skew)) for _ in range(3)] for _ in range(3)])
+        return KalmanState(mean, P)
 
     return build()
 
@@ -239,3 +243,125 @@ def test_config_accepts_zero_jerk_and_variances() -> None:
     cfg = KalmanConfig(**{**GOOD, "jerk_psd": 0, "init_rate_var": 0.0, "init_accel_var": 0.0})
     assert cfg.jerk_psd == 0.0
     np.testing.assert_array_equal(cfg.Q, np.zeros((3, 3)))
+
+
+# --- the float arithmetic against a plain matrix implementation --------------------------
+#
+# The filter is written out on Python floats; the reference is the textbook matrix form,
+# ``F m, F P F^T + Q`` and the Joseph update, each followed by ``(P + P^T) / 2``.  The angle
+# agrees to 1e-12 rad; rate and acceleration (which reach thousands after a jump) and the
+# covariance to 1e-12 relative to their largest entry (at least 1).
+
+
+def ref_predict(cfg: KalmanConfig, m: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    Pp = cfg.F @ P @ cfg.F.T + cfg.Q
+    return cfg.F @ m, 0.5 * (Pp + Pp.T)
+
+
+def ref_update(
+    cfg: KalmanConfig, m: np.ndarray, P: np.ndarray, z: float
+) -> tuple[np.ndarray, np.ndarray]:
+    H, R = cfg.H, cfg.meas_var_rad2
+    S = (H @ P @ H.T).item() + R
+    K = P @ H.T / S  # (3, 1)
+    A = np.eye(3) - K @ H
+    Pu = A @ P @ A.T + R * (K @ K.T)
+    return m + K[:, 0] * (z - m[0]), 0.5 * (Pu + Pu.T)
+
+
+def ref_step(
+    cfg: KalmanConfig, m: np.ndarray, P: np.ndarray, z: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    m, P = ref_predict(cfg, m, P)
+    return (m, P) if z is None else ref_update(cfg, m, P, z)
+
+
+def assert_matches(s: KalmanState, ref: tuple[np.ndarray, np.ndarray]) -> None:
+    m, P = ref
+    assert s.mean.shape == (3,)
+    assert s.cov.shape == (3, 3)
+    assert s.mean.dtype == np.float64
+    assert s.cov.dtype == np.float64
+    assert abs(s.angle - m[0]) <= 1e-12
+    np.testing.assert_allclose(s.mean, m, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(m).max())))
+    np.testing.assert_allclose(s.cov, P, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(P).max())))
+    assert (s.angle, s.rate, s.accel) == tuple(s.mean.tolist())
+
+
+@given(kalman_configs(), st.one_of(states(), states(skew=1e-3)))
+def test_predict_matches_reference(cfg: KalmanConfig, s: KalmanState) -> None:
+    assert_matches(kf_predict(cfg, s), ref_predict(cfg, s.mean, s.cov))
+    assert_matches(kf_step(cfg, s, None), ref_predict(cfg, s.mean, s.cov))
+
+
+@given(kalman_configs(), st.one_of(states(), states(skew=1e-3)), finite(-3.0, 3.0))
+def test_update_and_step_match_reference(cfg: KalmanConfig, s: KalmanState, z: float) -> None:
+    assert_matches(kf_update(cfg, s, z), ref_update(cfg, s.mean, s.cov, z))
+    assert_matches(kf_step(cfg, s, z), ref_step(cfg, s.mean, s.cov, z))
+
+
+@given(kalman_configs(), finite(-3.0, 3.0), measurements())
+def test_every_step_of_a_track_matches_reference(
+    cfg: KalmanConfig, z0: float, zs: list[float | None]
+) -> None:
+    # Each step from the filter's own state: rounding differences are not left to pile up
+    # through the (for q = 0, barely stable) recursion.
+    s = kf_init(cfg, z0)
+    P0 = np.diag([cfg.meas_var_rad2, cfg.init_rate_var, cfg.init_accel_var])
+    assert_matches(s, (np.array([z0, 0.0, 0.0]), P0))
+    for z in zs:
+        ref = ref_step(cfg, s.mean, s.cov, z)
+        s = kf_step(cfg, s, z)
+        assert_matches(s, ref)
+
+
+@given(kalman_configs(), finite(-3.0, 3.0), finite(-5.0, 5.0), finite(-20.0, 20.0))
+def test_init_matches_reference(cfg: KalmanConfig, angle: float, rate: float, accel: float) -> None:
+    P0 = np.diag([cfg.meas_var_rad2, cfg.init_rate_var, cfg.init_accel_var])
+    s = kf_init(cfg, angle, rate, accel)
+    np.testing.assert_array_equal(s.mean, [angle, rate, accel])
+    np.testing.assert_array_equal(s.cov, P0)
+    assert (s.angle, s.rate, s.accel) == (angle, rate, accel)
+    assert all(type(x) is float for x in (s.angle, s.rate, s.accel))
+    # NumPy scalars and ints convert as an array would.
+    for args in ((np.float64(angle), rate, accel), (angle, np.float32(rate), accel), (1, 0, 2)):
+        t = kf_init(cfg, *args)
+        np.testing.assert_array_equal(t.mean, np.array(args, dtype=np.float64))
+        assert all(type(x) is float for x in (t.angle, t.rate, t.accel))
+
+
+def test_filter_states_build_read_only_arrays_once() -> None:
+    s = kf_step(CFG, kf_init(CFG, 0.1), 0.12)
+    for name in ("mean", "cov"):
+        a = getattr(s, name)
+        assert getattr(s, name) is a  # built on first access, then kept
+        assert a.dtype == np.float64
+        assert not a.flags.writeable
+        with pytest.raises(ValueError):
+            a[0] = 1.0
+        with pytest.raises(ValueError):
+            a.flags.writeable = True  # read-only for good
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.cov = np.eye(3)  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.angle = 1.0  # type: ignore[misc]
+    with pytest.raises(AttributeError):
+        s.nonexistent  # type: ignore[attr-defined]  # noqa: B018
+    t = KalmanState(mean=np.ones(3), cov=2.0 * np.eye(3))
+    with pytest.raises(ValueError):
+        t.cov.flags.writeable = True
+    assert t.rate == 1.0
+    u = dataclasses.replace(s, mean=np.array([1.0, 2.0, 3.0]))
+    assert (u.angle, u.rate, u.accel) == (1.0, 2.0, 3.0)
+    np.testing.assert_array_equal(u.cov, s.cov)
+    assert "KalmanState(mean=array(" in repr(s)
+
+
+@given(kalman_configs(), states(), st.integers(0, 60))
+def test_prediction_matches_reference(cfg: KalmanConfig, s: KalmanState, k: int) -> None:
+    m = s.mean
+    for _ in range(k):
+        m = cfg.F @ m
+    np.testing.assert_allclose(prediction(cfg, s, k), m, rtol=1e-12, atol=1e-12)
+    p = kf_step(cfg, s, None)
+    np.testing.assert_allclose(prediction(cfg, p, k), cfg.F @ m, rtol=1e-12, atol=1e-12)

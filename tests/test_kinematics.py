@@ -6,20 +6,25 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
-from strategies import directions, finite, image_errors, pans, poses, tilts
+from strategies import TILT_LIMIT, directions, finite, image_errors, pans, poses, tilts
 
 from oculomotor.errors import ConfigError
 from oculomotor.models.kinematics import (
     Pinhole,
     angles_from_direction,
+    angles_from_xyz,
     camera_to_world,
+    camera_to_world_tuple,
     direction_from_angles,
+    direction_tuple,
     ik,
     k_im,
+    k_im_xyz,
     line_of_sight,
+    line_of_sight_tuple,
     point_from_az_el_range,
     rot_y,
     rot_z,
@@ -321,3 +326,301 @@ def test_wrap_angle_never_leaves_interval_near_boundary(k: float, eps: float) ->
         assert -math.pi < w <= math.pi
         warr = wrap_angle(np.array([a]))
         assert -math.pi < warr[0] <= math.pi
+
+
+# --- the fast scalar code against the numpy-matrix formulation ---------------------------
+#
+# The per-tick functions are written out on floats.  The reference below is the formulation
+# they replaced: 3x3 rotation matrices, ``np.asarray``, ``np.linalg.norm``.  Directions are
+# kept away from the poles (|elevation| <= TILT_LIMIT in the frame where the azimuth is
+# taken), where the azimuth is ill-conditioned; wrapped pan errors are compared modulo
+# 2 pi, since at the +-pi cut either side is the same angle.
+
+
+def ref_rotation(pan: float, tilt: float) -> np.ndarray:
+    """Camera-to-world rotation, ``rot_z(pan) @ rot_y(-tilt)`` expanded."""
+    cp, sp = math.cos(pan), math.sin(pan)
+    ct, st = math.cos(tilt), math.sin(tilt)
+    return np.array([[cp * ct, -sp, -cp * st], [sp * ct, cp, -sp * st], [st, 0.0, ct]])
+
+
+def ref_direction(pan: float, tilt: float) -> np.ndarray:
+    ct = math.cos(tilt)
+    return np.array([ct * math.cos(pan), ct * math.sin(pan), math.sin(tilt)])
+
+
+def ref_angles(d: object) -> tuple[float, float]:
+    a = np.asarray(d, dtype=np.float64)
+    assert a.shape == (3,)
+    assert np.all(np.isfinite(a))
+    assert np.any(a != 0.0)
+    x, y, z = (float(c) for c in a)
+    return math.atan2(y, x), math.atan2(z, math.hypot(x, y))
+
+
+def ref_wrap(a: float) -> float:
+    r = math.fmod(a, 2.0 * math.pi)
+    if r > math.pi:
+        return r - 2.0 * math.pi
+    if r <= -math.pi:
+        return r + 2.0 * math.pi
+    return r
+
+
+def ref_k_im(pan: float, tilt: float, d: object) -> tuple[float, float]:
+    return ref_angles(ref_rotation(pan, tilt).T @ np.asarray(d, dtype=np.float64))
+
+
+def ref_ik(d_psi: float, d_theta: float, pan: float, tilt: float) -> tuple[float, float]:
+    pan_t, tilt_t = ref_angles(ref_rotation(pan, tilt) @ ref_direction(d_psi, d_theta))
+    return ref_wrap(pan_t - pan), tilt_t - tilt
+
+
+def ref_line_of_sight(eye: object, point: object) -> np.ndarray:
+    v = np.asarray(point, dtype=np.float64) - np.asarray(eye, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+def ref_in_view(cam: Pinhole, d_psi: float, d_theta: float) -> bool:
+    c = ref_direction(d_psi, d_theta)
+    if c[0] <= 0.0:
+        return False
+    f = (cam.width_px / 2.0) / math.tan(cam.fov_h_rad / 2.0)
+    u = cam.width_px / 2.0 - f * c[1] / c[0]
+    v = cam.height_px / 2.0 - f * c[2] / c[0]
+    return bool(0.0 <= u <= cam.width_px and 0.0 <= v <= cam.height_px)
+
+
+def assert_pair_close(got: tuple[float, float], ref: tuple[float, float]) -> None:
+    """(azimuth, elevation) pairs: floats, equal to TOL (the azimuth modulo 2 pi)."""
+    assert isinstance(got, tuple)
+    assert len(got) == 2
+    assert all(type(g) is float for g in got)
+    assert angle_diff(got[0], ref[0]) <= TOL
+    assert abs(got[1] - ref[1]) <= TOL
+
+
+def vector_forms(d: np.ndarray) -> list[object]:
+    """The same vector as an array, a tuple and a list of floats."""
+    return [d, tuple(d.tolist()), d.tolist()]
+
+
+wide_pans = finite(-10.0, 10.0)  # unwrapped pan joints
+any_tilts = finite(-math.pi / 2, math.pi / 2)
+
+
+@given(wide_pans, finite(-10.0, 10.0))
+def test_rotation_and_direction_match_reference(pan: float, tilt: float) -> None:
+    R = camera_to_world(pan, tilt)
+    assert R.shape == (3, 3)
+    assert R.dtype == np.float64
+    np.testing.assert_allclose(R, ref_rotation(pan, tilt), rtol=0.0, atol=TOL)
+    np.testing.assert_allclose(camera_to_world_tuple(pan, tilt), R, rtol=0.0, atol=TOL)
+    d = direction_from_angles(pan, tilt)
+    assert d.shape == (3,)
+    assert d.dtype == np.float64
+    np.testing.assert_allclose(d, ref_direction(pan, tilt), rtol=0.0, atol=TOL)
+    t = direction_tuple(pan, tilt)
+    assert isinstance(t, tuple)
+    assert all(type(c) is float for c in t)
+    np.testing.assert_allclose(t, d, rtol=0.0, atol=TOL)
+
+
+@given(directions(), st.sampled_from([1.0, -1.0, 1e-6, 1e6]))
+def test_angles_from_direction_matches_reference(d: np.ndarray, scale: float) -> None:
+    d = scale * d
+    ref = ref_angles(d)
+    for form in vector_forms(d):
+        assert_pair_close(angles_from_direction(form), ref)  # type: ignore[arg-type]
+    assert_pair_close(angles_from_xyz(*d.tolist()), ref)
+
+
+@given(poses(), directions())
+def test_k_im_matches_reference(pose: tuple[float, float], d: np.ndarray) -> None:
+    pan, tilt = pose
+    ref = ref_k_im(pan, tilt, d)
+    assume(abs(ref[1]) <= TILT_LIMIT)
+    for form in vector_forms(d):
+        assert_pair_close(k_im(pan, tilt, form), ref)  # type: ignore[arg-type]
+    assert_pair_close(k_im_xyz(pan, tilt, *d.tolist()), ref)
+
+
+@given(wide_pans, any_tilts, finite(-math.pi, math.pi), any_tilts, finite(1e-3, 1e3))
+def test_k_im_matches_reference_for_camera_frame_targets(
+    pan: float, tilt: float, d_psi: float, d_theta: float, scale: float
+) -> None:
+    # Targets placed by their image errors, so every camera-frame azimuth gets tried.
+    assume(abs(d_theta) <= TILT_LIMIT)
+    w = scale * (ref_rotation(pan, tilt) @ ref_direction(d_psi, d_theta))
+    ref = ref_k_im(pan, tilt, w)
+    got = k_im_xyz(pan, tilt, *w.tolist())
+    assert_pair_close(got, ref)
+    assert k_im(pan, tilt, w) == got
+
+
+@given(wide_pans, tilts(), finite(-math.pi, math.pi), any_tilts)
+def test_ik_and_target_angles_match_reference(
+    pan: float, tilt: float, d_psi: float, d_theta: float
+) -> None:
+    ref = ref_ik(d_psi, d_theta, pan, tilt)
+    assume(abs(tilt + ref[1]) <= TILT_LIMIT)  # target away from the zenith and nadir
+    D_psi, D_theta = ik(d_psi, d_theta, pan, tilt)
+    assert type(D_psi) is float
+    assert type(D_theta) is float
+    assert -math.pi < D_psi <= math.pi
+    assert angle_diff(D_psi, ref[0]) <= TOL
+    assert abs(D_theta - ref[1]) <= TOL
+    pan_t, tilt_t = target_angles(d_psi, d_theta, pan, tilt)
+    assert angle_diff(pan_t, pan + ref[0]) <= TOL
+    assert abs(pan_t - pan) <= math.pi + TOL  # the nearest equivalent of the target pan
+    assert abs(tilt_t - (tilt + ref[1])) <= TOL
+
+
+@given(poses(), image_errors())
+def test_ik_matches_reference_for_image_errors(
+    pose: tuple[float, float], err: tuple[float, float]
+) -> None:
+    pan, tilt = pose
+    ref = ref_ik(*err, pan, tilt)
+    assume(abs(tilt + ref[1]) <= TILT_LIMIT)
+    got = ik(*err, pan, tilt)
+    assert angle_diff(got[0], ref[0]) <= TOL
+    assert abs(got[1] - ref[1]) <= TOL
+
+
+def test_ik_past_the_zenith_pans_round() -> None:
+    for d_psi in (0.0, -0.0):
+        D_psi, D_theta = ik(d_psi, 0.5, 0.3, 1.4)
+        assert D_psi == pytest.approx(math.pi, abs=TOL)  # -pi is wrapped to +pi
+        assert -math.pi < D_psi <= math.pi
+        assert 1.4 + D_theta == pytest.approx(math.pi - 1.9, abs=TOL)
+
+
+@given(directions(), st.tuples(finite(-5, 5), finite(-5, 5), finite(-5, 5)))
+def test_line_of_sight_matches_reference(d: np.ndarray, eye: tuple[float, float, float]) -> None:
+    e = np.array(eye)
+    p = e + d
+    ref = ref_line_of_sight(e, p)
+    for e_form, p_form in zip(vector_forms(e), vector_forms(p), strict=True):
+        u = line_of_sight(e_form, p_form)  # type: ignore[arg-type]
+        assert u.shape == (3,)
+        assert u.dtype == np.float64
+        np.testing.assert_allclose(u, ref, rtol=0.0, atol=TOL)
+        t = line_of_sight_tuple(e_form, p_form)  # type: ignore[arg-type]
+        assert isinstance(t, tuple)
+        assert all(type(c) is float for c in t)
+        np.testing.assert_allclose(t, ref, rtol=0.0, atol=TOL)
+
+
+CAMERAS = [CAM, Pinhole(200, 100, math.pi / 2), Pinhole(7, 900, 0.1)]
+
+
+@given(image_errors(1.6), st.sampled_from(CAMERAS))
+def test_in_view_matches_reference(err: tuple[float, float], cam: Pinhole) -> None:
+    assert cam.in_view(*err) is ref_in_view(cam, *err)
+
+
+@given(st.sampled_from(CAMERAS), finite(-0.2, 1.2), finite(-0.2, 1.2))
+def test_in_view_matches_reference_near_the_frame(cam: Pinhole, fu: float, fv: float) -> None:
+    # Directions through pixels in and around the image, so the edges get tried.
+    f = (cam.width_px / 2.0) / math.tan(cam.fov_h_rad / 2.0)
+    c = np.array([f, cam.width_px * (0.5 - fu), cam.height_px * (0.5 - fv)])
+    d_psi, d_theta = ref_angles(c)
+    assert cam.in_view(d_psi, d_theta) is ref_in_view(cam, d_psi, d_theta)
+
+
+@given(finite(-100.0, 100.0))
+def test_wrap_angle_matches_reference(a: float) -> None:
+    assert wrap_angle(a) == ref_wrap(a)
+    assert wrap_angle(np.float64(a)) == ref_wrap(a)
+    assert type(wrap_angle(np.float64(a))) is float
+
+
+@given(poses(), directions())
+def test_other_input_kinds_take_the_general_path(pose: tuple[float, float], d: np.ndarray) -> None:
+    # NumPy scalars, float32 arrays and non-native byte order give the float64 answer.
+    pan, tilt = pose
+    ref = k_im(pan, tilt, d)
+    d32 = d.astype(np.float32)
+    for form in (tuple(d), d.astype(">f8"), np.asarray(d, dtype=np.float64).copy()):
+        assert_pair_close(k_im(pan, tilt, form), ref)  # type: ignore[arg-type]
+        assert angles_from_direction(form) == angles_from_direction(d)  # type: ignore[arg-type]
+    assert_pair_close(k_im(pan, tilt, d32), ref_k_im(pan, tilt, d32.astype(np.float64)))  # type: ignore[arg-type]
+    ints = [1, 2, 3]
+    assert angles_from_direction(ints) == angles_from_direction(np.array([1.0, 2.0, 3.0]))  # type: ignore[arg-type]
+    assert ik(np.float64(0.1), 0.2, np.float64(pan), tilt) == ik(0.1, 0.2, pan, tilt)
+
+
+BAD_VECTORS = [
+    np.array([1.0, math.nan, 0.0]),
+    (math.inf, 0.0, 0.0),
+    [1.0, 0.0, -math.inf],
+]
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize("bad", BAD_VECTORS, ids=["nan-array", "inf-tuple", "inf-list"])
+def test_non_finite_vectors_are_rejected(bad: object) -> None:
+    with pytest.raises(ValueError, match="expected finite d"):
+        angles_from_direction(bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="expected finite d"):
+        angles_from_xyz(*np.asarray(bad).tolist())
+    with pytest.raises(ValueError, match="expected finite d"):
+        k_im(0.3, 0.2, bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="expected finite d"):
+        k_im_xyz(0.3, 0.2, *np.asarray(bad).tolist())
+    for fn in (line_of_sight, line_of_sight_tuple):
+        with pytest.raises(ValueError, match="expected finite eye_position_m"):
+            fn(bad, np.ones(3))  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="expected finite target_point_m"):
+            fn(np.zeros(3), bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="expected finite c"):
+        CAM.pixel_from_camera_dir(bad)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("form", [np.zeros(3), (0.0, 0.0, 0.0), [0, 0, 0]])
+def test_zero_direction_is_rejected(form: object) -> None:
+    with pytest.raises(ValueError, match="non-zero direction"):
+        angles_from_direction(form)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="non-zero direction"):
+        k_im(0.3, 0.2, form)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="non-zero direction"):
+        angles_from_xyz(0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="non-zero direction"):
+        k_im_xyz(0.3, 0.2, 0.0, -0.0, 0.0)
+
+
+@pytest.mark.parametrize("form", [np.ones(2), (1.0, 2.0), np.ones((3, 3)), [1.0, 2.0, 3.0, 4.0]])
+def test_wrong_shapes_are_rejected(form: object) -> None:
+    with pytest.raises(ValueError, match="shape"):
+        angles_from_direction(form)  # type: ignore[arg-type]
+    with pytest.raises(ValueError):
+        k_im(0.3, 0.2, form)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="shape"):
+        line_of_sight(form, np.ones(3))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("where", range(4))
+def test_non_finite_angles_are_rejected(bad: float, where: int) -> None:
+    args = [0.1, -0.2, 0.3, 0.4]
+    args[where] = bad
+    with pytest.raises(ValueError):
+        ik(*args)
+    with pytest.raises(ValueError):
+        target_angles(*args)
+    if where < 2:
+        pan, tilt = args[:2]
+        with pytest.raises(ValueError):
+            k_im(pan, tilt, np.array([1.0, 0.5, 0.2]))
+        with pytest.raises(ValueError):
+            k_im_xyz(pan, tilt, 1.0, 0.5, 0.2)
+        with pytest.raises(ValueError):
+            CAM.in_view(pan, tilt)
+
+
+@pytest.mark.parametrize("fn", [line_of_sight, line_of_sight_tuple])
+def test_coincident_points_raise_with_message(fn: object) -> None:
+    for e, p in ((np.ones(3), np.ones(3)), ((1.0, 2.0, 3.0), [1.0, 2.0, 3.0])):
+        with pytest.raises(ValueError, match="expected the target point to differ"):
+            fn(e, p)  # type: ignore[operator]

@@ -17,12 +17,17 @@ structure directly.
 
 The functions are pure: they take a :class:`KalmanState` and return a new one.  Angles are
 not wrapped; feed an unwrapped measurement sequence.
+
+The filter runs every tick on every axis, so a state keeps its mean and covariance as twelve
+Python floats and the step is written out on them: no array is built per tick.  The
+``mean`` and ``cov`` arrays of a state made by the filter are built on first access only.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,10 +46,20 @@ __all__ = [
     "prediction",
 ]
 
+# A state's numbers, flat: mean (x, v, a), then the covariance row by row (9 entries).
+_Flat = tuple[float, ...]
+
 
 def _readonly(a: FloatArray) -> FloatArray:
     a.flags.writeable = False
     return a
+
+
+def _frozen(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+    """A read-only view of the fresh array ``a``, reshaped: the buffer's owner is read-only
+    too, so the flag cannot be turned back on (a state's arrays and floats stay in step)."""
+    a.flags.writeable = False
+    return a.reshape(shape) if a.shape != shape else a.view()
 
 
 @dataclass(frozen=True)
@@ -72,7 +87,10 @@ class KalmanConfig:
     F: FloatArray = field(init=False, repr=False, compare=False)
     Q: FloatArray = field(init=False, repr=False, compare=False)
     H: FloatArray = field(init=False, repr=False, compare=False)
-    _q: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
+    # (T, T^2/2, Q00, Q01, Q02, Q11, Q12, Q22, R): the constants of one step, as floats.
+    _step: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    # The initial covariance diag(R, rate var, accel var), flat row by row.
+    _cov0: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         bounds = {
@@ -104,7 +122,12 @@ class KalmanConfig:
         object.__setattr__(self, "F", _readonly(F))
         object.__setattr__(self, "Q", _readonly(Q))
         object.__setattr__(self, "H", _readonly(H))
-        object.__setattr__(self, "_q", tuple(tuple(float(x) for x in row) for row in Q))
+        # Q is symmetric entry for entry (the same expressions), so six entries describe it.
+        q_ = Q.tolist()
+        step = (T, 0.5 * T * T, q_[0][0], q_[0][1], q_[0][2], q_[1][1], q_[1][2], q_[2][2])
+        object.__setattr__(self, "_step", (*step, self.meas_var_rad2))
+        R, vr, va = self.meas_var_rad2, self.init_rate_var, self.init_accel_var
+        object.__setattr__(self, "_cov0", (R, 0.0, 0.0, 0.0, vr, 0.0, 0.0, 0.0, va))
 
 
 @dataclass(frozen=True)
@@ -116,11 +139,15 @@ class KalmanState:
     mean : (3,)
     cov : (3, 3) symmetric positive semi-definite.
 
-    The arrays are copied and made read-only.
+    The arrays are copied and made read-only for good (the flag cannot be turned back on).
+    The state also keeps its twelve numbers as floats, which ``angle``, ``rate``, ``accel``
+    and the filter read; states made by the filter build ``mean`` and ``cov`` on first
+    access only.
     """
 
     mean: FloatArray
     cov: FloatArray
+    _flat: _Flat = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         m = np.array(self.mean, dtype=np.float64)
@@ -129,102 +156,133 @@ class KalmanState:
             raise ValueError(f"expected mean of shape (3,), got {m.shape}")
         if P.shape != (3, 3):
             raise ValueError(f"expected cov of shape (3, 3), got {P.shape}")
-        object.__setattr__(self, "mean", _readonly(m))
-        object.__setattr__(self, "cov", _readonly(P))
+        object.__setattr__(self, "mean", _frozen(m, (3,)))
+        object.__setattr__(self, "cov", _frozen(P, (3, 3)))
+        object.__setattr__(self, "_flat", (*m.tolist(), *P.ravel().tolist()))
+
+    if not TYPE_CHECKING:  # hidden from type checkers: they would accept any attribute
+
+        def __getattr__(self, name: str) -> FloatArray:
+            # Only reached when the attribute is missing: the arrays of a state made by
+            # the filter, built here once from the floats (the state is immutable).
+            if name == "mean":
+                a = _frozen(np.array(self._flat[:3], dtype=np.float64), (3,))
+            elif name == "cov":
+                a = _frozen(np.array(self._flat[3:], dtype=np.float64), (3, 3))
+            else:
+                raise AttributeError(
+                    f"{type(self).__name__!r} object has no attribute {name!r}", name=name, obj=self
+                )
+            self.__dict__[name] = a
+            return a
 
     @property
     def angle(self) -> float:
-        return float(self.mean[0])
+        return self._flat[0]
 
     @property
     def rate(self) -> float:
-        return float(self.mean[1])
+        return self._flat[1]
 
     @property
     def accel(self) -> float:
-        return float(self.mean[2])
+        return self._flat[2]
 
 
 def kf_init(cfg: KalmanConfig, angle: float, rate: float = 0.0, accel: float = 0.0) -> KalmanState:
     """Initial belief: mean ``[angle, rate, accel]``, diagonal covariance
     ``diag(meas_var_rad2, init_rate_var, init_accel_var)``."""
-    return KalmanState(
-        np.array([angle, rate, accel], dtype=np.float64),
-        np.diag([cfg.meas_var_rad2, cfg.init_rate_var, cfg.init_accel_var]),
-    )
+    if type(angle) is not float or type(rate) is not float or type(accel) is not float:
+        # NumPy scalars, ints and the like: convert exactly as an array would.
+        angle, rate, accel = np.array([angle, rate, accel], dtype=np.float64).tolist()
+    return _state((angle, rate, accel, *cfg._cov0))
 
 
 def kf_predict(cfg: KalmanConfig, s: KalmanState) -> KalmanState:
     """One period of the constant-acceleration model: ``F m``, ``F P F^T + Q``."""
-    m, P = _predict(cfg, s.mean.tolist(), s.cov.tolist())
-    return _state(m, P)
+    return _state(_predict(cfg._step, s._flat))
 
 
 def kf_update(cfg: KalmanConfig, s: KalmanState, z: float) -> KalmanState:
     """Measurement update with the angle measurement ``z`` [rad] (Joseph form)."""
-    m, P = _update(cfg, s.mean.tolist(), s.cov.tolist(), float(z))
-    return _state(m, P)
+    return _state(_update(cfg._step, s._flat, float(z)))
 
 
 def kf_step(cfg: KalmanConfig, s: KalmanState, z: float | None) -> KalmanState:
     """Predict one period, then update with ``z`` unless it is ``None`` (no measurement,
     e.g. during a ballistic saccade)."""
-    m, P = _predict(cfg, s.mean.tolist(), s.cov.tolist())
+    c = cfg._step
+    d = _predict(c, s._flat)
     if z is not None:
-        m, P = _update(cfg, m, P, float(z))
-    return _state(m, P)
+        d = _update(c, d, float(z))
+    return _state(d)
 
 
 # The 3x3 algebra below is written out on Python floats: for matrices this small it is
-# several times faster than NumPy calls, and the filter runs every tick on every axis.
+# many times faster than NumPy calls, and the filter runs every tick on every axis.  Every
+# covariance entry is worked out, then the pairs are averaged, so a state given an
+# unsymmetric covariance is treated exactly as the matrix formulas treat it.
 
-Vec = list[float]
-Mat = list[list[float]]
 
-
-def _predict(cfg: KalmanConfig, m: Vec, P: Mat) -> tuple[Vec, Mat]:
-    T = cfg.period_s
-    h = 0.5 * T * T
-    x, v, a = m
-    # F P: rows of F combine rows of P.
-    p0, p1, p2 = P
-    r0 = [p0[j] + T * p1[j] + h * p2[j] for j in range(3)]
-    r1 = [p1[j] + T * p2[j] for j in range(3)]
+def _predict(c: tuple[float, ...], d: _Flat) -> _Flat:
+    T, h, q00, q01, q02, q11, q12, q22, _ = c
+    x, v, a, p00, p01, p02, p10, p11, p12, p20, p21, p22 = d
+    # F P: rows of F combine rows of P (the last row of F P is the last row of P).
+    r00 = p00 + T * p10 + h * p20
+    r01 = p01 + T * p11 + h * p21
+    r02 = p02 + T * p12 + h * p22
+    r10 = p10 + T * p20
+    r11 = p11 + T * p21
+    r12 = p12 + T * p22
     # (F P) F^T: the same combination applied to the columns, plus Q.
-    q = cfg._q
-    out: Mat = []
-    for i, r in enumerate((r0, r1, p2)):
-        qi = q[i]
-        out.append([r[0] + T * r[1] + h * r[2] + qi[0], r[1] + T * r[2] + qi[1], r[2] + qi[2]])
-    _symmetrise(out)
-    return [x + T * v + h * a, v + T * a, a], out
+    o00 = r00 + T * r01 + h * r02 + q00
+    o01 = r01 + T * r02 + q01
+    o02 = r02 + q02
+    o10 = r10 + T * r11 + h * r12 + q01
+    o11 = r11 + T * r12 + q11
+    o12 = r12 + q12
+    o20 = p20 + T * p21 + h * p22 + q02
+    o21 = p21 + T * p22 + q12
+    o22 = p22 + q22
+    s01 = 0.5 * (o01 + o10)
+    s02 = 0.5 * (o02 + o20)
+    s12 = 0.5 * (o12 + o21)
+    return (x + T * v + h * a, v + T * a, a, o00, s01, s02, s01, o11, s12, s02, s12, o22)
 
 
-def _update(cfg: KalmanConfig, m: Vec, P: Mat, z: float) -> tuple[Vec, Mat]:
-    R = cfg.meas_var_rad2
-    p = [P[0][0], P[1][0], P[2][0]]  # P H^T
-    S = p[0] + R  # scalar innovation variance
-    K = [p[0] / S, p[1] / S, p[2] / S]
-    y = z - m[0]
-    mean = [m[0] + K[0] * y, m[1] + K[1] * y, m[2] + K[2] * y]
+def _update(c: tuple[float, ...], d: _Flat, z: float) -> _Flat:
+    R = c[8]
+    x, v, a, p00, p01, p02, p10, p11, p12, p20, p21, p22 = d
+    S = p00 + R  # scalar innovation variance; P H^T is the first column of P
+    k0, k1, k2 = p00 / S, p10 / S, p20 / S
+    y = z - x
     # Joseph form: A P A^T + R K K^T with A = I - K H, i.e. (A M)_ij = M_ij - K_i M_0j.
-    AP = [[P[i][j] - K[i] * P[0][j] for j in range(3)] for i in range(3)]
-    out = [[AP[i][j] - AP[i][0] * K[j] + R * K[i] * K[j] for j in range(3)] for i in range(3)]
-    _symmetrise(out)
-    return mean, out
+    a00, a01, a02 = p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02
+    a10, a11, a12 = p10 - k1 * p00, p11 - k1 * p01, p12 - k1 * p02
+    a20, a21, a22 = p20 - k2 * p00, p21 - k2 * p01, p22 - k2 * p02
+    rk0, rk1, rk2 = R * k0, R * k1, R * k2
+    o00 = a00 - a00 * k0 + rk0 * k0
+    o01 = a01 - a00 * k1 + rk0 * k1
+    o02 = a02 - a00 * k2 + rk0 * k2
+    o10 = a10 - a10 * k0 + rk1 * k0
+    o11 = a11 - a10 * k1 + rk1 * k1
+    o12 = a12 - a10 * k2 + rk1 * k2
+    o20 = a20 - a20 * k0 + rk2 * k0
+    o21 = a21 - a20 * k1 + rk2 * k1
+    o22 = a22 - a20 * k2 + rk2 * k2
+    s01 = 0.5 * (o01 + o10)
+    s02 = 0.5 * (o02 + o20)
+    s12 = 0.5 * (o12 + o21)
+    return (x + k0 * y, v + k1 * y, a + k2 * y, o00, s01, s02, s01, o11, s12, s02, s12, o22)
 
 
-def _symmetrise(P: Mat) -> None:
-    for i in range(3):
-        for j in range(i + 1, 3):
-            P[i][j] = P[j][i] = 0.5 * (P[i][j] + P[j][i])
+_new = object.__new__
 
 
-def _state(m: Vec, P: Mat) -> KalmanState:
-    """Build a state from fresh lists, skipping the defensive copies of ``__post_init__``."""
-    s = object.__new__(KalmanState)
-    object.__setattr__(s, "mean", _readonly(np.array(m, dtype=np.float64)))
-    object.__setattr__(s, "cov", _readonly(np.array(P, dtype=np.float64)))
+def _state(d: _Flat) -> KalmanState:
+    """A state from its twelve floats, without arrays (they are built on first access)."""
+    s = _new(KalmanState)
+    s.__dict__["_flat"] = d
     return s
 
 
@@ -238,5 +296,5 @@ def prediction(cfg: KalmanConfig, s: KalmanState, steps: int) -> FloatArray:
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
         raise ValueError(f"expected steps to be an integer >= 0, got {steps!r}")
     h = int(steps) * cfg.period_s
-    x, v, a = (float(c) for c in s.mean)
+    x, v, a = s._flat[:3]
     return np.array([x + v * h + 0.5 * a * h * h, v + a * h, a])

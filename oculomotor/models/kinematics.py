@@ -25,12 +25,32 @@ Angles
 
 All angles are radians, lengths metres, pixel coordinates are continuous with the image
 spanning ``[0, width] x [0, height]``, ``u`` to the right and ``v`` down.
+
+Per-tick use
+------------
+The functions a simulation calls per target and per tick are written out on Python floats
+(no 3x3 arrays): :func:`k_im`, :func:`ik`, :func:`target_angles`, :func:`wrap_angle`,
+:func:`angles_from_direction` and :meth:`Pinhole.in_view` take and return floats.  Where the
+documented result is an array (:func:`direction_from_angles`, :func:`line_of_sight`,
+:func:`camera_to_world`) a scalar variant next to it returns tuples of floats instead and
+agrees with it to rounding:
+
+* :func:`direction_tuple` for :func:`direction_from_angles`,
+* :func:`angles_from_xyz` for :func:`angles_from_direction` on three floats,
+* :func:`k_im_xyz` for :func:`k_im` on three floats,
+* :func:`line_of_sight_tuple` for :func:`line_of_sight`,
+* :func:`camera_to_world_tuple` for :func:`camera_to_world`.
+
+Vectors may be given as ``(3,)`` arrays, tuples or lists; finite float ones take a fast
+path, anything else goes through ``np.asarray`` as before, with the same checks and errors.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import overload
 
 import numpy as np
@@ -43,17 +63,31 @@ FloatArray = NDArray[np.float64]
 __all__ = [
     "Pinhole",
     "angles_from_direction",
+    "angles_from_xyz",
     "camera_to_world",
+    "camera_to_world_tuple",
     "direction_from_angles",
+    "direction_tuple",
     "ik",
     "k_im",
+    "k_im_xyz",
     "line_of_sight",
+    "line_of_sight_tuple",
     "point_from_az_el_range",
     "rot_y",
     "rot_z",
     "target_angles",
     "wrap_angle",
 ]
+
+Vec3 = tuple[float, float, float]
+
+# Bound once: the per-tick functions below are a few dozen float operations each, so the
+# attribute look-ups on ``math`` would be a noticeable part of their cost.
+_cos, _sin, _atan2, _hypot = math.cos, math.sin, math.atan2, math.hypot
+_sqrt, _fmod, _isfinite = math.sqrt, math.fmod, math.isfinite
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 def rot_y(a: float) -> FloatArray:
@@ -84,17 +118,20 @@ def camera_to_world(pan_rad: float, tilt_rad: float) -> FloatArray:
     Returns
     -------
     R : (3, 3)
+
+    See :func:`camera_to_world_tuple` for the same matrix as nested tuples.
     """
-    cp, sp = math.cos(pan_rad), math.sin(pan_rad)
-    ct, st = math.cos(tilt_rad), math.sin(tilt_rad)
-    # Expanded product of rot_z(pan) @ rot_y(-tilt).
-    return np.array(
-        [
-            [cp * ct, -sp, -cp * st],
-            [sp * ct, cp, -sp * st],
-            [st, 0.0, ct],
-        ]
-    )
+    cp, sp = _cos(pan_rad), _sin(pan_rad)
+    ct, st = _cos(tilt_rad), _sin(tilt_rad)
+    # Expanded product of rot_z(pan) @ rot_y(-tilt), row by row.
+    return np.array([cp * ct, -sp, -cp * st, sp * ct, cp, -sp * st, st, 0.0, ct]).reshape(3, 3)
+
+
+def camera_to_world_tuple(pan_rad: float, tilt_rad: float) -> tuple[Vec3, Vec3, Vec3]:
+    """:func:`camera_to_world` as a tuple of its three rows, each a tuple of floats."""
+    cp, sp = _cos(pan_rad), _sin(pan_rad)
+    ct, st = _cos(tilt_rad), _sin(tilt_rad)
+    return ((cp * ct, -sp, -cp * st), (sp * ct, cp, -sp * st), (st, 0.0, ct))
 
 
 def direction_from_angles(pan_rad: float, tilt_rad: float) -> FloatArray:
@@ -103,9 +140,17 @@ def direction_from_angles(pan_rad: float, tilt_rad: float) -> FloatArray:
     Returns
     -------
     d : (3,) ``[cos t cos p, cos t sin p, sin t]``
+
+    See :func:`direction_tuple` for the same direction as a tuple of floats.
     """
-    ct = math.cos(tilt_rad)
-    return np.array([ct * math.cos(pan_rad), ct * math.sin(pan_rad), math.sin(tilt_rad)])
+    ct = _cos(tilt_rad)
+    return np.array([ct * _cos(pan_rad), ct * _sin(pan_rad), _sin(tilt_rad)])
+
+
+def direction_tuple(pan_rad: float, tilt_rad: float) -> Vec3:
+    """:func:`direction_from_angles` as a tuple of floats ``(x, y, z)`` (the same numbers)."""
+    ct = _cos(tilt_rad)
+    return ct * _cos(pan_rad), ct * _sin(pan_rad), _sin(tilt_rad)
 
 
 def angles_from_direction(d: FloatArray) -> tuple[float, float]:
@@ -113,7 +158,7 @@ def angles_from_direction(d: FloatArray) -> tuple[float, float]:
 
     Parameters
     ----------
-    d : (3,)
+    d : (3,) array, tuple or list.
 
     Returns
     -------
@@ -126,7 +171,20 @@ def angles_from_direction(d: FloatArray) -> tuple[float, float]:
     x, y, z = _vec3(d, "d")
     if x == 0.0 and y == 0.0 and z == 0.0:
         raise ValueError("expected a non-zero direction, got [0, 0, 0]")
-    return math.atan2(y, x), math.atan2(z, math.hypot(x, y))
+    return _atan2(y, x), _atan2(z, _hypot(x, y))
+
+
+def angles_from_xyz(x: float, y: float, z: float) -> tuple[float, float]:
+    """:func:`angles_from_direction` of the direction ``(x, y, z)`` given as three floats.
+
+    Raises
+    ------
+    ValueError, as :func:`angles_from_direction`, if the direction is zero or not finite.
+    """
+    # The sum is finite iff the three are (or it overflowed: the checked path sorts that out).
+    if not _isfinite(x + y + z) or (x == 0.0 and y == 0.0 and z == 0.0):
+        return angles_from_direction(np.array((x, y, z), dtype=np.float64))
+    return _atan2(y, x), _atan2(z, _hypot(x, y))
 
 
 @overload
@@ -143,16 +201,17 @@ def wrap_angle(a: float | FloatArray) -> float | FloatArray:
     ``fmod`` is exact and so is the single correction by ``2 pi`` (Sterbenz), so the result
     never leaves the interval through rounding.
     """
-    two_pi = 2.0 * math.pi
-    if isinstance(a, np.ndarray):
-        ra = np.fmod(a, two_pi)
-        ra = np.where(ra > math.pi, ra - two_pi, ra)
-        return np.where(ra <= -math.pi, ra + two_pi, ra)
-    r = math.fmod(float(a), two_pi)
-    if r > math.pi:
-        return r - two_pi
-    if r <= -math.pi:
-        return r + two_pi
+    if type(a) is not float:
+        if isinstance(a, np.ndarray):
+            ra = np.fmod(a, _TWO_PI)
+            ra = np.where(ra > _PI, ra - _TWO_PI, ra)
+            return np.where(ra <= -_PI, ra + _TWO_PI, ra)
+        a = float(a)
+    r = _fmod(a, _TWO_PI)
+    if r > _PI:
+        return r - _TWO_PI
+    if r <= -_PI:
+        return r + _TWO_PI
     return r
 
 
@@ -165,8 +224,42 @@ def k_im(pan_rad: float, tilt_rad: float, target_dir_world: FloatArray) -> tuple
 
     Parameters
     ----------
-    target_dir_world : (3,) any non-zero length.
+    target_dir_world : (3,) array, tuple or list, any non-zero length.
+
+    Raises
+    ------
+    ValueError if the direction is zero or not finite.
     """
+    xyz = _floats3(target_dir_world)
+    if xyz is None:
+        return _k_im_checked(pan_rad, tilt_rad, target_dir_world)
+    return k_im_xyz(pan_rad, tilt_rad, *xyz)
+
+
+def k_im_xyz(pan_rad: float, tilt_rad: float, x: float, y: float, z: float) -> tuple[float, float]:
+    """:func:`k_im` of the world direction ``(x, y, z)`` given as three floats.
+
+    Raises
+    ------
+    ValueError, as :func:`k_im`, if the direction is zero or not finite.
+    """
+    cp, sp = _cos(pan_rad), _sin(pan_rad)
+    ct, st = _cos(tilt_rad), _sin(tilt_rad)
+    # c = R^T d = rot_y(tilt) rot_z(-pan) d: first undo the pan, then the tilt.
+    h = cp * x + sp * y
+    cx = ct * h + st * z
+    cy = cp * y - sp * x
+    cz = ct * z - st * h
+    if not _isfinite(cx + cy + cz) or (cx == 0.0 and cy == 0.0 and cz == 0.0):
+        return _k_im_checked(pan_rad, tilt_rad, (x, y, z))  # raises (or copes with overflow)
+    return _atan2(cy, cx), _atan2(cz, _hypot(cx, cy))
+
+
+def _k_im_checked(
+    pan_rad: float, tilt_rad: float, target_dir_world: FloatArray | Sequence[float]
+) -> tuple[float, float]:
+    """:func:`k_im` through ``np.asarray`` and the 3x3 rotation, for unusual inputs: the
+    conversions, checks and error messages of the general path."""
     R = camera_to_world(pan_rad, tilt_rad)
     c = R.T @ np.asarray(target_dir_world, dtype=np.float64)
     return angles_from_direction(c)
@@ -180,7 +273,29 @@ def ik(d_psi: float, d_theta: float, pan_rad: float, tilt_rad: float) -> tuple[f
     wrapped to ``(-pi, pi]`` (shortest pan motion); ``D_theta`` needs no wrap.  Target tilts
     stay in ``[-pi/2, pi/2]``: a target past the zenith (``tilt + d_theta > pi/2`` with
     ``d_psi = 0``) gives ``D_psi`` near ``+-pi``, i.e. pan round rather than tilt over.
+
+    The pan rotation does not change the azimuth relative to the present pan, so ``D_psi``
+    is the azimuth of ``rot_y(-tilt) @ u`` (``u`` the camera-frame direction) and ``pan``
+    only needs to be finite.
     """
+    pan_ok = _isfinite(pan_rad)
+    ct, st = _cos(tilt_rad), _sin(tilt_rad)
+    cth = _cos(d_theta)
+    ux, uy, uz = cth * _cos(d_psi), cth * _sin(d_psi), _sin(d_theta)
+    a = ct * ux - st * uz  # rot_y(-tilt) @ u = (a, uy, w_z)
+    D_psi = _atan2(uy, a)
+    tilt_t = _atan2(st * ux + ct * uz, _hypot(a, uy))
+    if not (pan_ok and _isfinite(D_psi + tilt_t)):
+        return _ik_checked(d_psi, d_theta, pan_rad, tilt_rad)  # raises as before
+    if D_psi <= -_PI:  # atan2 may give -pi; the pan error lives in (-pi, pi]
+        D_psi += _TWO_PI
+    return D_psi, tilt_t - tilt_rad
+
+
+def _ik_checked(
+    d_psi: float, d_theta: float, pan_rad: float, tilt_rad: float
+) -> tuple[float, float]:
+    """:func:`ik` through the 3x3 rotation, for non-finite input (its errors)."""
     w = camera_to_world(pan_rad, tilt_rad) @ direction_from_angles(d_psi, d_theta)
     pan_t, tilt_t = angles_from_direction(w)
     return wrap_angle(pan_t - pan_rad), tilt_t - tilt_rad
@@ -225,19 +340,29 @@ def line_of_sight(eye_position_m: FloatArray, target_point_m: FloatArray) -> Flo
 
     Returns
     -------
-    d : (3,) unit vector.
+    d : (3,) unit vector.  See :func:`line_of_sight_tuple` for a tuple of floats.
 
     Raises
     ------
-    ValueError if the two points coincide.
+    ValueError if the two points coincide or are not finite.
     """
-    e = np.array(_vec3(eye_position_m, "eye_position_m"), dtype=np.float64)
-    p = np.array(_vec3(target_point_m, "target_point_m"), dtype=np.float64)
-    v: FloatArray = p - e
-    n = float(np.linalg.norm(v))
+    return np.array(line_of_sight_tuple(eye_position_m, target_point_m))
+
+
+def line_of_sight_tuple(eye_position_m: FloatArray, target_point_m: FloatArray) -> Vec3:
+    """:func:`line_of_sight` as a tuple of floats ``(x, y, z)`` (the same numbers).
+
+    Raises
+    ------
+    ValueError if the two points coincide or are not finite.
+    """
+    ex, ey, ez = _vec3(eye_position_m, "eye_position_m")
+    px, py, pz = _vec3(target_point_m, "target_point_m")
+    vx, vy, vz = px - ex, py - ey, pz - ez
+    n = _sqrt(vx * vx + vy * vy + vz * vz)
     if n == 0.0:
         raise ValueError("expected the target point to differ from the eye position")
-    return v / n
+    return vx / n, vy / n, vz / n
 
 
 @dataclass(frozen=True)
@@ -324,16 +449,59 @@ class Pinhole:
         return self.pixel_from_camera_dir(direction_from_angles(d_psi, d_theta))
 
     def in_view(self, d_psi: float, d_theta: float) -> bool:
-        """True if the direction is in front of the camera and projects inside the image."""
-        c = direction_from_angles(d_psi, d_theta)
-        if c[0] <= 0.0:
+        """True if the direction is in front of the camera and projects inside the image.
+
+        Raises
+        ------
+        ValueError if an angle is not finite.
+        """
+        ct = _cos(d_theta)
+        x, y, z = ct * _cos(d_psi), ct * _sin(d_psi), _sin(d_theta)
+        if x <= 0.0:
             return False
-        u, v = self.pixel_from_camera_dir(c)
+        if _isfinite(x + y + z):
+            f, cx, cy = self._projection
+            u, v = cx - f * y / x, cy - f * z / x  # as pixel_from_camera_dir
+        else:  # NaN angles: the checked projection raises
+            u, v = self.pixel_from_camera_dir(np.array((x, y, z), dtype=np.float64))
         return 0.0 <= u <= self.width_px and 0.0 <= v <= self.height_px
 
+    @cached_property
+    def _projection(self) -> tuple[float, float, float]:
+        """``(focal_px, cx, cy)``, worked out once (the camera is immutable)."""
+        cx, cy = self.center_px
+        return self.focal_px, cx, cy
 
-def _vec3(d: FloatArray, name: str) -> tuple[float, float, float]:
+
+def _floats3(d: object) -> Vec3 | None:
+    """``(x, y, z)`` if ``d`` is a tuple or list of three Python floats or a ``(3,)`` float
+    array (its ``tolist`` gives the values ``np.asarray(d, np.float64)`` would hold), else None.
+
+    This is the cheap path of the per-tick functions; anything else (integers, NumPy
+    scalars, long doubles, other shapes) goes through ``np.asarray`` and its checks.
+    """
+    tp = type(d)
+    if tp is np.ndarray:
+        if d.shape != (3,):  # type: ignore[attr-defined]
+            return None
+        x, y, z = d.tolist()  # type: ignore[attr-defined]
+    elif tp is tuple or tp is list:
+        if len(d) != 3:  # type: ignore[arg-type]
+            return None
+        x, y, z = d  # type: ignore[misc]
+    else:
+        return None
+    if type(x) is float and type(y) is float and type(z) is float:
+        return x, y, z
+    return None
+
+
+def _vec3(d: object, name: str) -> Vec3:
     """Unpack a finite 3-vector, raising ValueError otherwise."""
+    xyz = _floats3(d)
+    # The sum is finite iff the three are (or it overflowed: the general path sorts that out).
+    if xyz is not None and _isfinite(xyz[0] + xyz[1] + xyz[2]):
+        return xyz
     a = np.asarray(d, dtype=np.float64)
     if a.shape != (3,):
         raise ValueError(f"expected {name} of shape (3,), got shape {a.shape}")
