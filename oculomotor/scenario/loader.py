@@ -141,13 +141,13 @@ from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, HeadPlant
 from oculomotor.models.plant import AxisKind, AxisPlant
 from oculomotor.models.trajectory import Accelerate, Piecewise, Profile, Sinusoid, Still, Target
+from oculomotor.scenario.paths import resolve_reference
 from oculomotor.scenario.schema import (
     FILE_KINDS,
     OMIT,
     RAD_PER_DEG,
     Section,
     Validator,
-    describe,
 )
 from oculomotor.sim.config import (
     CameraKind,
@@ -198,36 +198,6 @@ def check_file(path: PathLike) -> object:
         )
     build = {"plant": _plant, "behavior": _behavior, "scenario": _scenario}[kinds[0]]
     return build(str(path), data)
-
-
-def resolve_reference(kind: str, ref: str, scenario_path: PathLike) -> Path:
-    """The file a scenario's ``head.plant`` (``kind="plants"``) or ``head.behavior``
-    (``kind="behaviors"``) names.
-
-    A reference ending in ``.toml`` or containing ``/`` is a path relative to the scenario file's
-    directory. A bare name ``NAME`` is looked up as ``<dir>/<kind>/NAME.toml`` for ``<dir>`` the
-    scenario's directory, then each of its parents in turn; the first that exists wins.
-    """
-    if kind not in REFERENCE_KINDS:
-        raise ValueError(f"kind must be one of {list(REFERENCE_KINDS)}, got {kind!r}")
-    key = f"head.{REFERENCE_KINDS[kind]}"
-    base = Path(scenario_path).absolute().parent
-    if not isinstance(ref, str) or not ref.strip():
-        raise ConfigError(
-            f"expected a file name or path, got {describe(ref)}", file=str(scenario_path), key=key
-        )
-    if ref.endswith(".toml") or "/" in ref:
-        tried = [base / ref]
-    else:
-        tried = [d / kind / f"{ref}.toml" for d in (base, *base.parents)]
-    for candidate in tried:
-        if candidate.is_file():
-            return candidate
-    raise ConfigError(
-        f"{REFERENCE_KINDS[kind]} file {ref!r} not found; tried: {', '.join(map(str, tried))}",
-        file=str(scenario_path),
-        key=key,
-    )
 
 
 # --- reading and locating errors -------------------------------------------------------------
