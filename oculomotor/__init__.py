@@ -7,21 +7,64 @@ Typical use::
     result = oculomotor.simulate(sc)
 """
 
-from oculomotor.automaton.chart import Mode, Transition
+from oculomotor.automaton.chart import Event, Mode, Transition
+from oculomotor.automaton.eye import AxisState, ChartEngine, Command, Eye, EyeState, Observation
+from oculomotor.automaton.scan import ScanPolicy
+from oculomotor.control.law import AxisLaws, UnitLaws
+from oculomotor.control.laws import Backend, build_laws
 from oculomotor.errors import ConfigError, ControllerBuildError, OculomotorError, SimulationError
+from oculomotor.sim.loop import EyeSlot, HeadLoop
+from oculomotor.sim.parts import (
+    BaseSink,
+    EyePose,
+    EyeTick,
+    IdealSource,
+    RunInfo,
+    Scene,
+    SceneAt,
+    SimClock,
+    SimulatedUnit,
+    Tick,
+    WallClock,
+)
 from oculomotor.sim.result import SimResult
-from oculomotor.sim.run import build_head_laws, online_laws, simulate
+from oculomotor.sim.run import ideal_sources, scenario_laws, simulate
 
 __all__ = [
+    "AxisLaws",
+    "AxisState",
+    "Backend",
+    "BaseSink",
+    "ChartEngine",
+    "Command",
     "ConfigError",
     "ControllerBuildError",
+    "Event",
+    "Eye",
+    "EyePose",
+    "EyeSlot",
+    "EyeState",
+    "EyeTick",
+    "HeadLoop",
+    "IdealSource",
     "Mode",
+    "Observation",
     "OculomotorError",
+    "RunInfo",
+    "ScanPolicy",
+    "Scene",
+    "SceneAt",
+    "SimClock",
     "SimResult",
+    "SimulatedUnit",
     "SimulationError",
+    "Tick",
     "Transition",
-    "build_head_laws",
-    "online_laws",
+    "UnitLaws",
+    "WallClock",
+    "build_laws",
+    "ideal_sources",
+    "scenario_laws",
     "simulate",
 ]
 

@@ -7,6 +7,7 @@ Figures are printed, never asserted (correctness lives in the tests).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,11 +16,26 @@ from typing import Any
 
 import numpy as np
 
-from oculomotor.automaton.eye import AxisLaws
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.law import Law, LawInfo
+from oculomotor.control.law import AxisLaws, Law, LawInfo
 from oculomotor.sim.config import Scenario
-from oculomotor.sim.run import build_head_laws, head_laws, simulate
+from oculomotor.sim.parts import BaseSink, Tick
+from oculomotor.sim.run import scenario_laws, simulate
+
+
+class TickTimer(BaseSink):
+    """Wall time between consecutive ticks (the whole loop iteration: every eye's source,
+    step and unit, and the other sinks)."""
+
+    def __init__(self) -> None:
+        self.intervals: list[float] = []
+        self._last: float | None = None
+
+    def on_tick(self, tick: Tick) -> None:
+        now = time.perf_counter()
+        if self._last is not None:
+            self.intervals.append(now - self._last)
+        self._last = now
 
 
 @dataclass
@@ -61,32 +77,26 @@ def run_bench(
     max_calls: int = 400,
     cache: DiskCache | None = None,
     peers: bool = True,
+    head_scenario: Scenario | None = None,
 ) -> dict[str, Any]:
     """Explicit and online laws of ``scenario``'s behaviour side by side (and the do-mpc peer
     for the pursuit when it is installed and ``peers``)."""
-    explicit = head_laws(scenario, "explicit", cache)
-    online = build_head_laws(scenario)
-    rec = [
-        AxisLaws(model=a.model, pursuit=Recording(a.pursuit), saccade=Recording(a.saccade))
-        for a in explicit
-    ]
-    ticks: list[float] = []
-    last = [time.perf_counter()]
-
-    def progress(k: int, n: int) -> None:
-        now = time.perf_counter()
-        ticks.append(now - last[0])
-        last[0] = now
-
-    simulate(scenario, laws=(rec[0], rec[1]), progress=progress)
+    explicit = scenario_laws(scenario, "explicit", cache)
+    online = scenario_laws(scenario, "online")
+    recorded = explicit.replace_laws(lambda axis, kind, law: Recording(law))
+    timer = TickTimer()
+    simulate(scenario, laws=recorded, sinks=(timer,))
+    ticks = timer.intervals
     throughput = {}
     for name, laws in (("explicit", explicit), ("online-highs", online)):
         t0 = time.perf_counter()
         result = simulate(scenario, laws=laws)
         throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
+    head = _head_bench(head_scenario or default_head_scenario(), cache)
     rows: list[dict[str, Any]] = []
-    peer = _peer_pursuit(online[0]) if peers else None
-    for axis, r, e, o in zip(("pan", "tilt"), rec, explicit, online, strict=True):
+    peer = _peer_pursuit(online.pan) if peers else None
+    pairs = zip(("pan", "tilt"), recorded.axes, explicit.axes, online.axes, strict=True)
+    for axis, r, e, o in pairs:
         for kind in ("pursuit", "saccade"):
             wrapper = getattr(r, kind)
             assert isinstance(wrapper, Recording)
@@ -111,7 +121,7 @@ def run_bench(
                         "p99_us": round(p99, 1),
                     }
                 )
-    t50, t99 = percentiles_us(ticks[1:])
+    t50, t99 = percentiles_us(ticks)
     ratios = []
     by_law: dict[str, dict[str, dict[str, Any]]] = {}
     for row in rows:
@@ -134,9 +144,31 @@ def run_bench(
         "laws": rows,
         "ratios": ratios,
         "tick": {"p50_us": round(t50, 1), "p99_us": round(t99, 1)},
+        **head,
         "sim_ticks_per_s": round(throughput["explicit"], 1),
         "sim_ticks_per_s_online": round(throughput["online-highs"], 1),
         "peer": "do-mpc" if peer is not None else "not installed (pip install -e '.[bench]')",
+    }
+
+
+def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> dict[str, Any]:
+    """A two-eye head, control only: per-tick p50/p99 of the whole loop, and simulated
+    seconds per wall second of ``simulate`` (set-up included). Each figure is the best of
+    ``runs`` runs in this process with warm laws (timeit's convention: the machine's noise
+    only ever adds time)."""
+    laws = scenario_laws(scenario, "explicit", cache)
+    simulate(scenario, laws=laws)  # warm-up: compiled kernels and caches loaded
+    best_factor, p50, p99 = 0.0, math.inf, math.inf
+    for _ in range(runs):
+        timer = TickTimer()
+        result = simulate(scenario, laws=laws, sinks=(timer,))
+        best_factor = max(best_factor, result.sim_time_s / result.wall_time_s)
+        q50, q99 = percentiles_us(timer.intervals)
+        p50, p99 = min(p50, q50), min(p99, q99)
+    return {
+        "head_scenario": scenario.name,
+        "head_tick": {"eyes": len(scenario.eyes), "p50_us": round(p50, 1), "p99_us": round(p99, 1)},
+        "head_realtime_factor": round(best_factor, 1),
     }
 
 
@@ -176,8 +208,21 @@ def format_bench(res: dict[str, Any]) -> str:
         f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s explicit,"
         f" {res['sim_ticks_per_s_online']:.0f} online; peer: {res['peer']}"
     )
+    h = res["head_tick"]
+    lines.append(
+        f"  head tick, {h['eyes']} eyes ({res['head_scenario']}, control only): p50 "
+        f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us; {res['head_realtime_factor']:.0f}x "
+        "real time"
+    )
     return "\n".join(lines)
 
 
 def default_scenario_path() -> Path:
     return Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "sinusoid-0.60hz.toml"
+
+
+def default_head_scenario() -> Scenario:
+    from oculomotor.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "head" / "binocular-sinusoid.toml"
+    return load_scenario(path)

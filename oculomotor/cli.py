@@ -18,22 +18,6 @@ from oculomotor.errors import ConfigError, ControllerBuildError
 log = logging.getLogger("oculomotor")
 
 
-def _progress(stream):
-    last = [-1]
-
-    def cb(k: int, n: int) -> None:
-        pct = int(100 * k / n)
-        if pct != last[0] and (pct % 5 == 0 or k == n):
-            last[0] = pct
-            bar = "#" * (pct // 5)
-            stream.write(f"\r  simulating [{bar:<20}] {pct:3d}% ({k}/{n} ticks)")
-            if k == n:
-                stream.write("\n")
-            stream.flush()
-
-    return cb
-
-
 def _table(summary: dict, checks: list) -> str:
     lines = [
         f"scenario {summary['scenario']}  ({summary['source']})",
@@ -61,7 +45,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.scenario import load_scenario
     from oculomotor.sim.metrics import check_expectations, summary
-    from oculomotor.sim.run import head_laws, simulate
+    from oculomotor.sim.run import scenario_laws, simulate
+    from oculomotor.sim.sinks import ProgressSink
 
     scenario = load_scenario(args.scenario)
     quiet = args.json
@@ -70,11 +55,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not quiet:
         where = "solved online" if args.online else f"explicit, cache {cache.folder}"
         print(
-            f"building laws for {scenario.head.name} / {scenario.behavior.name} ({where}) ...",
+            f"building laws for {scenario.plant.name} / {scenario.behavior.name} ({where}) ...",
             file=sys.stderr,
         )
-    laws = head_laws(scenario, backend, cache)
-    result = simulate(scenario, laws=laws, progress=None if quiet else _progress(sys.stderr))
+    laws = scenario_laws(scenario, backend, cache)
+    result = simulate(scenario, laws=laws, sinks=() if quiet else (ProgressSink(),))
     checks = check_expectations(scenario, result)
     summ = summary(scenario, result, checks)
     if args.png is not None:
@@ -119,16 +104,15 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
-    from oculomotor.compile_laws import compile_all, format_table, jobs_for
-    from oculomotor.control.cache import DiskCache
-    from oculomotor.scenario import check_file, load_plant, resolve_reference
-
-    obj = check_file(args.file)
     from oculomotor.automaton.config import Behavior
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.control.laws import ALL_KINDS, LawKind, compile_explicit, format_reports
+    from oculomotor.scenario import check_file, load_plant, resolve_reference
     from oculomotor.sim.config import Scenario
 
+    obj = check_file(args.file)
     if isinstance(obj, Scenario):
-        head, behavior = obj.head, obj.behavior
+        head, behavior = obj.plant, obj.behavior
     elif isinstance(obj, Behavior):
         plant = resolve_reference("plants", args.plant, args.file)
         head, behavior = load_plant(plant), obj
@@ -141,16 +125,22 @@ def cmd_compile(args: argparse.Namespace) -> int:
     if max_n < 0:
         raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
     cache = DiskCache(args.cache)
-    kinds = ("pursuit", "saccade", "fallback") if args.laws == "all" else (args.laws,)
-    jobs = jobs_for(head, behavior, max_n, kinds=kinds)
+    kinds = ALL_KINDS if args.laws == "all" else (LawKind(args.laws),)
     print(
-        f"compiling {len(jobs)} explicit laws for {head.name} / {behavior.name} "
-        f"into {cache.folder}",
+        f"compiling the explicit laws of {head.name} / {behavior.name} into {cache.folder}",
         file=sys.stderr,
     )
-    results = compile_all(jobs, cache, max_regions=args.max_regions)
-    print(format_table(results))
-    return 0 if all(law.compiled.complete for _, law in results) else 1
+    reports = compile_explicit(
+        head,
+        behavior.pursuit,
+        behavior.saccade,
+        cache=cache,
+        max_n=max_n,
+        kinds=kinds,
+        max_regions=args.max_regions,
+    )
+    print(format_reports(reports))
+    return 0 if all(r.complete for r in reports) else 1
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -20,10 +20,11 @@ def default_law_cache() -> Path:
     """The default tuning's explicit laws and their trees, built once into the shared cache
     (tests that copy the cache need it full, or each copy would build them all again)."""
     import oculomotor
-    from oculomotor.compile_laws import compile_all, jobs_for
     from oculomotor.control.cache import DiskCache
+    from oculomotor.control.laws import compile_explicit
 
     sc = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
     cache = DiskCache()
-    compile_all(jobs_for(sc.head, sc.behavior), cache, stream=None)
+    b = sc.behavior
+    compile_explicit(sc.plant, b.pursuit, b.saccade, cache=cache, stream=None)
     return cache.folder

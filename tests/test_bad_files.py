@@ -139,14 +139,14 @@ def test_good_tree_loads_with_units_converted(tree: Path) -> None:
     path = tree / "scenarios" / "deep" / "s.toml"
     sc = load_scenario(path)
     assert sc.source == str(path) and sc.name == "test" and sc.seed == 7
-    assert sc.head.source == str(tree / "plants" / "ptu.toml")
+    assert sc.plant.source == str(tree / "plants" / "ptu.toml")
     assert sc.behavior.source == str(tree / "behaviors" / "paper.toml")
     step = math.radians(185.1428 / 3600.0)
-    assert sc.head.pan.angle_max_rad == pytest.approx(3090 * step)
-    assert sc.head.tilt.angle_min_rad == pytest.approx(-907 * step)
-    assert sc.head.pan.max_rate_rad_s == pytest.approx(2902 * step)
-    assert sc.head.pan.max_accel_rad_s2 == pytest.approx(2000 * step)
-    assert sc.head.pan.resolution_rad == pytest.approx(step)
+    assert sc.plant.pan.angle_max_rad == pytest.approx(3090 * step)
+    assert sc.plant.tilt.angle_min_rad == pytest.approx(-907 * step)
+    assert sc.plant.pan.max_rate_rad_s == pytest.approx(2902 * step)
+    assert sc.plant.pan.max_accel_rad_s2 == pytest.approx(2000 * step)
+    assert sc.plant.pan.resolution_rad == pytest.approx(step)
     left, right = sc.eyes
     assert left.start is StartMode.SCAN and right.start is StartMode.ON_TARGET
     assert left.pan_rad == pytest.approx(math.radians(10.0))

@@ -11,7 +11,8 @@ import pytest
 import scipy.optimize
 
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.explicit import ExplicitLaw, compile_lp
+from oculomotor.control.compiled import compile_lp
+from oculomotor.control.explicit import ExplicitLaw
 from oculomotor.control.law import LawStatus
 from oculomotor.control.lp import OnlineLP, SolveStatus
 from oculomotor.control.saccade import build_saccades
@@ -83,7 +84,7 @@ def test_cache_hit_and_miss(saccade_n1):
     lp, compiled, cache = saccade_n1
     again = compile_lp(lp, LOWER, UPPER, u_index=lp.labels["u"].start, cache=cache)
     assert again.from_cache and again.key == compiled.key and again.complete
-    np.testing.assert_array_equal(again.A_all, compiled.A_all)
+    np.testing.assert_array_equal(again.A, compiled.A)
     tuned = dataclasses.replace(PAPER.saccade, landing_window_rad=math.radians(0.4))
     lp2 = build_saccades(MODEL, tuned, None).horizons[0]
     other = compile_lp(lp2, LOWER, UPPER, u_index=lp2.labels["u"].start, cache=cache)
@@ -141,7 +142,7 @@ def test_tree_and_hull_are_cached_with_the_law(saccade_n1, tmp_path, monkeypatch
         ("lcand", good["lcand"] + compiled.n_regions),
         ("root", np.array(10**6)),
         ("lptr", good["lptr"][:-1]),
-        ("hull_H", good["hull_H"][:, :2]),
+        ("hull_a", good["hull_a"][:, :2]),
     ]:
         cache.store(f"{compiled.name}-tree", key, {**good, name: bad}, {"tree": "x"})
         calls.clear()
@@ -185,7 +186,7 @@ def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
     qpOASES's licence notice (printed per solver object) is dropped, anything else is kept."""
     import os
 
-    from oculomotor.control.explicit import _native_stdout_to_stderr
+    from oculomotor.control.native_output import native_stdout_to_stderr
 
     notice = (
         "\nqpOASES -- An Implementation of the Online Active Set Strategy.\n"
@@ -193,7 +194,7 @@ def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
         "qpOASES is distributed under the terms of the \nGNU Lesser General Public License 2.1"
         " ... See the GNU Lesser General Public License for more details.\n\n"
     )
-    with _native_stdout_to_stderr():
+    with native_stdout_to_stderr():
         os.write(1, notice.encode())
         os.write(1, b"solver warning: something real\n")
         print(notice)  # CasADi sends some native output through Python's sys.stdout
@@ -216,7 +217,7 @@ def test_region_vertices_from_the_solver_match_an_independent_enumeration(saccad
     assert compiled.n_regions > 10
     for i in range(compiled.n_regions):
         A, b = compiled.region(i)
-        mine = compiled.verts[compiled.vstarts[i] : compiled.vstarts[i + 1]]
+        mine = compiled.verts[compiled.vptr[i] : compiled.vptr[i + 1]]
         ref = region_vertices(A, b, lo, hi)
         assert ref is not None and mine.shape[0] > 0, i
         dist = np.linalg.norm(mine[:, None, :] - ref[None, :, :], axis=2)

@@ -17,12 +17,13 @@ import pytest
 import scipy.optimize
 
 import oculomotor
-from oculomotor.compile_laws import compile_job, jobs_for
 from oculomotor.control.cache import DiskCache
+from oculomotor.control.compiled import compile_lp
 from oculomotor.control.explicit import ExplicitLaw
+from oculomotor.control.laws import LawKind, compile_jobs
 from oculomotor.control.law import LawStatus
 from oculomotor.control.lp import OnlineLP, SolveStatus
-from oculomotor.sim.run import build_head_laws, head_laws
+from oculomotor.sim.run import scenario_laws
 from tests.feasible import sample_feasible
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,8 +36,12 @@ TOL = 1e-6
 @pytest.fixture(scope="module")
 def compiled(default_law_cache):
     cache = DiskCache(default_law_cache)
-    jobs = jobs_for(SCENARIO.head, SCENARIO.behavior)
-    return [(job, compile_job(job, cache, stream=None)) for job in jobs]
+    b = SCENARIO.behavior
+    jobs = compile_jobs(SCENARIO.plant, b.pursuit, b.saccade)
+    return [
+        (job, compile_lp(job.lp, job.lower, job.upper, u_index=job.u_index, cache=cache))
+        for job in jobs
+    ]
 
 
 def fixed_input_cost(M, p, iu, u):
@@ -74,7 +79,7 @@ def test_coverage_and_agreement(compiled, label):
     if not found:
         pytest.skip(f"{label} is shared with another axis's law")
     job, c = found[0]
-    law = ExplicitLaw(c, job.horizon, clip=job.kind == "fallback", tree_cache=DiskCache())
+    law = ExplicitLaw(c, job.horizon, clip=job.kind is LawKind.FALLBACK, tree_cache=DiskCache())
     online = OnlineLP(job.lp)
     M = job.lp.matrices()
     bound = job.lp.ubx[job.u_index]
@@ -104,14 +109,14 @@ def test_coverage_and_agreement(compiled, label):
         if online.solve(q).status is SolveStatus.INFEASIBLE:
             outside += 1
             assert law.locate(q) < 0 and law(q)[1].status is LawStatus.INFEASIBLE, (label, q)
-    if job.kind != "fallback":  # the fallback is feasible everywhere
+    if job.kind is not LawKind.FALLBACK:  # the fallback is feasible everywhere
         assert outside > 0, f"{label}: no infeasible sample drawn; the box is the feasible set?"
 
 
 def test_minimum_time_selection_matches_online(compiled):
     rng = np.random.default_rng(11)
-    explicit = head_laws(SCENARIO, "explicit", stream=None)
-    online = build_head_laws(SCENARIO)
+    explicit = scenario_laws(SCENARIO, "explicit", stream=None).axes
+    online = scenario_laws(SCENARIO, "online").axes
     n_max = SCENARIO.behavior.saccade.n_max
     for axis, name in enumerate(("pan", "tilt")):
         ex, on = explicit[axis].saccade, online[axis].saccade
@@ -126,8 +131,10 @@ def test_minimum_time_selection_matches_online(compiled):
         seen = set()
         for p in P:
             feas = on.feasible_horizons(p)
-            want = 0 if on.problems.t_set.contains(p[:4]) else next(
-                (N for N, f in enumerate(feas, start=1) if f), None
+            want = (
+                0
+                if on.problems.t_set.contains(p[:4])
+                else next((N for N, f in enumerate(feas, start=1) if f), None)
             )
             got = ex.horizon_at(p)
             assert got == want, (axis, p, got, want, feas)
@@ -166,3 +173,26 @@ def test_cli_run_online_and_explicit(compiled, capsys):
 def test_unknown_backend_is_a_clear_error():
     with pytest.raises(oculomotor.ConfigError, match="backend"):
         oculomotor.simulate(SCENARIO, backend="fast")
+
+
+def test_flat_kernel_equals_the_unpacked_kernel(compiled):
+    """The per-tick path (one packed buffer per law table) answers exactly as the kernel on
+    the table's separate arrays, for single laws and the stacked minimum-time selection,
+    inside and around their boxes."""
+    laws = scenario_laws(SCENARIO, "explicit", stream=None)
+    rng = np.random.default_rng(5)
+    for axis in laws.axes:
+        for law in (axis.pursuit, axis.saccade):
+            table = law.table
+            lo, hi = (
+                (law.compiled.lower, law.compiled.upper)
+                if hasattr(law, "compiled")
+                else (law.domain)
+            )
+            span = hi - lo
+            seen = set()
+            for x in rng.uniform(lo - 0.2 * span, hi + 0.2 * span, (3000, lo.size)):
+                k, _, u, cost = table.evaluate(x)
+                assert table.kernel_call(x) == (k, u, cost), x
+                seen.add(k)
+            assert len(seen) >= 2, seen  # both found and not found (or several horizons)

@@ -8,13 +8,13 @@ from pathlib import Path
 import pytest
 
 from oculomotor.automaton.config import Behavior
-from oculomotor.models.head import HeadPlant
+from oculomotor.models.head import EyePlant
 from oculomotor.models.plant import AxisKind
 from oculomotor.scenario import check_file
 from oculomotor.sim.config import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = {"plants": HeadPlant, "behaviors": Behavior, "scenarios": Scenario}
+KINDS = {"plants": EyePlant, "behaviors": Behavior, "scenarios": Scenario}
 
 
 def shipped(folder: str) -> list[Path]:
@@ -40,7 +40,7 @@ def test_file_loads(folder: str, path: Path) -> None:
 
 def test_shipped_plants_hold_the_documented_numbers() -> None:
     ptu = check_file(ROOT / "plants" / "ptu-d46-17.5.toml")
-    assert isinstance(ptu, HeadPlant)
+    assert isinstance(ptu, EyePlant)
     step = math.radians(185.1428 / 3600.0)
     assert ptu.pan.resolution_rad == pytest.approx(step)
     assert math.degrees(ptu.pan.angle_max_rad) == pytest.approx(158.9, abs=0.05)
@@ -50,7 +50,7 @@ def test_shipped_plants_hold_the_documented_numbers() -> None:
     assert math.degrees(ptu.tilt.max_accel_rad_s2) == pytest.approx(102.9, abs=0.05)
     assert ptu.pan.kind is AxisKind.VELOCITY_SERVO and ptu.tilt.time_constant_s == 0.05
     eye = check_file(ROOT / "plants" / "chameleon-eye.toml")
-    assert isinstance(eye, HeadPlant)
+    assert isinstance(eye, EyePlant)
     assert eye.pan.kind is AxisKind.DOUBLE_INTEGRATOR and eye.pan.resolution_rad == 0.0
     assert eye.pan.angle_min_rad == pytest.approx(-math.pi / 2)
     assert eye.tilt.angle_max_rad == pytest.approx(math.pi / 4)

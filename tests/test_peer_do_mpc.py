@@ -50,13 +50,13 @@ def laws() -> tuple[PursuitProblem, OnlinePursuitLaw, DoMpcPursuit]:
     # Pan only: pursuit sees the rate and acceleration limits, which pan and tilt share here
     # (the angle range, which differs, is no pursuit constraint), and do-mpc steps are slow.
     sc = load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
-    axis = sc.head.pan
+    axis = sc.plant.pan
     assert (axis.max_rate_rad_s, axis.max_accel_rad_s2) == (
-        sc.head.tilt.max_rate_rad_s,
-        sc.head.tilt.max_accel_rad_s2,
+        sc.plant.tilt.max_rate_rad_s,
+        sc.plant.tilt.max_accel_rad_s2,
     )
     tuning = sc.behavior.pursuit
-    model = tracking_model(axis, sc.head.camera.period_s, tuning.target_speed_time_constant_s)
+    model = tracking_model(axis, sc.plant.camera.period_s, tuning.target_speed_time_constant_s)
     problem = build_pursuit(model, tuning)
     return problem, OnlinePursuitLaw(problem), DoMpcPursuit(problem)
 

@@ -13,7 +13,7 @@ import pytest
 import oculomotor
 from oculomotor.cli import main
 from oculomotor.sim.metrics import check_expectations, summary
-from oculomotor.sim.run import build_head_laws
+from oculomotor.sim.run import scenario_laws
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").rglob("*.toml"))
@@ -66,7 +66,7 @@ def test_same_seed_identical_arrays():
     sc = oculomotor.load_scenario(path)
     sc = dataclasses.replace(sc, camera=dataclasses.replace(sc.camera,
                                                             noise_rad=math.radians(0.05)))
-    laws = build_head_laws(sc)
+    laws = scenario_laws(sc, "online")
     a = oculomotor.simulate(sc, laws=laws)
     b = oculomotor.simulate(sc, laws=laws)
     for name, arr in a.eyes["left"].arrays().items():

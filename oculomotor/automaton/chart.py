@@ -1,8 +1,10 @@
 """The eye statechart: modes and discrete transitions (python-statemachine ``StateChart``).
 
-The chart owns the modes; the numeric loop owns the guards and sends an event only when a guard
-fires (one ``send`` costs ~0.1 ms, a per-tick event would dominate a fast simulation). Every
-transition is recorded by the listener passed in.
+The chart is the one statement of the topology: which events leave which mode, in which order
+their guards are tried (:meth:`EyeChart.guard_table`, read from the chart's own transitions).
+The eye owns the guard *predicates* (one per event, checked against this table when the eye is
+built) and sends an event only when a guard fires: one ``send`` costs ~0.1 ms, an event per
+tick would dominate a fast simulation. Every transition reaches the listener passed in.
 """
 
 from __future__ import annotations
@@ -72,6 +74,17 @@ class EyeChart(StateChart):
     def __init__(self, on_change: Callable[[str, str, str], None], start: Mode = Mode.SCAN):
         self._on_change = on_change
         super().__init__(start_value=start.label)
+
+    @classmethod
+    def guard_table(cls) -> dict[Mode, tuple[tuple[Event, Mode], ...]]:
+        """Per mode, its outgoing ``(event, target mode)`` in declaration order (the order
+        their guards are tried), read from the chart's transitions."""
+        return {
+            Mode[state.id.upper()]: tuple(
+                (Event(t.event), Mode[t.target.id.upper()]) for t in state.transitions
+            )
+            for state in cls.states
+        }
 
     def on_transition(self, event: str, source: State, target: State) -> None:
         self._on_change(event, source.id, target.id)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+from oculomotor.automaton.scan import ScanPolicy
 from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 
@@ -25,8 +27,9 @@ class EstimatorTuning:
 
 
 @dataclass(frozen=True)
-class ScanPolicy:
-    """Environment visual scanning: fixations visited in order, each held for ``dwell_s``.
+class FixationCycle:
+    """A scan policy (:class:`~oculomotor.automaton.scan.ScanPolicy`): fixations visited in
+    order, each held for ``dwell_s``, then again from the first; every eye alike.
 
     fixations : ((pan_rad, tilt_rad), ...)
     """
@@ -37,8 +40,22 @@ class ScanPolicy:
     def __post_init__(self) -> None:
         if not self.fixations:
             raise ConfigError("expected at least one fixation", key="scan.fixations_deg")
-        if not self.dwell_s >= 0:
-            raise ConfigError(f"expected >= 0, got {self.dwell_s!r}", key="scan.dwell_s")
+        for i, fix in enumerate(self.fixations):
+            ok = len(fix) == 2 and all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                for v in fix
+            )
+            if not ok:
+                raise ConfigError(
+                    f"expected a pair of finite angles [pan, tilt], got {fix!r}",
+                    key=f"scan.fixations_deg[{i}]",
+                )
+        d = self.dwell_s
+        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < math.inf:
+            raise ConfigError(f"expected a finite number >= 0, got {d!r}", key="scan.dwell_s")
+
+    def fixation(self, eye: str, index: int) -> tuple[float, float]:
+        return self.fixations[index % len(self.fixations)]
 
 
 @dataclass(frozen=True)
@@ -49,7 +66,7 @@ class Behavior:
     pursuit: PursuitTuning
     saccade: SaccadeTuning
     estimator: EstimatorTuning
-    scan: ScanPolicy
+    scan: ScanPolicy  # a FixationCycle from a file; any ScanPolicy from Python
     reacquire_frames: int = 3
     reacquire_radius_rad: float = 0.05
     saccade_timeout_s: float = 3.0

@@ -1,152 +1,299 @@
-"""One eye: guards, resets and the mode laws around the statechart (DESIGN section 6).
+"""One eye as an API: an observation in, a command out, per camera frame (DESIGN section 6).
 
-Per tick, in order: measurement (or none) -> IK -> estimator -> guards -> transitions -> the new
-mode's law. The caller steps the plant with the returned inputs.
+:meth:`Eye.step` runs, in order: measurement (or none) -> IK -> estimator -> guards ->
+transitions (run to completion, at most :data:`MAX_MICROSTEPS`) -> the new mode's law. The
+caller (the loop, a coordinator, a test) owns time and the unit: it passes the unit's
+:class:`EyeState` and what the camera saw (:class:`Observation`, or None), and applies the
+returned :class:`Command`.
+
+The topology is the chart's (:meth:`~oculomotor.automaton.chart.EyeChart.guard_table`); the
+eye supplies one guard predicate per event, named ``_guard_<event>``, and refuses to be built
+if the two disagree. Guards are tried in the chart's order and the first that holds fires.
+A coordinator drives an eye through :meth:`Eye.send` (public events) and observes it through
+:attr:`Eye.mode`, :meth:`Eye.subscribe` and :meth:`Eye.target_estimate`.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from oculomotor.automaton.chart import Event, EyeChart, Mode, Transition
 from oculomotor.automaton.config import Behavior
-from oculomotor.control.law import Law, LawInfo, LawStatus
+from oculomotor.automaton.scan import ScanPolicy
+from oculomotor.control.law import AxisLaws, Law, LawInfo, LawStatus, UnitLaws
 from oculomotor.errors import SimulationError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.estimator import KalmanConfig, KalmanState, kf_init, kf_step
-from oculomotor.models.plant import AxisKind, AxisPlant, TrackingModel, zoh
+from oculomotor.models.plant import AxisKind, TrackingModel, zoh
 
 MAX_MICROSTEPS = 4
+
+
+class ChartEngine(enum.Enum):
+    """How an eye takes a transition of its chart.
+
+    ``TABLE`` (the default): the target comes from the chart's own transition table
+    (:meth:`EyeChart.guard_table`) and the chart instance's configuration is set to it
+    directly, ~2 us; no chart callbacks run (the chart states topology only).
+    ``LIBRARY``: python-statemachine's ``send`` with its whole callback machinery, ~100 us a
+    transition, which a simulation of many saccades would spend most of its time in. Both
+    give the same transitions (tested on every paper scenario).
+    """
+
+    TABLE = "table"
+    LIBRARY = "library"
+
+
 AXES = ("pan", "tilt")
+_PURSUIT, _SACCADE = 0, 1
+_STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED))
 
 
-@dataclass(frozen=True)
-class AxisLaws:
-    """The laws of one axis. ``pursuit(x)``, ``saccade([x, v_bar])``."""
+class AxisState(NamedTuple):
+    """One axis of a unit as the controller may use it."""
 
-    model: TrackingModel
-    pursuit: Law
-    saccade: Law
-
-    @property
-    def axis(self) -> AxisPlant:
-        return self.model.axis
+    angle_rad: float
+    rate_rad_s: float
 
 
-@dataclass(frozen=True)
-class Measurement:
-    """Image errors of the target seen by this eye (radians); ``None`` when not detected."""
+class EyeState(NamedTuple):
+    """Both axes of an eye's unit (angles in the unit's own frame)."""
 
-    d_psi: float
-    d_theta: float
-
-
-@dataclass
-class AxisOutput:
-    u: float
-    info: LawInfo
+    pan: AxisState
+    tilt: AxisState
 
 
-@dataclass
-class TickOutput:
+class Observation(NamedTuple):
+    """Image errors of the target the camera found (radians): azimuth and elevation of its
+    direction in the camera frame (:func:`oculomotor.models.kinematics.k_im`)."""
+
+    d_psi_rad: float
+    d_theta_rad: float
+
+
+class Command(NamedTuple):
+    """What an eye asks of its unit for one period, and why.
+
+    ``u_*``: the axis input (commanded rate for a velocity servo, acceleration for a double
+    integrator); ``horizon_*``: the saccade horizon per axis (-1 outside saccades or in the
+    fallback, 0 landed).
+    """
+
     mode: Mode
-    u: tuple[float, float]
-    horizon: tuple[int, int]  # saccade horizon per axis (-1: not a saccade / fallback)
+    u_pan: float
+    u_tilt: float
+    horizon_pan: int
+    horizon_tilt: int
+
+
+class TargetEstimate(NamedTuple):
+    """The eye's belief about the target on one axis (unit frame): angle, rate, and the
+    model input ``v_bar`` a saccade would use."""
+
+    angle_rad: float
+    rate_rad_s: float
+    accel_rad_s2: float
 
 
 class _TargetPredictor:
     """Exact discrete target model ``[angle, rate]`` with input ``v`` (leak 1/tau_t)."""
 
     def __init__(self, model: TrackingModel):
-        leak = (
-            0.0 if math.isinf(model.target_time_constant_s) else 1.0 / model.target_time_constant_s
-        )
-        self.A, B = zoh(
-            np.array([[0.0, 1.0], [0.0, -leak]]), np.array([[0.0], [1.0]]), model.period_s
-        )
-        self.E = B[:, 0]
+        tau = model.target_time_constant_s
+        leak = 0.0 if math.isinf(tau) else 1.0 / tau
+        A, B = zoh(np.array([[0.0, 1.0], [0.0, -leak]]), np.array([[0.0], [1.0]]), model.period_s)
+        self.a00, self.a01 = float(A[0, 0]), float(A[0, 1])
+        self.a10, self.a11 = float(A[1, 0]), float(A[1, 1])
+        self.e0, self.e1 = float(B[0, 0]), float(B[1, 0])
         self.leak = leak
 
     def step(self, angle: float, rate: float, v: float) -> tuple[float, float]:
-        a = self.A[0, 0] * angle + self.A[0, 1] * rate + self.E[0] * v
-        r = self.A[1, 0] * angle + self.A[1, 1] * rate + self.E[1] * v
-        return float(a), float(r)
+        return (
+            self.a00 * angle + self.a01 * rate + self.e0 * v,
+            self.a10 * angle + self.a11 * rate + self.e1 * v,
+        )
 
 
-class EyeController:
-    """Runs one eye's statechart and laws. Stateless laws may be shared between eyes."""
+def kalman_config(behavior: Behavior, period_s: float) -> KalmanConfig:
+    e = behavior.estimator
+    return KalmanConfig(
+        period_s=period_s,
+        jerk_psd=e.jerk_psd,
+        meas_var_rad2=e.meas_var_rad2,
+        init_rate_var=e.init_rate_var,
+        init_accel_var=e.init_accel_var,
+    )
+
+
+class Eye:
+    """One eye: its statechart, estimator and laws. Laws are stateless and may be shared.
+
+    ``scan`` is the scan policy (default: the behaviour's fixations); ``start`` the initial
+    mode (:data:`Mode.SMOOTH_PURSUIT` wants :meth:`start_on_target` before the first step).
+    """
 
     def __init__(
         self,
         name: str,
         behavior: Behavior,
-        laws: tuple[AxisLaws, AxisLaws],
-        kalman: KalmanConfig,
-        record: Callable[[Transition], None],
+        laws: UnitLaws,
+        *,
+        scan: ScanPolicy | None = None,
         start: Mode = Mode.SCAN,
+        engine: ChartEngine = ChartEngine.TABLE,
     ):
         self.name = name
         self.behavior = behavior
         self.laws = laws
-        self.kalman = kalman
-        self.period_s = laws[0].model.period_s
-        self._record = record
-        self._predictors = tuple(_TargetPredictor(law.model) for law in laws)
+        self.scan = behavior.scan if scan is None else scan
+        axes: tuple[AxisLaws, AxisLaws] = laws.axes
+        self.period_s = axes[0].model.period_s
+        self.kalman = kalman_config(behavior, self.period_s)
+        self._pursuit_laws: tuple[Law, Law] = (axes[0].pursuit, axes[1].pursuit)
+        self._saccade_laws: tuple[Law, Law] = (axes[0].saccade, axes[1].saccade)
+        self._servo = tuple(a.axis.kind is AxisKind.VELOCITY_SERVO for a in axes)
+        self._limits = tuple((a.axis.angle_min_rad, a.axis.angle_max_rad) for a in axes)
+        self._predictors = (_TargetPredictor(axes[0].model), _TargetPredictor(axes[1].model))
+        self._listeners: list[Callable[[Transition], None]] = []
         self._tick = 0
         self._time = 0.0
-        self._cause_numbers: dict[str, object] = {}
         self._cause = ""
+        self._cause_numbers: dict[str, object] = {}
+        self._mode = start
+        self.engine = ChartEngine(engine)
         self.chart = EyeChart(self._on_change, start=start)
-        self.mode = self.chart.mode
+        self._guards = self._bind_guards()
+        self._targets = {
+            (mode, ev): target for mode, row in EyeChart.guard_table().items() for ev, target in row
+        }
         self._kf: list[KalmanState | None] = [None, None]
         # saccade / prediction state per axis: predicted target (angle, rate), v_bar
         self._pred: list[tuple[float, float]] = [(0.0, 0.0), (0.0, 0.0)]
         self._vbar = [0.0, 0.0]
         self._saccade_ticks = 0
         self._reacquire_ticks = 0
-        self._fixations: list[tuple[float, float]] = list(behavior.scan.fixations)
         self._fix_index = 0
         self._dwell_ticks = 0
-        self._scan_goal: tuple[float, float] = self._fixations[0]
+        self._scan_goal: tuple[float, float] = self.scan.fixation(name, 0)
         self._landed_goal = False
-        self.saccade_count = 0
         self._reacquired: tuple[float, float] | None = None
-        self._memo: dict[tuple[str, int, bytes], tuple[float, LawInfo]] = {}
+        self.saccade_count = 0
+        self._memo: list[tuple[tuple[float, ...], tuple[float, LawInfo]] | None] = [None] * 4
 
-    def _law(self, kind: str, i: int, p: np.ndarray) -> tuple[float, LawInfo]:
-        """Evaluate a law once per tick and argument (guards and actions share results)."""
-        key = (kind, i, p.tobytes())
-        hit = self._memo.get(key)
-        if hit is None:
-            law = self.laws[i].pursuit if kind == "pursuit" else self.laws[i].saccade
-            hit = law(p)
-            self._memo[key] = hit
-        return hit
+    def _bind_guards(self) -> dict[Mode, tuple[tuple[Event, Callable[..., dict | None]], ...]]:
+        table = EyeChart.guard_table()
+        events = {ev for row in table.values() for ev, _ in row}
+        have = {n[len("_guard_") :] for n in dir(self) if n.startswith("_guard_")}
+        missing = sorted(e.value for e in events if e.value not in have)
+        extra = sorted(have - {e.value for e in events})
+        if missing or extra:
+            raise TypeError(
+                f"{type(self).__name__}: guards must match the chart's events; missing "
+                f"{missing}, not in the chart {extra}"
+            )
+        return {
+            mode: tuple((ev, getattr(self, f"_guard_{ev.value}")) for ev, _ in row)
+            for mode, row in table.items()
+        }
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def mode(self) -> Mode:
+        """The chart's current mode (kept by the chart's transition callback)."""
+        return self._mode
+
+    def subscribe(self, listener: Callable[[Transition], None]) -> None:
+        """Call ``listener`` with every transition of this eye, as it happens."""
+        self._listeners.append(listener)
+
+    def send(self, event: Event, **numbers: object) -> None:
+        """Fire ``event`` now (a coordinator's command, or a guard's): the transition is
+        recorded with ``numbers`` as its cause. An event the current mode does not take is
+        a :class:`SimulationError`."""
+        allowed = [ev for ev, _ in self._guards[self._mode]]
+        if event not in allowed:
+            raise SimulationError(
+                f"eye '{self.name}': event '{event.value}' is not allowed in mode "
+                f"'{self._mode.label}'; expected one of {[e.value for e in allowed]}"
+            )
+        if event in _STARTS_SACCADE:
+            self._start_saccade()
+            numbers.update(self._vbar_numbers())
+        self._cause_numbers = numbers
+        self._cause = event.value
+        if self.engine is ChartEngine.TABLE:
+            source, target = self._mode, self._targets[(self._mode, event)]
+            self.chart.current_state_value = target.label
+            self._on_change(event.value, source.label, target.label)
+        else:
+            self.chart.send(event.value)
+        self._enter(self._mode)
+
+    def start_on_target(self, angles: tuple[float, float], rates: tuple[float, float]) -> None:
+        """Start tracking a target known at ``angles`` (unit frame) moving at ``rates``."""
+        # The first step predicts before it updates: start one period earlier.
+        Ts = self.period_s
+        for i in range(2):
+            self._kf[i] = kf_init(self.kalman, angles[i] - Ts * rates[i], rates[i], 0.0)
+            self._pred[i] = (angles[i], rates[i])
+
+    def target_estimate(self) -> tuple[TargetEstimate, TargetEstimate] | None:
+        """The estimated target per axis (pan, tilt), or None when the eye has no track."""
+        a, b = self._kf
+        if a is None or b is None:
+            return None
+        return (
+            TargetEstimate(a.angle, a.rate, a.accel),
+            TargetEstimate(b.angle, b.rate, b.accel),
+        )
+
+    def step(self, tick: int, time_s: float, state: EyeState, obs: Observation | None) -> Command:
+        """One camera frame: ``state`` of the unit now, ``obs`` what the camera found (None:
+        nothing). Returns the command for the next period."""
+        self._tick, self._time = tick, time_s
+        self._memo[0] = self._memo[1] = self._memo[2] = self._memo[3] = None
+        mode = self._mode
+        if mode is Mode.SACCADE or (mode is Mode.SCAN and not self._landed_goal):
+            # ballistic: a saccade (or a scan move) uses no image
+            self._estimate(state, None)
+            if mode is Mode.SCAN:
+                obs = None
+        else:
+            self._estimate(state, obs)
+        for _ in range(MAX_MICROSTEPS):
+            for event, guard in self._guards[self._mode]:
+                numbers = guard(state, obs)
+                if numbers is not None:
+                    self.send(event, **numbers)
+                    break
+            else:
+                break
+        else:
+            raise SimulationError(
+                f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {tick} "
+                "(Zeno loop)"
+            )
+        return self._act(state)
 
     # ------------------------------------------------------------------ transitions
     def _on_change(self, event: str, source: str, target: str) -> None:
-        self._record(
-            Transition(
-                tick=self._tick,
-                time_s=self._time,
-                eye=self.name,
-                source=source,
-                target=target,
-                cause=self._cause,
-                numbers=dict(self._cause_numbers),
-            )
+        self._mode = Mode[target.upper()]
+        record = Transition(
+            tick=self._tick,
+            time_s=self._time,
+            eye=self.name,
+            source=source,
+            target=target,
+            cause=self._cause,
+            numbers=dict(self._cause_numbers),
         )
-
-    def _send(self, event: Event, **numbers: object) -> None:
-        self._cause_numbers = numbers
-        self._cause = event.value
-        self.chart.send(event.value)
-        self.mode = self.chart.mode
-        self._enter(self.mode)
+        for listener in self._listeners:
+            listener(record)
 
     def _enter(self, mode: Mode) -> None:
         if mode is Mode.SACCADE:
@@ -158,39 +305,72 @@ class EyeController:
             # Found after a ballistic saccade: restart the filter at the measured angle with
             # the predicted rate and input (the ballistic prediction is the best prior).
             for i in range(2):
-                angle = self._reacquired[i]
                 rate = self._pred[i][1]
                 accel = self._vbar[i] - self._predictors[i].leak * rate
-                self._kf[i] = kf_init(self.kalman, angle, rate, accel)
+                self._kf[i] = kf_init(self.kalman, self._reacquired[i], rate, accel)
             self._reacquired = None
         elif mode is Mode.SCAN:
             self._kf = [None, None]  # the track is lost; a new detection starts afresh
             # start with the target's expected area, then the policy's fixations
-            lim = [law.axis for law in self.laws]
-            goal = tuple(
-                min(max(self._pred[i][0], lim[i].angle_min_rad), lim[i].angle_max_rad)
-                for i in range(2)
+            lim = self._limits
+            self._scan_goal = (
+                min(max(self._pred[0][0], lim[0][0]), lim[0][1]),
+                min(max(self._pred[1][0], lim[1][0]), lim[1][1]),
             )
-            self._scan_goal = (goal[0], goal[1])
             self._landed_goal = False
             self._dwell_ticks = 0
 
-    # ------------------------------------------------------------------ estimation
-    def init_on_target(self, angles: tuple[float, float], rates: tuple[float, float]) -> None:
-        # The first tick predicts before it updates: start one period earlier.
-        Ts = self.period_s
-        for i in range(2):
-            self._kf[i] = kf_init(self.kalman, angles[i] - Ts * rates[i], rates[i], 0.0)
-            self._pred[i] = (angles[i], rates[i])
+    # ------------------------------------------------------------------ guards
+    # One per chart event, tried in the chart's order; a guard returns the numbers to record
+    # with the transition when it holds, else None.
+    def _guard_detected_track(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if obs is None or self._kf[0] is None or not self._pursuit_feasible(state):
+            return None
+        return self._numbers(state)
 
-    def _estimate(self, pose: tuple[float, float], meas: Measurement | None) -> None:
-        if meas is None:
+    def _guard_detected_far(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if obs is None or self._kf[0] is None:
+            return None
+        return self._numbers(state)
+
+    def _guard_pursuit_failed(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if obs is not None and self._pursuit_feasible(state):
+            return None
+        return {"visible": obs is not None, **self._numbers(state)}
+
+    def _guard_landed(self, state: EyeState, obs: Observation | None) -> dict | None:
+        for i in range(2):
+            if self._saccade_law(i, state[i])[1].status is not LawStatus.LANDED:
+                return None
+        return {"ticks": self._saccade_ticks}
+
+    def _guard_saccade_timeout(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if self._saccade_ticks * self.period_s >= self.behavior.saccade_timeout_s:
+            return {"ticks": self._saccade_ticks}
+        return None
+
+    def _guard_found(self, state: EyeState, obs: Observation | None) -> dict | None:
+        r = self.behavior.reacquire_radius_rad
+        if obs is None or abs(obs.d_psi_rad) > r or abs(obs.d_theta_rad) > r:
+            return None
+        pan, tilt = state[0][0], state[1][0]
+        self._reacquired = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, pan, tilt)
+        return {"ticks": self._reacquire_ticks, **self._numbers(state)}
+
+    def _guard_not_found(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if self._reacquire_ticks >= self.behavior.reacquire_frames:
+            return {"ticks": self._reacquire_ticks}
+        return None
+
+    # ------------------------------------------------------------------ estimation
+    def _estimate(self, state: EyeState, obs: Observation | None) -> None:
+        if obs is None:
             for i in range(2):
                 kf = self._kf[i]
                 if kf is not None:
                     self._kf[i] = kf_step(self.kalman, kf, None)
             return
-        tgt = kin.target_angles(meas.d_psi, meas.d_theta, pose[0], pose[1])
+        tgt = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, state[0][0], state[1][0])
         for i in range(2):
             kf = self._kf[i]
             z = float(tgt[i])
@@ -201,116 +381,59 @@ class EyeController:
                     z = kf.angle + kin.wrap_angle(z - kf.angle)
                 self._kf[i] = kf_step(self.kalman, kf, z)
 
-    def _x_est(self, i: int, cam: tuple[float, float]) -> np.ndarray:
+    def _x_est(self, i: int, cam: tuple[float, float]) -> tuple[float, float, float, float]:
         kf = self._kf[i]
-        assert kf is not None
-        e = kf.angle - cam[0]
-        return np.array([cam[0], cam[1], e, kf.rate - cam[1]])
-
-    def _x_pred(self, i: int, cam: tuple[float, float]) -> np.ndarray:
-        angle, rate = self._pred[i]
-        return np.array([cam[0], cam[1], angle - cam[0], rate - cam[1]])
-
-    def _model_input(self, i: int) -> float:
-        """Target input ``v`` of the model from the estimate: accel + leak * rate."""
-        kf = self._kf[i]
-        assert kf is not None
-        return kf.accel + self._predictors[i].leak * kf.rate
-
-    # ------------------------------------------------------------------ one tick
-    def tick(
-        self,
-        k: int,
-        time_s: float,
-        cams: tuple[tuple[float, float], tuple[float, float]],
-        meas: Measurement | None,
-    ) -> TickOutput:
-        """cams: ((pan, pan_rate), (tilt, tilt_rate)) in rad, rad/s."""
-        self._tick, self._time = k, time_s
-        self._memo.clear()
-        pose = (cams[0][0], cams[1][0])
-        ballistic = self.mode is Mode.SACCADE
-        if self.mode is Mode.SCAN and not self._landed_goal:
-            meas = None  # scanning saccades are ballistic too
-        self._estimate(pose, None if ballistic else meas)
-        for _ in range(MAX_MICROSTEPS):
-            if not self._guards(cams, meas):
-                break
-        else:
-            raise SimulationError(
-                f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {k} (Zeno loop)"
-            )
-        return self._act(cams)
-
-    def _pursuit(self, cams: tuple[tuple[float, float], ...]) -> list[AxisOutput]:
-        out = []
-        for i in range(2):
-            u, info = self._law("pursuit", i, self._x_est(i, cams[i]))
-            out.append(AxisOutput(u, info))
-        return out
-
-    def _guards(self, cams: tuple[tuple[float, float], ...], meas: Measurement | None) -> bool:
-        """Evaluate the current mode's guards; send at most one event. True if one fired."""
-        mode = self.mode
-        if mode is Mode.SCAN:
-            if meas is None or self._kf[0] is None:
-                return False
-            outs = self._pursuit(cams)
-            numbers = self._numbers(cams)
-            if all(o.info.feasible for o in outs):
-                self._send(Event.DETECTED_TRACK, **numbers)
-            else:
-                self._start_saccade()
-                self._send(Event.DETECTED_FAR, **numbers, **self._vbar_numbers())
-            return True
-        if mode is Mode.SMOOTH_PURSUIT:
-            outs = self._pursuit(cams) if meas is not None else []
-            if meas is None or not all(o.info.feasible for o in outs):
-                numbers = self._numbers(cams)
-                self._start_saccade()
-                self._send(
-                    Event.PURSUIT_FAILED,
-                    visible=meas is not None,
-                    **numbers,
-                    **self._vbar_numbers(),
-                )
-                return True
-            return False
-        if mode is Mode.SACCADE:
-            if all(self._landed(i, cams) for i in range(2)):
-                self._send(Event.LANDED, ticks=self._saccade_ticks)
-                return True
-            if self._saccade_ticks * self.period_s >= self.behavior.saccade_timeout_s:
-                self._send(Event.SACCADE_TIMEOUT, ticks=self._saccade_ticks)
-                return True
-            return False
-        # REACQUIRE
-        r = self.behavior.reacquire_radius_rad
-        if meas is not None and abs(meas.d_psi) <= r and abs(meas.d_theta) <= r:
-            pose = (cams[0][0], cams[1][0])
-            self._reacquired = kin.target_angles(meas.d_psi, meas.d_theta, pose[0], pose[1])
-            self._send(Event.FOUND, ticks=self._reacquire_ticks, **self._numbers(cams))
-            return True
-        if self._reacquire_ticks >= self.behavior.reacquire_frames:
-            self._send(Event.NOT_FOUND, ticks=self._reacquire_ticks)
-            return True
-        return False
-
-    def _landed(self, i: int, cams: tuple[tuple[float, float], ...]) -> bool:
-        _, info = self._law("saccade", i, np.r_[self._x_pred(i, cams[i]), self._vbar[i]])
-        return info.status is LawStatus.LANDED
+        if kf is None:
+            raise SimulationError(f"eye '{self.name}': no target estimate in {self._mode.label}")
+        return (cam[0], cam[1], kf.angle - cam[0], kf.rate - cam[1])
 
     def _start_saccade(self) -> None:
         for i in range(2):
             kf = self._kf[i]
-            assert kf is not None
+            if kf is None:
+                raise SimulationError(f"eye '{self.name}': a saccade needs a target estimate")
             self._pred[i] = (kf.angle, kf.rate)
-            self._vbar[i] = self._model_input(i)
+            self._vbar[i] = kf.accel + self._predictors[i].leak * kf.rate
 
-    def _numbers(self, cams: tuple[tuple[float, float], ...]) -> dict[str, object]:
+    # ------------------------------------------------------------------ laws
+    def _call(self, kind: int, i: int, p: tuple[float, ...]) -> tuple[float, LawInfo]:
+        """Evaluate a law once per tick and argument (guards and actions share results)."""
+        slot = 2 * kind + i
+        hit = self._memo[slot]
+        if hit is not None and hit[0] == p:
+            return hit[1]
+        law = self._pursuit_laws[i] if kind == _PURSUIT else self._saccade_laws[i]
+        out = law(np.array(p))
+        self._memo[slot] = (p, out)
+        return out
+
+    def _pursuit_feasible(self, state: EyeState) -> bool:
+        # the per-tick path of smooth pursuit, written out (each call frame costs ~0.1 us)
+        memo = self._memo
+        for i in (0, 1):
+            kf = self._kf[i]
+            if kf is None:
+                raise SimulationError(f"eye '{self.name}': no target estimate")
+            cam = state[i]
+            p = (cam[0], cam[1], kf.angle - cam[0], kf.rate - cam[1])
+            hit = memo[i]
+            if hit is None or hit[0] != p:
+                hit = (p, self._pursuit_laws[i](np.array(p)))
+                memo[i] = hit
+            if not hit[1][1].feasible:
+                return False
+        return True
+
+    def _saccade_law(self, i: int, cam: tuple[float, float]) -> tuple[float, LawInfo]:
+        angle, rate = self._pred[i]
+        return self._call(
+            _SACCADE, i, (cam[0], cam[1], angle - cam[0], rate - cam[1], self._vbar[i])
+        )
+
+    def _numbers(self, state: EyeState) -> dict[str, object]:
         out: dict[str, object] = {}
         for i, ax in enumerate(AXES):
-            x = self._x_est(i, cams[i])
+            x = self._x_est(i, state[i])
             out[f"{ax}_error_deg"] = round(math.degrees(x[2]), 4)
             out[f"{ax}_error_rate_deg_s"] = round(math.degrees(x[3]), 4)
         return out
@@ -320,26 +443,37 @@ class EyeController:
             f"{ax}_v_bar_deg_s2": round(math.degrees(self._vbar[i]), 4) for i, ax in enumerate(AXES)
         }
 
-    def _act(self, cams: tuple[tuple[float, float], ...]) -> TickOutput:
-        mode = self.mode
+    # ------------------------------------------------------------------ the mode's law
+    def _act(self, state: EyeState) -> Command:
+        mode = self._mode
         us = [0.0, 0.0]
         hz = [-1, -1]
         if mode is Mode.SMOOTH_PURSUIT:
-            outs = self._pursuit(cams)
-            us = [o.u if o.info.feasible else self._hold(i, cams) for i, o in enumerate(outs)]
-        elif mode in (Mode.SACCADE, Mode.REACQUIRE):
+            # the guard evaluated both axes at this estimate: read its results
+            if not self._pursuit_feasible(state):
+                for i in range(2):
+                    u, info = self._call(_PURSUIT, i, self._x_est(i, state[i]))
+                    us[i] = u if info.feasible else self._hold(i, state[i])
+            else:
+                memo = self._memo
+                us[0] = memo[0][1][0]  # type: ignore[index]
+                us[1] = memo[1][1][0]  # type: ignore[index]
+        elif mode is Mode.SACCADE or mode is Mode.REACQUIRE:
             for i in range(2):
-                x = self._x_pred(i, cams[i])
-                u, info = self._law("saccade", i, np.r_[x, self._vbar[i]])
+                cam = state[i]
+                u, info = self._saccade_law(i, cam)
                 if info.status is LawStatus.LANDED:
-                    u, pinfo = self._law("pursuit", i, x)
+                    angle, rate = self._pred[i]
+                    u, pinfo = self._call(
+                        _PURSUIT, i, (cam[0], cam[1], angle - cam[0], rate - cam[1])
+                    )
                     if not pinfo.feasible:
-                        u = self._hold(i, cams)
+                        u = self._hold(i, cam)
                     hz[i] = 0
                 elif info.feasible:
                     hz[i] = info.horizon if info.horizon is not None else -1
                 else:
-                    u = self._hold(i, cams)
+                    u = self._hold(i, cam)
                 us[i] = u
                 self._pred[i] = self._predictors[i].step(*self._pred[i], self._vbar[i])
             if mode is Mode.SACCADE:
@@ -350,31 +484,29 @@ class EyeController:
             goal = self._scan_goal
             landed_all = True
             for i in range(2):
-                x = np.array([cams[i][0], cams[i][1], goal[i] - cams[i][0], -cams[i][1]])
-                u, info = self._law("saccade", i, np.r_[x, 0.0])
+                cam = state[i]
+                x = (cam[0], cam[1], goal[i] - cam[0], -cam[1])
+                u, info = self._call(_SACCADE, i, (*x, 0.0))
                 if info.status is LawStatus.LANDED:
-                    u = self._hold_still(i, cams, goal[i])
+                    u, pinfo = self._call(_PURSUIT, i, x)
+                    if not pinfo.feasible:
+                        u = self._hold(i, cam)
                 else:
                     landed_all = False
                     if not info.feasible:
-                        u = self._hold(i, cams)
+                        u = self._hold(i, cam)
                 us[i] = u
             if landed_all:
                 self._landed_goal = True
             if self._landed_goal:
                 self._dwell_ticks += 1
-                if self._dwell_ticks * self.period_s >= self.behavior.scan.dwell_s:
-                    self._fix_index = (self._fix_index + 1) % len(self._fixations)
-                    self._scan_goal = self._fixations[self._fix_index]
+                if self._dwell_ticks * self.period_s >= self.scan.dwell_s:
+                    self._fix_index += 1
+                    self._scan_goal = self.scan.fixation(self.name, self._fix_index)
                     self._landed_goal = False
                     self._dwell_ticks = 0
-        return TickOutput(mode=mode, u=(us[0], us[1]), horizon=(hz[0], hz[1]))
+        return Command(mode, us[0], us[1], hz[0], hz[1])
 
-    def _hold(self, i: int, cams: tuple[tuple[float, float], ...]) -> float:
+    def _hold(self, i: int, cam: tuple[float, float]) -> float:
         """Safe default input: keep the current rate (servo) / no acceleration (integrator)."""
-        return cams[i][1] if self.laws[i].axis.kind is AxisKind.VELOCITY_SERVO else 0.0
-
-    def _hold_still(self, i: int, cams: tuple[tuple[float, float], ...], goal: float) -> float:
-        x = np.array([cams[i][0], cams[i][1], goal - cams[i][0], -cams[i][1]])
-        u, info = self._law("pursuit", i, x)
-        return u if info.feasible else self._hold(i, cams)
+        return cam[1] if self._servo[i] else 0.0

@@ -1,312 +1,25 @@
-"""Explicit (piecewise-affine) laws compiled from the project's CasADi LPs, cached on disk.
+"""Explicit (piecewise-affine) laws: ``law(p) -> (u, info)`` by point location in a
+:class:`~oculomotor.control.compiled.CompiledLP`, and the minimum-time selection over them.
 
-``compile_lp`` takes a :class:`ParametricLP` (the same object the online solver uses),
-extracts its affine data, solves the epsilon-regularised problem multi-parametrically
-(:mod:`oculomotor.control.mpqp`) over a parameter box and keeps, per region, only what a law
-needs: the half-spaces, the first input's affine law and the LP cost's affine law. Results are
-cached keyed by a hash of the problem data, the box, epsilon and the solver version.
+The regions come from :mod:`oculomotor.control.compiled` (built and cached there); this
+module adds each law's point-location tree and hull rows (cached beside the law) and
+evaluates laws through the compiled kernel of :mod:`oculomotor.control.fastloc`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import io
-import logging
-import os
-import re
-import sys
-import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Callable, Sequence
 
 import numpy as np
-import scipy.optimize
-import scipy.spatial
 
 from oculomotor.control.cache import DiskCache, cache_key
+from oculomotor.control.compiled import CompiledLP
 from oculomotor.control.fastloc import LANDED, LawPart, LawTable, TreeArrays
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
-from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
-from oculomotor.control.pointloc import (
-    TREE_VERSION,
-    HyperplaneTree,
-    bounding_box,
-    hull_rows,
-    region_vertices,
-)
+from oculomotor.control.lp import OnlineLP, SolveStatus
+from oculomotor.control.pointloc import TREE_VERSION, HyperplaneTree, hull_rows
 from oculomotor.control.polytope import Polytope
-from oculomotor.errors import ControllerBuildError
-
-log = logging.getLogger(__name__)
-
-SOLVER_VERSION = "mpqp-3"
-DEFAULT_EPS = 1e-6
-
-
-@dataclass(frozen=True)
-class CompiledLP:
-    """A compiled LP: regions and the affine laws of the first input and of the cost.
-
-    A_all : (M, d), b_all : (M,), starts : (R,) row offsets; u_gain : (R, d),
-    u_offset : (R,); cost_gain : (R, d), cost_offset : (R,). ``free`` lists parameters the LP
-    does not depend on (they are set to the box centre before location).
-    """
-
-    name: str
-    key: str
-    lower: np.ndarray
-    upper: np.ndarray
-    A_all: np.ndarray
-    b_all: np.ndarray
-    starts: np.ndarray
-    u_gain: np.ndarray
-    u_offset: np.ndarray
-    cost_gain: np.ndarray
-    cost_offset: np.ndarray
-    free: np.ndarray
-    u_index: int
-    boxes: np.ndarray  # (R, 2, d): each region's bounding box
-    verts: np.ndarray  # (V, d): the regions' vertices, stacked (for the point locator)
-    vstarts: np.ndarray  # (R + 1,): region i's vertices are verts[vstarts[i]:vstarts[i+1]]
-    build_time_s: float
-    from_cache: bool
-    path: Path | None
-    complete: bool = True  # False: the solver left facet pieces unresolved (holes possible)
-
-    @property
-    def n_regions(self) -> int:
-        return int(self.starts.size)
-
-    def region(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        s = int(self.starts[i])
-        e = int(self.starts[i + 1]) if i + 1 < self.starts.size else self.b_all.size
-        return self.A_all[s:e], self.b_all[s:e]
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {
-            k: getattr(self, k)
-            for k in (
-                "lower",
-                "upper",
-                "A_all",
-                "b_all",
-                "starts",
-                "u_gain",
-                "u_offset",
-                "cost_gain",
-                "cost_offset",
-                "free",
-                "boxes",
-                "verts",
-                "vstarts",
-            )
-        }
-
-
-# qpOASES prints its licence notice each time a solver object is made, whatever its print
-# level: once per law built, into the middle of the progress lines.
-_QPOASES_BANNER = re.compile(
-    r"\n*qpOASES -- An Implementation of the Online Active Set Strategy\..*?"
-    r"for more details\.\n*",
-    re.DOTALL,
-)
-
-
-@contextlib.contextmanager
-def _native_stdout_to_stderr() -> Iterator[None]:
-    """Native solvers must not write into our stdout, which may carry JSON. While they run,
-    file descriptor 1 goes to a temporary file and ``sys.stdout`` to a buffer (CasADi routes
-    some native printing through Python's ``sys.stdout``); what they wrote, less qpOASES's
-    licence notice, is passed on to stderr afterwards."""
-    py_out = sys.stdout
-    buffer = io.StringIO()
-    with contextlib.ExitStack() as stack:
-        saved = None
-        spool = None
-        try:
-            py_out.flush()
-            saved = os.dup(1)
-        except (OSError, ValueError, AttributeError):  # no real descriptor 1: Python level only
-            pass
-        if saved is not None:
-            spool = stack.enter_context(tempfile.TemporaryFile())
-            os.dup2(spool.fileno(), 1)
-        sys.stdout = buffer
-        try:
-            yield
-        finally:
-            sys.stdout = py_out
-            text = buffer.getvalue()
-            if saved is not None and spool is not None:
-                _flush_c_stdio()  # printf output still buffered in the C library
-                os.dup2(saved, 1)
-                os.close(saved)
-                spool.seek(0)
-                text += spool.read().decode(errors="replace")
-            text = _QPOASES_BANNER.sub("", text)
-            if text.strip():
-                sys.stderr.write(text)
-                sys.stderr.flush()
-
-
-def _flush_c_stdio() -> None:
-    # no C library handle (unusual platforms): nothing to flush
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None).fflush(None)
-
-
-def compile_lp(
-    lp: ParametricLP,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    *,
-    u_index: int,
-    eps: float = DEFAULT_EPS,
-    cache: DiskCache | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    max_regions: int | None = None,
-) -> CompiledLP:
-    """Build (or load from ``cache``) the explicit solution of ``lp`` over the box."""
-    lower = np.asarray(lower, dtype=float)
-    upper = np.asarray(upper, dtype=float)
-    M = lp.matrices()
-    key = cache_key(SOLVER_VERSION, M.digest(), lower, upper, eps, u_index)
-    if cache is not None:
-        hit = cache.load(lp.name, key)
-        if hit is not None:
-            arrays, meta = hit
-            return CompiledLP(
-                name=lp.name,
-                key=key,
-                u_index=u_index,
-                build_time_s=float(meta["build_time_s"]),
-                from_cache=True,
-                path=cache.path(lp.name, key),
-                complete=bool(meta.get("complete", False)),
-                **arrays,
-            )
-    t0 = time.perf_counter()
-    free = np.nonzero(~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0))[0]
-    lo, hi = lower.copy(), upper.copy()
-    mid = 0.5 * (lower + upper)
-    # a parameter the LP ignores is pinned to a thin slab: the partition is a cylinder along it
-    lo[free] = mid[free] - 1e-3
-    hi[free] = mid[free] + 1e-3
-    with _native_stdout_to_stderr():
-        sol = solve_mpqp(
-            from_lp_matrices(M, eps), lo, hi, progress=progress, max_regions=max_regions
-        )
-    regs = sol.regions
-    d = lower.size
-    A_all = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
-    b_all = np.concatenate([r.b for r in regs]) if regs else np.zeros(0)
-    starts = np.cumsum([0] + [r.A.shape[0] for r in regs])[:-1].astype(np.int64)
-    u_gain = np.array([r.F[u_index] for r in regs]).reshape(-1, d)
-    u_offset = np.array([r.f[u_index] for r in regs])
-    cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
-    cost_offset = np.array([M.c @ r.f for r in regs])
-    # the solver's own vertices where it has them (Qhull per region); enumerated here else
-    vlist = [r.V if r.V is not None else region_vertices(r.A, r.b, lo, hi) for r in regs]
-    boxes = np.array(
-        [
-            bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])
-            for r, V in zip(regs, vlist, strict=True)
-        ]
-    ).reshape(-1, 2, d)
-    verts = np.vstack([V for V in vlist if V is not None] or [np.zeros((0, d))])
-    vstarts = np.cumsum([0] + [0 if V is None else V.shape[0] for V in vlist]).astype(np.int64)
-    build = time.perf_counter() - t0
-    out = CompiledLP(
-        name=lp.name,
-        key=key,
-        lower=lower,
-        upper=upper,
-        A_all=A_all,
-        b_all=b_all,
-        starts=starts,
-        u_gain=u_gain,
-        u_offset=u_offset,
-        cost_gain=cost_gain,
-        cost_offset=cost_offset,
-        free=free.astype(np.int64),
-        u_index=u_index,
-        boxes=boxes,
-        verts=verts,
-        vstarts=vstarts,
-        build_time_s=build,
-        from_cache=False,
-        complete=bool(sol.stats.get("complete", False)),
-        path=None,
-    )
-    if cache is not None:
-        path = cache.store(
-            lp.name,
-            key,
-            out.arrays(),
-            {
-                "build_time_s": build,
-                "regions": out.n_regions,
-                "solver": SOLVER_VERSION,
-                "complete": out.complete,
-            },
-        )
-        out = CompiledLP(**{**out.__dict__, "path": path})
-    log.info("%s: %d regions in %.1f s", lp.name, out.n_regions, build)
-    return out
-
-
-def feasible_box(
-    lp: ParametricLP, cap_lower: np.ndarray, cap_upper: np.ndarray, margin: float = 1e-6
-) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box of the LP's feasible parameters ``{p : some z is feasible}`` within the cap
-    box (2 d LPs in ``(z, p)``), widened by ``margin`` (relative) but never beyond the cap.
-
-    Compiling over this box rather than a guessed one means the explicit law's feasible set is
-    the LP's whole feasible set (within the cap): no feasible parameter lies outside it.
-    Raises :class:`ControllerBuildError` when no parameter in the cap is feasible.
-    """
-    M = lp.matrices()
-    lo_c = np.asarray(cap_lower, dtype=float)
-    hi_c = np.asarray(cap_upper, dtype=float)
-    nz, d = M.Gz.shape[1], M.Gp.shape[1]
-    G = np.hstack([M.Gz, M.Gp])
-    up = np.isfinite(M.ubg)
-    dn = np.isfinite(M.lbg)
-    A_ub = np.vstack([G[up], -G[dn]])
-    b_ub = np.concatenate([M.ubg[up] - M.g0[up], M.g0[dn] - M.lbg[dn]])
-    bounds = [
-        (None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
-        for a, b in zip(M.lbx, M.ubx, strict=True)
-    ] + list(zip(lo_c, hi_c, strict=True))
-    lo, hi = lo_c.copy(), hi_c.copy()
-    for i in range(d):
-        for sign in (1.0, -1.0):
-            c = np.zeros(nz + d)
-            c[nz + i] = sign
-            res = scipy.optimize.linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
-            if res.status == 2:
-                raise ControllerBuildError(
-                    f"{lp.name}: no parameter in the box {lo_c.tolist()} .. {hi_c.tolist()} "
-                    "is feasible"
-                )
-            if res.status != 0:
-                continue  # keep the cap on this side
-            v = float(res.x[nz + i])
-            if sign > 0:
-                lo[i] = v
-            else:
-                hi[i] = v
-    pad = margin * np.maximum(hi - lo, 1e-9)
-    lo = np.maximum(lo - pad, lo_c)
-    hi = np.minimum(hi + pad, hi_c)
-    # a parameter the LP ignores keeps the cap (it is pinned at compile time)
-    free = ~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0)
-    lo[free], hi[free] = lo_c[free], hi_c[free]
-    return lo, hi
 
 
 def _tree(
@@ -332,7 +45,7 @@ def _tree(
                 lptr=a["lptr"],
                 lcand=a["lcand"],
             )
-            hull = (a["hull_H"], a["hull_h"])
+            hull = (a["hull_a"], a["hull_b"])
             if hull[0].shape != (hull[1].size, compiled.lower.size):
                 raise ValueError("hull rows of the wrong shape")
             return HyperplaneTree(regions, arrays=arrays), hull, None
@@ -341,7 +54,7 @@ def _tree(
     if announce is not None:
         announce()
     t0 = time.perf_counter()
-    vs = compiled.vstarts
+    vs = compiled.vptr
     tree = HyperplaneTree(
         regions,
         [
@@ -352,7 +65,7 @@ def _tree(
     d = compiled.lower.size
     every_region_has_vertices = bool(np.all(np.diff(vs) > 0))
     hull = (
-        hull_rows(compiled.A_all, compiled.b_all, compiled.verts)
+        hull_rows(compiled.A, compiled.b, compiled.verts)
         if every_region_has_vertices
         else (np.zeros((0, d)), np.zeros(0))
     )
@@ -369,12 +82,15 @@ def _tree(
                 "nch": t.nch,
                 "lptr": t.lptr,
                 "lcand": t.lcand,
-                "hull_H": hull[0],
-                "hull_h": hull[1],
+                "hull_a": hull[0],
+                "hull_b": hull[1],
             },
             {"tree": TREE_VERSION},
         )
     return tree, hull, build_s
+
+
+_OPTIMAL = LawStatus.OPTIMAL
 
 
 class ExplicitLaw:
@@ -406,14 +122,14 @@ class ExplicitLaw:
         self.backstop_calls = 0
         self._iu = int(compiled.u_index) if backstop is not None else -1
         self._mid = 0.5 * (compiled.lower + compiled.upper)
-        self._free = compiled.free
+        self._pinned = compiled.pinned
         # the point-location tree (loaded from ``tree_cache``, or built: ``announce`` is
         # called first, ``tree_build_s`` says how long it took; None when loaded)
         self.locator, hull, self.tree_build_s = _tree(compiled, tree_cache, announce)
         self.part = LawPart(
-            A=compiled.A_all,
-            b=compiled.b_all,
-            rptr=np.append(compiled.starts, compiled.b_all.size).astype(np.int64),
+            A=compiled.A,
+            b=compiled.b,
+            rptr=compiled.rptr,
             u_gain=compiled.u_gain,
             u_offset=compiled.u_offset,
             cost_gain=compiled.cost_gain,
@@ -422,11 +138,12 @@ class ExplicitLaw:
             lower=compiled.lower,
             upper=compiled.upper,
             clip=clip,
-            pinned=compiled.free,
+            pinned=compiled.pinned,
             hull_a=hull[0],
             hull_b=hull[1],
         )
         self.table = LawTable([self.part], tol=self.locator.tol)
+        self._fast = self.table.kernel_call
 
     def _pin(self, p: np.ndarray) -> np.ndarray:
         """A copy of ``p`` with the parameters the LP ignores set to the box centre (and,
@@ -434,8 +151,8 @@ class ExplicitLaw:
         q = np.array(p, dtype=float)
         if self.clip:
             np.clip(q, self.compiled.lower, self.compiled.upper, out=q)
-        if self._free.size:
-            q[self._free] = self._mid[self._free]
+        if self._pinned.size:
+            q[self._pinned] = self._mid[self._pinned]
         return q
 
     def _in_box(self, q: np.ndarray) -> bool:
@@ -452,9 +169,9 @@ class ExplicitLaw:
         return self(p)[1].status is LawStatus.OPTIMAL
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        k, _, u, cost = self.table.evaluate(p)
+        k, u, cost = self._fast(p)
         if k >= 0:
-            return u, LawInfo(LawStatus.OPTIMAL, self.horizon, cost)
+            return u, LawInfo(_OPTIMAL, self.horizon, cost)
         if self.backstop is not None:
             q = self._pin(p)
             if not np.any(np.isnan(q)) and self._in_box(q):
@@ -521,7 +238,7 @@ class ExplicitMinTimeSaccadeLaw:
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         if self.table is not None:
-            k, _, u, cost = self.table.evaluate(p)
+            k, u, cost = self.table.kernel_call(p)
             if k >= 0:
                 if k < len(self._horizon_of):
                     return u, LawInfo(LawStatus.OPTIMAL, self._horizon_of[k], cost)

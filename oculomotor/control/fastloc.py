@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+_F64 = np.dtype(np.float64)
 # What the kernel says besides a law index k >= 0 (the law that holds p).
 NONE = -1  # no law holds p
 LANDED = -2  # p[:n_landing] is in the landing set (checked before any law)
@@ -76,34 +77,35 @@ def locate_kernel(q: np.ndarray, root: int, forest: tuple, tol: float) -> int:
 @numba.njit(cache=True, nogil=True)
 def evaluate_kernel(
     p: np.ndarray,
-    land_H: np.ndarray,
-    land_h: np.ndarray,
-    dom_lo: np.ndarray,
-    dom_hi: np.ndarray,
+    landing_a: np.ndarray,
+    landing_b: np.ndarray,
+    domain_lower: np.ndarray,
+    domain_upper: np.ndarray,
     root: np.ndarray,
-    lo: np.ndarray,
-    hi: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
     clip: np.ndarray,
-    pin: np.ndarray,
+    pinned: np.ndarray,
     mid: np.ndarray,
-    hptr: np.ndarray,
-    hH: np.ndarray,
-    hh: np.ndarray,
+    hull_ptr: np.ndarray,
+    hull_a: np.ndarray,
+    hull_b: np.ndarray,
     forest: tuple,
-    ug: np.ndarray,
-    uo: np.ndarray,
-    cg: np.ndarray,
-    co: np.ndarray,
+    u_gain: np.ndarray,
+    u_offset: np.ndarray,
+    cost_gain: np.ndarray,
+    cost_offset: np.ndarray,
     tol: float,
 ) -> tuple[int, int, float, float]:
     """``(k, region, u, cost)``: the first law ``k`` whose region holds ``p``, or ``k`` =
     :data:`NONE` / :data:`LANDED` (then region -1 and u = 0).
 
-    First ``p[:land_H.shape[1]]`` is tested against the landing set ``land_H x <= land_h +
-    1e-9`` (no rows: never landed), then ``p`` is clipped to ``[dom_lo, dom_hi]``. Per law
-    ``k``: parameters with ``pin[k]`` are set to ``mid[k]``, with ``clip[k]`` the parameter is
-    projected onto the law's box ``[lo[k], hi[k]]``, else outside that box the law does not
-    hold it; nor does it when ``q`` is clearly outside the law's hull ``hH[hptr[k]:hptr[k+1]]``
+    First ``p[:landing_a.shape[1]]`` is tested against the landing set ``landing_a x <=
+    landing_b + 1e-9`` (no rows: never landed), then ``p`` is clipped to ``[domain_lower,
+    domain_upper]``. Per law ``k``: parameters with ``pinned[k]`` are set to ``mid[k]``, with
+    ``clip[k]`` the parameter is projected onto the law's box ``[lower[k], upper[k]]``, else
+    outside that box the law does not hold it; nor does it when ``q`` is clearly outside the
+    law's hull ``hull_a[hull_ptr[k]:hull_ptr[k+1]]``
     (unit rows, see :func:`oculomotor.control.pointloc.hull_rows`), which saves searching
     for a region that is not there. A parameter with a NaN entry is held by no law.
     """
@@ -112,33 +114,133 @@ def evaluate_kernel(
     for j in range(d):
         if p[j] != p[j]:  # NaN would slip through every comparison below
             return NONE, -1, 0.0, 0.0
-    # the landing set is over the first land_H.shape[1] entries of p
-    if land_H.shape[0] > 0 and _holds(land_H, land_h, 0, land_H.shape[0], p, 1e-9):
+    # the landing set is over the first landing_a.shape[1] entries of p
+    if landing_a.shape[0] > 0 and _holds(landing_a, landing_b, 0, landing_a.shape[0], p, 1e-9):
         return LANDED, -1, 0.0, 0.0
     for k in range(root.shape[0]):
         outside = False
         for j in range(d):
-            v = min(max(p[j], dom_lo[j]), dom_hi[j])
-            if pin[k, j]:
+            v = min(max(p[j], domain_lower[j]), domain_upper[j])
+            if pinned[k, j]:
                 v = mid[k, j]
             if clip[k]:
-                v = min(max(v, lo[k, j]), hi[k, j])
-            elif v < lo[k, j] or v > hi[k, j]:
+                v = min(max(v, lower[k, j]), upper[k, j])
+            elif v < lower[k, j] or v > upper[k, j]:
                 outside = True
             q[j] = v
         if outside:
             continue
-        if not _holds(hH, hh, hptr[k], hptr[k + 1], q, HULL_MARGIN):
+        if not _holds(hull_a, hull_b, hull_ptr[k], hull_ptr[k + 1], q, HULL_MARGIN):
             continue  # clearly outside the law's hull: no search
         r = locate_kernel(q, root[k], forest, tol)
         if r >= 0:
-            u = uo[r]
-            cost = co[r]
+            u = u_offset[r]
+            cost = cost_offset[r]
             for j in range(d):
-                u += ug[r, j] * q[j]
-                cost += cg[r, j] * q[j]
+                u += u_gain[r, j] * q[j]
+                cost += cost_gain[r, j] * q[j]
             return k, r, u, cost
     return NONE, -1, 0.0, 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def evaluate_flat(
+    p: np.ndarray, F: np.ndarray, J: np.ndarray, fo: np.ndarray, io: np.ndarray, tol: float
+) -> tuple[int, int, float, float]:
+    """:func:`evaluate_kernel` on a law table packed into one float buffer ``F`` and one int
+    buffer ``J`` (:class:`LawTable`; ``fo``/``io`` hold ``(start, rows, cols)`` per array),
+    indexed directly: a compiled call's dispatch costs ~0.1 us per argument and the unpacked
+    kernel takes twenty-eight arrays (3 us of a 3.2 us call), while views cut from a buffer
+    inside the kernel cost as much again. Same answers (tested against the unpacked kernel).
+
+    Float arrays: 0 landing rows, 1 landing bounds, 2/3 domain lower/upper, 4/5/6 per-law box
+    lower/upper/mid, 7/8 hull rows/bounds, 9/10 node normals/offsets, 11/12 region rows/bounds,
+    13/14 u gain/offset, 15/16 cost gain/offset. Int arrays: 0 roots, 1 clip, 2 pinned,
+    3 hull pointers, 4 node children, 5 leaf pointers, 6 leaf candidates, 7 region pointers.
+    """
+    d = p.shape[0]
+    for j in range(d):
+        if p[j] != p[j]:  # NaN would slip through every comparison below
+            return NONE, -1, 0.0, 0.0
+    la, n_land, land_cols, lb = fo[0], fo[1], fo[2], fo[3]
+    if n_land > 0:
+        landed = True
+        for row in range(n_land):
+            s = 0.0
+            for j in range(land_cols):
+                s += F[la + row * land_cols + j] * p[j]
+            if s > F[lb + row] + 1e-9:
+                landed = False
+                break
+        if landed:
+            return LANDED, -1, 0.0, 0.0
+    dlo, dhi, lo0, hi0, mid0 = fo[6], fo[9], fo[12], fo[15], fo[18]
+    ha0, hb0, na0, nb0, A0, b0 = fo[21], fo[24], fo[27], fo[30], fo[33], fo[36]
+    ug0, uo0, cg0, co0 = fo[39], fo[42], fo[45], fo[48]
+    root0, n_laws, clip0, pin0, hp0 = io[0], io[1], io[3], io[6], io[9]
+    nch0, lptr0, lcand0, rptr0 = io[12], io[15], io[18], io[21]
+    q = np.empty(d)
+    for k in range(n_laws):
+        outside = False
+        for j in range(d):
+            v = min(max(p[j], F[dlo + j]), F[dhi + j])
+            if J[pin0 + k * d + j]:
+                v = F[mid0 + k * d + j]
+            lo, hi = F[lo0 + k * d + j], F[hi0 + k * d + j]
+            if J[clip0 + k]:
+                v = min(max(v, lo), hi)
+            elif v < lo or v > hi:
+                outside = True
+            q[j] = v
+        if outside:
+            continue
+        inside = True
+        for row in range(J[hp0 + k], J[hp0 + k + 1]):
+            s = 0.0
+            for j in range(d):
+                s += F[ha0 + row * d + j] * q[j]
+            if s > F[hb0 + row] + HULL_MARGIN:
+                inside = False
+                break
+        if not inside:
+            continue  # clearly outside the law's hull: no search
+        n = J[root0 + k]
+        while n >= 0:
+            s = 0.0
+            for j in range(d):
+                s += F[na0 + n * d + j] * q[j]
+            n = J[nch0 + 2 * n] if s <= F[nb0 + n] else J[nch0 + 2 * n + 1]
+        leaf = -n - 1
+        for c in range(J[lptr0 + leaf], J[lptr0 + leaf + 1]):
+            r = J[lcand0 + c]
+            holds = True
+            for row in range(J[rptr0 + r], J[rptr0 + r + 1]):
+                s = 0.0
+                for j in range(d):
+                    s += F[A0 + row * d + j] * q[j]
+                if s > F[b0 + row] + tol:
+                    holds = False
+                    break
+            if holds:
+                u = F[uo0 + r]
+                cost = F[co0 + r]
+                for j in range(d):
+                    u += F[ug0 + r * d + j] * q[j]
+                    cost += F[cg0 + r * d + j] * q[j]
+                return k, r, u, cost
+    return NONE, -1, 0.0, 0.0
+
+
+def _pack(arrays: Sequence[np.ndarray], dtype: type) -> tuple[np.ndarray, np.ndarray]:
+    """One contiguous buffer of ``arrays`` (1-D or 2-D) and their ``(start, rows, cols)``."""
+    flat, offsets, start = [], [], 0
+    for a in arrays:
+        a = np.asarray(a, dtype=dtype)
+        rows, cols = (a.shape[0], 1) if a.ndim == 1 else a.shape
+        flat.append(a.reshape(-1))
+        offsets += [start, rows, cols]
+        start += rows * cols
+    return np.ascontiguousarray(np.concatenate(flat)), np.array(offsets, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -193,10 +295,19 @@ class LawTable:
             raise ValueError("a LawTable needs at least one law")
         d = int(parts[0].lower.size)
         self.n_params = d
+        self._shape = (d,)
         self.n_laws = len(parts)
         self.region_base = np.zeros(len(parts) + 1, dtype=np.int64)
         na, nb, nch, lptr, lcand = [], [], [], [np.zeros(1, dtype=np.int64)], []
-        A, b, rptr, ug, uo, cg, co = [], [], [np.zeros(1, dtype=np.int64)], [], [], [], []
+        A, b, rptr, u_gain, u_offset, cost_gain, cost_offset = (
+            [],
+            [],
+            [np.zeros(1, dtype=np.int64)],
+            [],
+            [],
+            [],
+            [],
+        )
         roots = np.zeros(len(parts), dtype=np.int64)
         node0 = leaf0 = cand0 = row0 = reg0 = 0
         for k, part in enumerate(parts):
@@ -214,10 +325,10 @@ class LawTable:
             A.append(np.asarray(part.A, dtype=float).reshape(-1, d))
             b.append(np.asarray(part.b, dtype=float))
             rptr.append(part.rptr[1:].astype(np.int64) + row0)
-            ug.append(np.asarray(part.u_gain, dtype=float).reshape(-1, d))
-            uo.append(np.asarray(part.u_offset, dtype=float))
-            cg.append(np.asarray(part.cost_gain, dtype=float).reshape(-1, d))
-            co.append(np.asarray(part.cost_offset, dtype=float))
+            u_gain.append(np.asarray(part.u_gain, dtype=float).reshape(-1, d))
+            u_offset.append(np.asarray(part.u_offset, dtype=float))
+            cost_gain.append(np.asarray(part.cost_gain, dtype=float).reshape(-1, d))
+            cost_offset.append(np.asarray(part.cost_offset, dtype=float))
             node0 += n_nodes
             leaf0 += n_leaves
             cand0 += t.lcand.size
@@ -225,20 +336,20 @@ class LawTable:
             reg0 += part.rptr.size - 1
             self.region_base[k + 1] = reg0
         if landing is None:
-            land_H, land_h = np.zeros((0, d)), np.zeros(0)
+            landing_a, landing_b = np.zeros((0, d)), np.zeros(0)
         else:
-            land_H = np.ascontiguousarray(landing[0], dtype=float)
-            land_h = np.ascontiguousarray(landing[1], dtype=float)
+            landing_a = np.ascontiguousarray(landing[0], dtype=float)
+            landing_b = np.ascontiguousarray(landing[1], dtype=float)
         if domain is None:
             dom = (np.full(d, -np.inf), np.full(d, np.inf))
         else:
             dom = (np.asarray(domain[0], dtype=float), np.asarray(domain[1], dtype=float))
-        pin = np.zeros((len(parts), d), dtype=np.bool_)
+        pinned = np.zeros((len(parts), d), dtype=np.bool_)
         for k, part in enumerate(parts):
-            pin[k, np.asarray(part.pinned, dtype=np.int64)] = True
-        hptr = np.cumsum([0] + [p.hull_b.size for p in parts]).astype(np.int64)
-        hH = np.vstack([np.asarray(p.hull_a, dtype=float).reshape(-1, d) for p in parts])
-        hh = np.concatenate([np.asarray(p.hull_b, dtype=float) for p in parts])
+            pinned[k, np.asarray(part.pinned, dtype=np.int64)] = True
+        hull_ptr = np.cumsum([0] + [p.hull_b.size for p in parts]).astype(np.int64)
+        hull_a = np.vstack([np.asarray(p.hull_a, dtype=float).reshape(-1, d) for p in parts])
+        hull_b = np.concatenate([np.asarray(p.hull_b, dtype=float) for p in parts])
         lo = np.array([p.lower for p in parts], dtype=float)
         hi = np.array([p.upper for p in parts], dtype=float)
 
@@ -246,19 +357,19 @@ class LawTable:
             return np.ascontiguousarray(x)
 
         self._args = (
-            land_H,
-            land_h,
+            landing_a,
+            landing_b,
             c(dom[0]),
             c(dom[1]),
             roots,
             c(lo),
             c(hi),
             np.array([p.clip for p in parts], dtype=np.bool_),
-            pin,
+            pinned,
             c(0.5 * (lo + hi)),
-            hptr,
-            c(hH),
-            c(hh),
+            hull_ptr,
+            c(hull_a),
+            c(hull_b),
             (
                 c(np.vstack(na) if node0 else np.zeros((0, d))),
                 c(np.concatenate(nb)),
@@ -269,12 +380,33 @@ class LawTable:
                 c(np.concatenate(b)),
                 c(np.concatenate(rptr)),
             ),
-            c(np.vstack(ug)),
-            c(np.concatenate(uo)),
-            c(np.vstack(cg)),
-            c(np.concatenate(co)),
+            c(np.vstack(u_gain)),
+            c(np.concatenate(u_offset)),
+            c(np.vstack(cost_gain)),
+            c(np.concatenate(cost_offset)),
             float(tol),
         )
+        a = self._args
+        forest = a[13]
+        self._F, self._fo = _pack(
+            [a[0], a[1], a[2], a[3], a[5], a[6], a[9], a[11], a[12], forest[0], forest[1],
+             forest[5], forest[6], a[14], a[15], a[16], a[17]],
+            np.float64,
+        )  # fmt: skip
+        self._I, self._io = _pack(
+            [a[4], a[7], a[8], a[10], forest[2], forest[3], forest[4], forest[7]], np.int64
+        )
+        self._tol = float(tol)
+
+    def kernel_call(self, p: np.ndarray) -> tuple[int, float, float]:
+        """``(k, u, cost)`` of :func:`evaluate_kernel`: the per-tick path. A float64 array of
+        the right shape goes straight to the kernel (the checks of :meth:`evaluate` cost as
+        much as the search); anything else through :meth:`evaluate`."""
+        if type(p) is np.ndarray and p.dtype is _F64 and p.shape == self._shape:
+            k, _, u, cost = evaluate_flat(p, self._F, self._I, self._fo, self._io, self._tol)
+            return k, u, cost
+        k, _, u, cost = self.evaluate(p)
+        return k, u, cost
 
     def evaluate(self, p: np.ndarray) -> tuple[int, int, float, float]:
         """``(k, region, u, cost)``; ``region`` is local to law ``k``. ``p`` : (d,) floats."""

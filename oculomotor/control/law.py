@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
+
+from oculomotor.models.plant import AxisPlant, TrackingModel
 
 
 class LawStatus(enum.Enum):
@@ -17,9 +21,9 @@ class LawStatus(enum.Enum):
     FAILED = "failed"  # solver failure; u is a safe default (0 or hold)
 
 
-@dataclass(frozen=True)
-class LawInfo:
-    """What a law says about its answer.
+class LawInfo(NamedTuple):
+    """What a law says about its answer (a record; a named tuple because one is made on
+    every law call, and a frozen dataclass costs several times as much to build).
 
     ``horizon`` is the saccade horizon used (0 when landed), or the pursuit horizon.
     """
@@ -30,7 +34,9 @@ class LawInfo:
 
     @property
     def feasible(self) -> bool:
-        return self.status in (LawStatus.OPTIMAL, LawStatus.LANDED, LawStatus.FALLBACK)
+        # identity tests: an Enum's hash is a Python-level call, and this runs every tick
+        s = self.status
+        return s is LawStatus.OPTIMAL or s is LawStatus.LANDED or s is LawStatus.FALLBACK
 
 
 class Law(Protocol):
@@ -39,3 +45,51 @@ class Law(Protocol):
     n_params: int
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]: ...
+
+
+@dataclass(frozen=True)
+class AxisLaws:
+    """The laws of one axis of a unit: ``pursuit(x)`` with ``x = [psi, psi_dot, e, e_dot]``,
+    ``saccade([x, v_bar])`` (the minimum-time selection), and the model they were built on."""
+
+    axis_name: str  # "pan" or "tilt"
+    model: TrackingModel
+    pursuit: Law
+    saccade: Law
+
+    @property
+    def axis(self) -> AxisPlant:
+        return self.model.axis
+
+
+@dataclass(frozen=True)
+class UnitLaws:
+    """The laws of both axes of one pan-tilt unit. Stateless: several eyes may share them."""
+
+    pan: AxisLaws
+    tilt: AxisLaws
+
+    def __post_init__(self) -> None:
+        if self.pan.axis_name != "pan" or self.tilt.axis_name != "tilt":
+            raise ValueError(
+                f"expected the pan and tilt axes' laws, got {self.pan.axis_name!r} and "
+                f"{self.tilt.axis_name!r}"
+            )
+
+    @property
+    def axes(self) -> tuple[AxisLaws, AxisLaws]:
+        return self.pan, self.tilt
+
+    def replace_laws(self, wrap: Callable[[str, str, Law], Law]) -> UnitLaws:
+        """The same unit with every law replaced by ``wrap(axis_name, kind, law)`` (``kind``:
+        "pursuit" or "saccade"), e.g. to record or stub them."""
+        return UnitLaws(
+            *(
+                dataclasses.replace(
+                    a,
+                    pursuit=wrap(a.axis_name, "pursuit", a.pursuit),
+                    saccade=wrap(a.axis_name, "saccade", a.saccade),
+                )
+                for a in self.axes
+            )
+        )

@@ -64,7 +64,7 @@ def region_vertices(
     return V if np.all(np.isfinite(V)) else None
 
 
-TREE_VERSION = "hptree-4"  # bump when the tree's construction changes (cached trees)
+TREE_VERSION = "hptree-5"  # bump when the tree's construction changes (cached trees)
 # Regions straddling a cut go down both sides. The build stops splitting once the regions it
 # has handled (summed over the nodes) reach BUDGET times their number, so a partition that
 # does not separate cannot blow the tree up. At 40 the large laws ran out of budget half-way

@@ -1,11 +1,14 @@
-"""A head: two axes per eye and a camera."""
+"""A head: its eyes, each a pan-tilt unit (two axes) with a camera, placed by a mount."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 from oculomotor.errors import ConfigError
 from oculomotor.models.plant import AxisPlant
+
+MAX_FRAME_RATE_HZ = 10_000.0  # one tick per frame: beyond this a run is not a camera's
 
 
 @dataclass(frozen=True)
@@ -18,8 +21,14 @@ class CameraSpec:
     fov_h_rad: float
 
     def __post_init__(self) -> None:
-        if not self.frame_rate_hz > 0:
-            raise ConfigError(f"expected > 0, got {self.frame_rate_hz!r}", key="frame_rate_hz")
+        rate = self.frame_rate_hz
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not math.isfinite(rate):
+            raise ConfigError(f"expected a finite number, got {rate!r}", key="frame_rate_hz")
+        if not 0 < rate <= MAX_FRAME_RATE_HZ:
+            raise ConfigError(
+                f"expected a frame rate in (0, {MAX_FRAME_RATE_HZ:g}] Hz, got {rate!r}",
+                key="frame_rate_hz",
+            )
         if not (isinstance(self.width_px, int) and self.width_px > 0):
             raise ConfigError(f"expected a positive integer, got {self.width_px!r}", key="width_px")
         if not (isinstance(self.height_px, int) and self.height_px > 0):
@@ -37,11 +46,111 @@ class CameraSpec:
 
 
 @dataclass(frozen=True)
-class HeadPlant:
-    """One pan-tilt unit with its camera (both eyes of a head use the same kind of unit)."""
+class EyePlant:
+    """The hardware of one eye, as a plant file describes it: a pan-tilt unit (two axes)
+    and the camera it carries."""
 
     name: str
     pan: AxisPlant
     tilt: AxisPlant
     camera: CameraSpec
     source: str = ""
+
+
+@dataclass(frozen=True)
+class Mount:
+    """Where an eye's unit sits on the head and where it looks at rest.
+
+    ``position_m`` : (3,) in the head frame (X forward, Y left, Z up); ``rest_rad`` : the
+    head-frame direction (azimuth, elevation) of the unit's pan = tilt = 0. Forward-looking
+    human-like eyes rest at (0, 0); a chameleon's laterally placed eyes at about (+-90 deg, 0).
+    The unit's frame is the head frame turned by ``rot_z(azimuth) @ rot_y(-elevation)``: its
+    pan and tilt angles, and the eye's controllers, live in it.
+    """
+
+    position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rest_rad: tuple[float, float] = (0.0, 0.0)
+    _rows: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        pos = _finite_tuple(self.position_m, 3, "position_m")
+        rest = _finite_tuple(self.rest_rad, 2, "rest_deg")
+        if not -math.pi / 2 < rest[1] < math.pi / 2:
+            raise ConfigError(
+                f"expected a rest elevation strictly between -90 and 90 deg, got "
+                f"{math.degrees(rest[1]):g} deg",
+                key="rest_deg",
+            )
+        object.__setattr__(self, "position_m", pos)
+        object.__setattr__(self, "rest_rad", rest)
+        az, el = rest
+        ca, sa, ce, se = math.cos(az), math.sin(az), math.cos(el), math.sin(el)
+        # rows of R^T for R = rot_z(az) @ rot_y(-el): head-frame vector -> unit frame
+        rows = ((ca * ce, sa * ce, se), (-sa, ca, 0.0), (-ca * se, -sa * se, ce))
+        object.__setattr__(self, "_rows", rows)
+
+    def to_unit(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """A head-frame vector in the unit's frame."""
+        r0, r1, r2 = self._rows
+        return (
+            r0[0] * x + r0[1] * y + r0[2] * z,
+            r1[0] * x + r1[1] * y + r1[2] * z,
+            r2[0] * x + r2[1] * y + r2[2] * z,
+        )
+
+    def sight(self, point: tuple[float, float, float]) -> tuple[float, float, float] | None:
+        """The unit-frame direction (not normalised) from the eye to a head-frame point, or
+        None when the point is at the eye."""
+        p = self.position_m
+        dx, dy, dz = point[0] - p[0], point[1] - p[1], point[2] - p[2]
+        if dx == 0.0 and dy == 0.0 and dz == 0.0:
+            return None
+        return self.to_unit(dx, dy, dz)
+
+
+def _finite_tuple(value: object, n: int, key: str) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ConfigError(f"expected {n} numbers, got {value!r}", key=key) from None
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise ConfigError(f"expected {n} finite numbers, got {value!r}", key=key)
+    return out
+
+
+@dataclass(frozen=True)
+class HeadEye:
+    """One eye of a head: its name, its unit and camera (``plant``), and its mount."""
+
+    name: str
+    plant: EyePlant
+    mount: Mount = Mount()
+
+
+@dataclass(frozen=True)
+class Head:
+    """A head (rig): its eyes, each with its unit, camera and mount. Names are unique."""
+
+    eyes: tuple[HeadEye, ...]
+
+    def __post_init__(self) -> None:
+        if not self.eyes:
+            raise ConfigError("expected at least one eye", key="head.eyes")
+        seen: set[str] = set()
+        for i, eye in enumerate(self.eyes):
+            if not isinstance(eye.name, str) or not eye.name:
+                raise ConfigError(
+                    f"expected a non-empty eye name, got {eye.name!r}", key=f"head.eyes[{i}].name"
+                )
+            if eye.name in seen:
+                raise ConfigError(
+                    f"expected a unique eye name, got {eye.name!r} twice",
+                    key=f"head.eyes[{i}].name",
+                )
+            seen.add(eye.name)
+
+    def eye(self, name: str) -> HeadEye:
+        for e in self.eyes:
+            if e.name == name:
+                return e
+        raise KeyError(f"no eye {name!r}; the head has {[e.name for e in self.eyes]}")

@@ -101,14 +101,30 @@ def zoh(Ac: np.ndarray, Bc: np.ndarray, period_s: float) -> tuple[np.ndarray, np
     """Exact zero-order-hold discretisation through one matrix exponential.
 
     Ac : (n, n), Bc : (n, m) -> A : (n, n), B : (n, m) with
-    ``expm([[Ac, Bc], [0, 0]] * Ts) = [[A, B], [0, I]]``.
+    ``expm([[Ac, Bc], [0, 0]] * Ts) = [[A, B], [0, I]]``. Results are remembered by value:
+    ``scipy.linalg.expm`` costs milliseconds here, and every eye and simulated axis of every
+    run asks for the same few models.
     """
-    n, m = Bc.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = Ac
-    M[:n, n:] = Bc
-    Md = scipy.linalg.expm(M * period_s)
-    return Md[:n, :n], Md[:n, n:]
+    Ac = np.asarray(Ac, dtype=float)
+    Bc = np.asarray(Bc, dtype=float)
+    key = (Ac.shape, Bc.shape, Ac.tobytes(), Bc.tobytes(), float(period_s))
+    hit = _ZOH.get(key)
+    if hit is None:
+        n, m = Bc.shape
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = Ac
+        M[:n, n:] = Bc
+        Md = scipy.linalg.expm(M * period_s)
+        hit = (Md[:n, :n], Md[:n, n:])
+        for a in hit:
+            a.flags.writeable = False
+        if len(_ZOH) > 256:
+            _ZOH.clear()
+        _ZOH[key] = hit
+    return hit[0].copy(), hit[1].copy()
+
+
+_ZOH: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
 
 @dataclass(frozen=True)
@@ -173,7 +189,7 @@ def tracking_model(
 
 
 @dataclass(frozen=True)
-class CameraAxisSim:
+class AxisSim:
     """The physical axis as simulated: exact camera dynamics plus the unit's hard limits.
 
     The input is clipped to the unit's bounds (and, for a servo, to its acceleration bound);
@@ -184,29 +200,46 @@ class CameraAxisSim:
     period_s: float
     Ap: np.ndarray = field(init=False, repr=False)
     Bp: np.ndarray = field(init=False, repr=False)
+    _c: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         a, b = self.axis.continuous_camera()
         Ap, Bp = zoh(np.array([[0.0, 1.0], [0.0, a]]), np.array([[0.0], [b]]), self.period_s)
         object.__setattr__(self, "Ap", Ap)
         object.__setattr__(self, "Bp", Bp[:, 0].copy())
+        # the per-tick arithmetic runs on Python floats (numpy scalars are several times slower)
+        ax = self.axis
+        du = ax.servo_input_step(self.period_s) if ax.kind is AxisKind.VELOCITY_SERVO else math.inf
+        consts = (
+            float(Ap[0, 0]),
+            float(Ap[0, 1]),
+            float(Ap[1, 0]),
+            float(Ap[1, 1]),
+            float(Bp[0, 0]),
+            float(Bp[1, 0]),
+            float(ax.input_bound),
+            float(du),
+            float(ax.max_rate_rad_s),
+            float(ax.angle_min_rad),
+            float(ax.angle_max_rad),
+        )
+        object.__setattr__(self, "_c", consts)
 
     def clip_input(self, u: float, rate: float) -> float:
-        ax = self.axis
-        u = min(max(u, -ax.input_bound), ax.input_bound)
-        if ax.kind is AxisKind.VELOCITY_SERVO:
-            du = ax.servo_input_step(self.period_s)
-            u = min(max(u, rate - du), rate + du)
-        return u
+        _, _, _, _, _, _, bound, du, _, _, _ = self._c
+        u = min(max(u, -bound), bound)
+        return min(max(u, rate - du), rate + du)
 
     def step(self, angle: float, rate: float, u: float) -> tuple[float, float, float]:
         """Advance one period. Returns ``(angle, rate, applied_u)``."""
-        u = self.clip_input(u, rate)
-        angle_n = self.Ap[0, 0] * angle + self.Ap[0, 1] * rate + self.Bp[0] * u
-        rate_n = self.Ap[1, 0] * angle + self.Ap[1, 1] * rate + self.Bp[1] * u
-        rate_n = min(max(rate_n, -self.axis.max_rate_rad_s), self.axis.max_rate_rad_s)
-        if angle_n > self.axis.angle_max_rad:
-            angle_n, rate_n = self.axis.angle_max_rad, 0.0
-        elif angle_n < self.axis.angle_min_rad:
-            angle_n, rate_n = self.axis.angle_min_rad, 0.0
-        return float(angle_n), float(rate_n), float(u)
+        a00, a01, a10, a11, b0, b1, bound, du, rmax, lo, hi = self._c
+        u = min(max(u, -bound), bound)
+        u = min(max(u, rate - du), rate + du)
+        angle_n = a00 * angle + a01 * rate + b0 * u
+        rate_n = a10 * angle + a11 * rate + b1 * u
+        rate_n = min(max(rate_n, -rmax), rmax)
+        if angle_n > hi:
+            angle_n, rate_n = hi, 0.0
+        elif angle_n < lo:
+            angle_n, rate_n = lo, 0.0
+        return angle_n, rate_n, u

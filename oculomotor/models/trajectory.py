@@ -12,6 +12,7 @@ head-centred points (world frame of :mod:`oculomotor.models.kinematics`).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Protocol, runtime_checkable
@@ -47,6 +48,10 @@ class Profile(Protocol):
 
     def sample(self, t: ArrayLike) -> Sample: ...
 
+    def angle_at(self, t: float) -> float:
+        """The angle at one time ``t`` (s), on floats: the loop asks once per tick."""
+        ...
+
 
 def _number(obj: object, key: str) -> float:
     """Read attribute ``key`` as a finite float, storing the float back on ``obj``."""
@@ -79,6 +84,9 @@ class Still:
         tt = _times(t)
         zero = np.zeros_like(tt)
         return np.full_like(tt, self.value_rad), zero, zero.copy()
+
+    def angle_at(self, t: float) -> float:
+        return self.value_rad
 
 
 @dataclass(frozen=True)
@@ -120,6 +128,10 @@ class Sinusoid:
         s, c = np.sin(arg), np.cos(arg)
         a = self.amplitude_rad
         return self.center_rad + a * s, a * w * c, -a * w * w * s
+
+    def angle_at(self, t: float) -> float:
+        w = 2.0 * math.pi * self.frequency_hz
+        return self.center_rad + self.amplitude_rad * math.sin(w * t + self.phase_rad)
 
 
 @dataclass(frozen=True)
@@ -163,6 +175,10 @@ class Accelerate:
         rate = v + a * tau
         return angle, rate, accel
 
+    def angle_at(self, t: float) -> float:
+        tau = max(t - self.base_duration_s, 0.0)
+        return self.start_rad + self.base_speed_rad_s * t + 0.5 * self.acceleration_rad_s2 * tau**2
+
 
 @dataclass(frozen=True)
 class Piecewise:
@@ -186,6 +202,11 @@ class Piecewise:
     _rate0: FloatArray = field(init=False, repr=False, compare=False)
     _accel: FloatArray = field(init=False, repr=False, compare=False)
     _bounds: FloatArray = field(init=False, repr=False, compare=False)
+    _t0_list: list[float] = field(init=False, repr=False, compare=False)
+    _angle0_list: list[float] = field(init=False, repr=False, compare=False)
+    _rate0_list: list[float] = field(init=False, repr=False, compare=False)
+    _accel_list: list[float] = field(init=False, repr=False, compare=False)
+    _bounds_list: list[float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         theta0 = _number(self, "start_rad")
@@ -208,6 +229,7 @@ class Piecewise:
         for key, arr in tables.items():
             arr.flags.writeable = False
             object.__setattr__(self, key, arr)
+            object.__setattr__(self, f"{key}_list", arr.tolist())  # for angle_at on floats
 
     def _checked_segments(self) -> tuple[tuple[float, float], ...]:
         raw = self.segments
@@ -258,6 +280,11 @@ class Piecewise:
         angle = self._angle0[idx] + self._rate0[idx] * tau + 0.5 * acc * tau * tau
         return angle, rate, acc
 
+    def angle_at(self, t: float) -> float:
+        i = bisect.bisect_right(self._bounds_list, t)
+        tau = t - self._t0_list[i]
+        return self._angle0_list[i] + self._rate0_list[i] * tau + 0.5 * self._accel_list[i] * tau**2
+
 
 @dataclass(frozen=True)
 class Target:
@@ -284,6 +311,12 @@ class Target:
     def angles(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Azimuth and elevation at times ``t : (n,)``; each ``(n,)``."""
         return self.azimuth.sample(t)[0], self.elevation.sample(t)[0]
+
+    def point_at(self, t: float) -> tuple[float, float, float]:
+        """The head-centred point at one time ``t`` (s), on floats."""
+        az, el, r = self.azimuth.angle_at(t), self.elevation.angle_at(t), self.range_m
+        rc = r * math.cos(el)
+        return (rc * math.cos(az), rc * math.sin(az), r * math.sin(el))
 
     def point(self, t: ArrayLike) -> FloatArray:
         """Head-centred Cartesian points at times ``t : (n,)``; ``(n, 3)``."""

@@ -8,7 +8,7 @@ Every mistake raises :class:`~oculomotor.errors.ConfigError` naming the file, th
 half-built. The kind of a file is given by its top-level table ``[plant]``, ``[behavior]`` or
 ``[scenario]`` (see :func:`check_file`).
 
-Plant file (-> :class:`~oculomotor.models.head.HeadPlant`)::
+Plant file (-> :class:`~oculomotor.models.head.EyePlant`)::
 
     [plant]
     name = "PTU-D46-17.5"          # required
@@ -128,6 +128,7 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
 
 from __future__ import annotations
 
+import os
 import re
 import tomllib
 from collections.abc import Iterator
@@ -135,17 +136,16 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from oculomotor.automaton.config import Behavior, EstimatorTuning, ScanPolicy
+from oculomotor.automaton.config import Behavior, EstimatorTuning, FixationCycle
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
-from oculomotor.models.head import CameraSpec, HeadPlant
+from oculomotor.models.head import CameraSpec, EyePlant
 from oculomotor.models.plant import AxisKind, AxisPlant
 from oculomotor.models.trajectory import Accelerate, Piecewise, Profile, Sinusoid, Still, Target
 from oculomotor.scenario.paths import resolve_reference
 from oculomotor.scenario.schema import (
     FILE_KINDS,
     OMIT,
-    RAD_PER_DEG,
     Section,
     Validator,
 )
@@ -168,11 +168,10 @@ PROFILES: dict[str, type[Any]] = {
     "accelerate": Accelerate,
     "piecewise": Piecewise,
 }
-REFERENCE_KINDS = {"plants": "plant", "behaviors": "behavior"}
 
 
-def load_plant(path: PathLike) -> HeadPlant:
-    """A plant file -> :class:`HeadPlant` (``source`` = the path)."""
+def load_plant(path: PathLike) -> EyePlant:
+    """A plant file -> :class:`EyePlant` (``source`` = the path)."""
     return _plant(str(path), _read(path))
 
 
@@ -204,6 +203,8 @@ def check_file(path: PathLike) -> object:
 
 
 def _read(path: PathLike) -> dict[str, Any]:
+    if not isinstance(path, str | os.PathLike) or not str(path):
+        raise ConfigError(f"expected the path of a TOML file, got {path!r}", key="path")
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except OSError as exc:
@@ -258,14 +259,14 @@ def _axis(file: str, sec: Section) -> AxisPlant:
         )
 
 
-def _plant(file: str, data: dict[str, Any]) -> HeadPlant:
+def _plant(file: str, data: dict[str, Any]) -> EyePlant:
     root = _root(file, "plant", data)
     cam, axes = root.values["camera"], root.values["axes"]
     with _located(file, cam):
         camera = CameraSpec(**cam.kwargs())
     pan, tilt = _axis(file, axes.values["pan"]), _axis(file, axes.values["tilt"])
     with _located(file, root):
-        return HeadPlant(
+        return EyePlant(
             name=root.values["plant"].values["name"], pan=pan, tilt=tilt, camera=camera, source=file
         )
 
@@ -284,7 +285,7 @@ def _behavior(file: str, data: dict[str, Any]) -> Behavior:
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
     saccade = _tuning(file, v["saccade"], SaccadeTuning)
     estimator = _tuning(file, v["estimator"], EstimatorTuning)
-    scan = _tuning(file, v["scan"], ScanPolicy)
+    scan = _tuning(file, v["scan"], FixationCycle)
     extra = v["reacquire"].kwargs()
     timeout = v["saccade"].values["timeout_s"]
     if timeout is not OMIT:
@@ -306,48 +307,21 @@ def _profile(file: str, sec: Section) -> Profile:
         return PROFILES[sec.values["kind"]](**sec.kwargs())
 
 
-def _eyes(file: str, head: Section, plant: HeadPlant) -> tuple[EyeSpec, ...]:
-    eyes, seen = [], set()
+def _eyes(file: str, head: Section) -> tuple[EyeSpec, ...]:
+    eyes = []
     for sec in head.values["eyes"]:
         kw = sec.kwargs()
-        if kw["name"] in seen:
-            raise ConfigError(
-                f"expected a unique eye name, got {kw['name']!r} twice",
-                file=file,
-                key=sec.key("name"),
-            )
-        seen.add(kw["name"])
         if "start" in kw:
             kw["start"] = StartMode(kw["start"])
-        for axis_name, attr in (("pan", "pan_rad"), ("tilt", "tilt_rad")):
-            axis = getattr(plant, axis_name)
-            angle = kw.get(attr, 0.0)
-            if not axis.angle_min_rad <= angle <= axis.angle_max_rad:
-                lo, hi = axis.angle_min_rad / RAD_PER_DEG, axis.angle_max_rad / RAD_PER_DEG
-                raise ConfigError(
-                    f"expected an angle inside the plant's {axis_name} range [{lo:.1f}, "
-                    f"{hi:.1f}] deg, got {angle / RAD_PER_DEG:g}",
-                    file=file,
-                    key=sec.key(f"{axis_name}_deg"),
-                )
         with _located(file, sec):
             eyes.append(EyeSpec(**kw))
     return tuple(eyes)
 
 
 def _expectations(file: str, sec: Section) -> tuple[Expectation, ...]:
-    v = sec.values
-    for low, high in (
-        ("min_saccades", "max_saccades"),
-        ("min_saccade_rate_hz", "max_saccade_rate_hz"),
-    ):
-        if v[low] is not OMIT and v[high] is not OMIT and v[low] > v[high]:
-            raise ConfigError(
-                f"expected {low} <= {high} (= {v[high]:g}), got {v[low]:g}",
-                file=file,
-                key=sec.key(low),
-            )
-    return tuple(Expectation(check=Check(name), limit=v[name]) for name in sec.present)
+    # cross-checks (min <= max) are the Scenario's own, as for an object built in Python
+    with _located(file, sec):
+        return tuple(Expectation(check=Check(n), limit=sec.values[n]) for n in sec.present)
 
 
 def _scenario(file: str, data: dict[str, Any]) -> Scenario:
@@ -355,7 +329,7 @@ def _scenario(file: str, data: dict[str, Any]) -> Scenario:
     meta, head, v = root.values["scenario"], root.values["head"], root.values
     plant = load_plant(resolve_reference("plants", head.values["plant"], file))
     behavior = load_behavior(resolve_reference("behaviors", head.values["behavior"], file))
-    eyes = _eyes(file, head, plant)
+    eyes = _eyes(file, head)
     cam = v["camera"].kwargs()
     if "kind" in cam:
         cam["kind"] = CameraKind(cam["kind"])
@@ -371,7 +345,7 @@ def _scenario(file: str, data: dict[str, Any]) -> Scenario:
             name=meta.values["name"],
             duration_s=meta.values["duration_s"],
             seed=meta.values["seed"],
-            head=plant,
+            plant=plant,
             behavior=behavior,
             eyes=eyes,
             targets=tuple(targets),

@@ -531,6 +531,7 @@ EYE = Table(
         opt("start", STR, "start", choices=("on_target", "scan")),
         opt("pan_deg", FLT, "pan_rad", unit=DEG),
         opt("tilt_deg", FLT, "tilt_rad", unit=DEG),
+        opt("rest_deg", NUMS, "rest_rad", length=2, unit=DEG),
     )
 )
 FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -10,8 +11,40 @@ import numpy as np
 
 from oculomotor.automaton.config import Behavior
 from oculomotor.errors import ConfigError
-from oculomotor.models.head import HeadPlant
+from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
 from oculomotor.models.trajectory import Target
+
+MIN_TICKS = 3  # the metrics difference the target's angle (np.gradient needs two samples)
+MAX_DURATION_S = 4 * 3600.0  # the trace is kept in memory: ~0.5 KB per eye and tick
+
+
+def _number(
+    value: object,
+    key: str,
+    *,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    exclusive: bool = False,
+    scale: Any = None,
+) -> float:
+    """A finite real number within bounds, or a ConfigError naming ``key``; ``scale`` turns
+    the value into the unit the key names (e.g. ``math.degrees`` for ``*_deg``) in messages."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ConfigError(f"expected a number, got {value!r}", key=key)
+    x = float(value)
+    shown = scale(x) if scale is not None and math.isfinite(x) else x
+    if not math.isfinite(x):
+        raise ConfigError(f"expected a finite number, got {shown!r}", key=key)
+    low = minimum is not None and (x <= minimum if exclusive else x < minimum)
+    if low or (maximum is not None and x > maximum):
+        bound = []
+        if minimum is not None:
+            m = scale(minimum) if scale is not None else minimum
+            bound.append(f"{'>' if exclusive else '>='} {m:g}")
+        if maximum is not None:
+            bound.append(f"<= {scale(maximum) if scale is not None else maximum:g}")
+        raise ConfigError(f"expected a number {' and '.join(bound)}, got {shown:g}", key=key)
+    return x
 
 
 class StartMode(enum.Enum):
@@ -21,13 +54,31 @@ class StartMode(enum.Enum):
 
 @dataclass(frozen=True)
 class EyeSpec:
-    """One eye. position_m : (3,) in the head frame (X forward, Y left, Z up)."""
+    """One eye of a scenario: its name, mount (``position_m`` : (3,) in the head frame, X
+    forward, Y left, Z up; ``rest_rad``: the head-frame azimuth and elevation its unit
+    faces at pan = tilt = 0), how it starts and its initial pose (unit frame)."""
 
     name: str
     position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start: StartMode = StartMode.ON_TARGET
     pan_rad: float = 0.0
     tilt_rad: float = 0.0
+    rest_rad: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"expected a non-empty string, got {self.name!r}", key="name")
+        if not isinstance(self.start, StartMode):
+            raise ConfigError(
+                f"expected one of {[m.value for m in StartMode]}, got {self.start!r}", key="start"
+            )
+        _number(self.pan_rad, "pan_deg", scale=math.degrees)
+        _number(self.tilt_rad, "tilt_deg", scale=math.degrees)
+        self.mount  # noqa: B018 -- checks position_m and rest_deg
+
+    @property
+    def mount(self) -> Mount:
+        return Mount(self.position_m, self.rest_rad)
 
 
 class CameraKind(enum.Enum):
@@ -37,8 +88,18 @@ class CameraKind(enum.Enum):
 
 @dataclass(frozen=True)
 class CameraMode:
+    """How the eyes measure: ``kind`` of source, and Gaussian image noise (rad, per axis)."""
+
     kind: CameraKind = CameraKind.IDEAL
     noise_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, CameraKind):
+            raise ConfigError(
+                f"expected one of {[k.value for k in CameraKind]}, got {self.kind!r}",
+                key="camera.kind",
+            )
+        _number(self.noise_rad, "camera.noise_deg", minimum=0.0, scale=math.degrees)
 
 
 class Check(enum.Enum):
@@ -56,10 +117,48 @@ class Check(enum.Enum):
     LOST_AFTER_SACCADE = "lost_after_saccade"  # int k: target lost after the k-th saccade
 
 
+# What each check's limit takes: (kind, minimum, maximum); kinds "int", "float", "bool", "mode".
+_LIMITS: dict[Check, tuple[str, float | None, float | None]] = {
+    Check.MAX_SACCADES: ("int", 0, None),
+    Check.MIN_SACCADES: ("int", 0, None),
+    Check.MIN_IN_WINDOW_FRACTION: ("float", 0.0, 1.0),
+    Check.LOST: ("bool", None, None),
+    Check.FINAL_MODE: ("mode", None, None),
+    Check.MIN_SACCADE_RATE_HZ: ("float", 0.0, None),
+    Check.MAX_SACCADE_RATE_HZ: ("float", 0.0, None),
+    Check.SACCADES_NEAR_DIRECTION_CHANGES_S: ("float", 0.0, None),
+    Check.SACCADES_REACQUIRE: ("bool", None, None),
+    Check.LOST_AFTER_SACCADE: ("int", 1, None),
+}
+FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
+
+
 @dataclass(frozen=True)
 class Expectation:
+    """One ``[expect]`` check and its limit (checked when built, as a file's would be)."""
+
     check: Check
     limit: Any
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.check, Check):
+            raise ConfigError(
+                f"expected one of {[c.value for c in Check]}, got {self.check!r}", key="expect"
+            )
+        key = f"expect.{self.check.value}"
+        kind, lo, hi = _LIMITS[self.check]
+        v = self.limit
+        if kind == "bool":
+            if not isinstance(v, bool):
+                raise ConfigError(f"expected true or false, got {v!r}", key=key)
+        elif kind == "mode":
+            if v not in FINAL_MODES:
+                raise ConfigError(f"expected one of {list(FINAL_MODES)}, got {v!r}", key=key)
+        elif kind == "int":
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < (lo or 0):
+                raise ConfigError(f"expected an integer >= {lo:g}, got {v!r}", key=key)
+        else:
+            _number(v, key, minimum=lo, maximum=hi)
 
 
 @dataclass(frozen=True)
@@ -67,7 +166,7 @@ class Scenario:
     name: str
     duration_s: float
     seed: int
-    head: HeadPlant
+    plant: EyePlant  # every eye's unit and camera
     behavior: Behavior
     eyes: tuple[EyeSpec, ...]
     targets: tuple[Target, ...]
@@ -77,12 +176,63 @@ class Scenario:
     source: str = ""
 
     def __post_init__(self) -> None:
-        if not self.duration_s > 0:
-            raise ConfigError(f"expected > 0, got {self.duration_s!r}", key="scenario.duration_s")
-        if not self.eyes:
-            raise ConfigError("expected at least one eye", key="head.eyes")
+        if not isinstance(self.name, str):
+            raise ConfigError(f"expected a string, got {self.name!r}", key="scenario.name")
+        if not isinstance(self.plant, EyePlant):
+            raise ConfigError(f"expected an EyePlant, got {self.plant!r}", key="head.plant")
+        if not isinstance(self.behavior, Behavior):
+            raise ConfigError(f"expected a Behavior, got {self.behavior!r}", key="head.behavior")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
+            raise ConfigError(f"expected an integer >= 0, got {self.seed!r}", key="scenario.seed")
+        if self.seed < 0:
+            raise ConfigError(f"expected an integer >= 0, got {self.seed}", key="scenario.seed")
+        period = self.plant.camera.period_s
+        d = _number(self.duration_s, "scenario.duration_s", minimum=0.0, exclusive=True)
+        lo, hi = MIN_TICKS * period, MAX_DURATION_S
+        if not lo <= d <= hi:
+            raise ConfigError(
+                f"expected a duration in [{lo:g}, {hi:g}] s (at least {MIN_TICKS} frames of "
+                f"{period:g} s, at most {hi / 3600:g} h), got {d:g}",
+                key="scenario.duration_s",
+            )
+        if not isinstance(self.camera, CameraMode):
+            raise ConfigError(f"expected a CameraMode, got {self.camera!r}", key="camera")
         if not self.targets:
             raise ConfigError("expected at least one target", key="targets")
+        for i, target in enumerate(self.targets):
+            if not isinstance(target, Target):
+                raise ConfigError(f"expected a Target, got {target!r}", key=f"targets[{i}]")
+        for i, spec in enumerate(self.eyes):
+            if not isinstance(spec, EyeSpec):
+                raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
+        by_check = {e.check: e.limit for e in self.expectations}
+        for low, high in (
+            (Check.MIN_SACCADES, Check.MAX_SACCADES),
+            (Check.MIN_SACCADE_RATE_HZ, Check.MAX_SACCADE_RATE_HZ),
+        ):
+            if low in by_check and high in by_check and by_check[low] > by_check[high]:
+                raise ConfigError(
+                    f"expected {low.value} <= {high.value} (= {by_check[high]:g}), got "
+                    f"{by_check[low]:g}",
+                    key=f"expect.{low.value}",
+                )
+        head = self.build_head()  # one eye at least, unique names, valid mounts
+        for i, spec in enumerate(self.eyes):
+            for axis_name, attr in (("pan", "pan_rad"), ("tilt", "tilt_rad")):
+                axis = getattr(self.plant, axis_name)
+                angle = getattr(spec, attr)
+                if not axis.angle_min_rad <= angle <= axis.angle_max_rad:
+                    lo, hi = math.degrees(axis.angle_min_rad), math.degrees(axis.angle_max_rad)
+                    raise ConfigError(
+                        f"expected an angle inside the plant's {axis_name} range [{lo:.1f}, "
+                        f"{hi:.1f}] deg, got {math.degrees(angle):g}",
+                        key=f"head.eyes[{i}].{axis_name}_deg",
+                    )
+        del head
+
+    def build_head(self) -> Head:
+        """The head (rig) of this scenario: every eye on the scenario's plant, at its mount."""
+        return Head(tuple(HeadEye(e.name, self.plant, e.mount) for e in self.eyes))
 
     def rng(self) -> np.random.Generator:
         return np.random.default_rng(self.seed)

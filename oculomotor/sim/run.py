@@ -1,219 +1,174 @@
-"""The hybrid simulation loop (one tick = one camera frame), ideal measurements.
+"""``simulate``: the loop (:mod:`oculomotor.sim.loop`) with simulated parts.
 
-The measurement is a seam: :class:`MeasurementSource` turns the true scene into image errors;
-ideal (exact ``K_im`` plus optional Gaussian noise) is the one here, rendered vision plugs in
-later without touching the loop.
+The default parts are an ideal measurement source per eye (exact ``K_im`` plus the scenario's
+noise), a simulated unit per eye, simulated time, and the trace and transition sinks the
+result is made of. Any of them can be replaced from Python: ``sources`` (per eye), extra
+``sinks``, a ``scan`` policy, the ``laws``.
 """
 
 from __future__ import annotations
 
-import logging
+import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from oculomotor.automaton.chart import Mode, Transition
-from oculomotor.automaton.eye import AxisLaws, EyeController, Measurement
+from oculomotor.automaton.chart import Mode
+from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState
+from oculomotor.automaton.scan import ScanPolicy
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
-from oculomotor.control.saccade import OnlineMinTimeSaccadeLaw, build_saccades
+from oculomotor.control.law import UnitLaws
+from oculomotor.control.laws import Backend, build_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
-from oculomotor.models.estimator import KalmanConfig
-from oculomotor.models.head import HeadPlant
-from oculomotor.models.plant import AxisPlant, CameraAxisSim, tracking_model
+from oculomotor.models.head import HeadEye
 from oculomotor.progress import STDERR, Stream
 from oculomotor.sim.config import CameraKind, Scenario, StartMode
-from oculomotor.sim.result import EyeTrace, SimResult
+from oculomotor.sim.loop import EyeSlot, HeadLoop
+from oculomotor.sim.parts import (
+    IdealSource,
+    MeasurementSource,
+    Scene,
+    SimClock,
+    SimulatedUnit,
+    Sink,
+    unit_angles,
+)
+from oculomotor.sim.result import SimResult
+from oculomotor.sim.sinks import TraceSink, TransitionLog
 
-log = logging.getLogger(__name__)
-
-
-class MeasurementSource(Protocol):
-    def measure(
-        self, pose: tuple[float, float], directions: list[np.ndarray], rng: np.random.Generator
-    ) -> Measurement | None: ...
-
-
-@dataclass(frozen=True)
-class IdealCamera:
-    """Exact image errors of the visible target nearest the image centre (+ noise)."""
-
-    pinhole: kin.Pinhole
-    noise_rad: float = 0.0
-
-    def measure(
-        self, pose: tuple[float, float], directions: list[np.ndarray], rng: np.random.Generator
-    ) -> Measurement | None:
-        best: tuple[float, float] | None = None
-        for d in directions:
-            dpsi, dth = kin.k_im(pose[0], pose[1], d)
-            if not self.pinhole.in_view(dpsi, dth):
-                continue
-            if best is None or dpsi**2 + dth**2 < best[0] ** 2 + best[1] ** 2:
-                best = (dpsi, dth)
-        if best is None:
-            return None
-        if self.noise_rad > 0:
-            n = rng.normal(0.0, self.noise_rad, 2)
-            best = (best[0] + float(n[0]), best[1] + float(n[1]))
-        return Measurement(*best)
+_RATE_DT_S = 1e-4  # half-width of the central difference that gives a target's start rate
 
 
-LawFactory = Callable[[AxisPlant, Scenario], AxisLaws]
-
-
-def online_laws(axis: AxisPlant, scenario: Scenario) -> AxisLaws:
-    """Build one axis's pursuit and min-time saccade laws, solved online (HiGHS)."""
-    b = scenario.behavior
-    model = tracking_model(
-        axis, scenario.head.camera.period_s, b.pursuit.target_speed_time_constant_s
-    )
-    pursuit = build_pursuit(model, b.pursuit)
-    saccades = build_saccades(model, b.saccade, pursuit)
-    return AxisLaws(
-        model=model, pursuit=OnlinePursuitLaw(pursuit), saccade=OnlineMinTimeSaccadeLaw(saccades)
-    )
-
-
-def build_head_laws(
-    scenario: Scenario, factory: LawFactory = online_laws
-) -> tuple[AxisLaws, AxisLaws]:
-    head: HeadPlant = scenario.head
-    return factory(head.pan, scenario), factory(head.tilt, scenario)
-
-
-def _kalman(scenario: Scenario) -> KalmanConfig:
-    e = scenario.behavior.estimator
-    return KalmanConfig(
-        period_s=scenario.head.camera.period_s,
-        jerk_psd=e.jerk_psd,
-        meas_var_rad2=e.meas_var_rad2,
-        init_rate_var=e.init_rate_var,
-        init_accel_var=e.init_accel_var,
-    )
-
-
-def _eye_angles(scenario: Scenario, position: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """True target angles (pan, tilt) seen from an eye, per target. -> (n_targets, n, 2)."""
-    out = np.zeros((len(scenario.targets), len(t), 2))
-    for j, target in enumerate(scenario.targets):
-        pts = target.point(t)
-        for k in range(len(t)):
-            out[j, k] = kin.angles_from_direction(kin.line_of_sight(position, pts[k]))
-    out[..., 0] = np.unwrap(out[..., 0], axis=1)
-    return out
-
-
-BACKENDS = ("explicit", "online")
-
-
-def head_laws(
+def scenario_laws(
     scenario: Scenario,
-    backend: str = "explicit",
+    backend: Backend | str = Backend.EXPLICIT,
     cache: DiskCache | None = None,
     stream: Stream = STDERR,
-) -> tuple[AxisLaws, AxisLaws]:
-    """The laws (pan, tilt) of a scenario's behaviour.
+) -> UnitLaws:
+    """The laws of a scenario's plant and behaviour (:func:`oculomotor.control.laws.build_laws`)."""
+    b = scenario.behavior
+    return build_laws(
+        scenario.plant, b.pursuit, b.saccade, backend=backend, cache=cache, stream=stream
+    )
 
-    ``backend="explicit"`` (the default): piecewise-affine laws from the disk cache (``cache``,
-    default the user cache), compiled with a progress bar on ``stream`` where missing;
-    ``"online"``: the same LPs solved by HiGHS at every call.
-    """
-    if backend == "online":
-        return build_head_laws(scenario)
-    if backend != "explicit":
-        raise ConfigError(f"expected one of {list(BACKENDS)}, got {backend!r}", key="backend")
-    from oculomotor.compile_laws import explicit_laws
 
-    return build_head_laws(scenario, explicit_laws(cache, stream))
+def ideal_sources(
+    scenario: Scenario, rng: np.random.Generator | None = None
+) -> dict[str, IdealSource]:
+    """The default measurement source of every eye: exact image errors plus the scenario's
+    camera noise, all drawing from one generator (default: the scenario's seed)."""
+    cam = scenario.plant.camera
+    pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
+    rng = scenario.rng() if rng is None else rng
+    return {e.name: IdealSource(pinhole, scenario.camera.noise_rad, rng) for e in scenario.eyes}
+
+
+def _on_target_start(scene: Scene, head_eye: HeadEye) -> tuple[EyeState, tuple[float, float]]:
+    """The unit state aligned with the primary target at t = 0, rates matched."""
+    mount = head_eye.mount
+    a0 = unit_angles(mount, scene.at(0.0).points[0])
+    lo = unit_angles(mount, scene.at(-_RATE_DT_S).points[0])
+    hi = unit_angles(mount, scene.at(_RATE_DT_S).points[0])
+    if a0 is None or lo is None or hi is None:
+        raise ConfigError(
+            f"eye '{head_eye.name}' starts on a target that is at the eye",
+            key="head.eyes.start",
+        )
+    rates = (
+        kin.wrap_angle(hi[0] - lo[0]) / (2 * _RATE_DT_S),
+        (hi[1] - lo[1]) / (2 * _RATE_DT_S),
+    )
+    state = EyeState(AxisState(a0[0], rates[0]), AxisState(a0[1], rates[1]))
+    return state, rates
 
 
 def simulate(
     scenario: Scenario,
-    laws: tuple[AxisLaws, AxisLaws] | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    laws: UnitLaws | Mapping[str, UnitLaws] | None = None,
     *,
-    backend: str = "explicit",
+    backend: Backend | str = Backend.EXPLICIT,
     cache: DiskCache | None = None,
+    sources: Mapping[str, MeasurementSource] | None = None,
+    sinks: Sequence[Sink] = (),
+    scan: ScanPolicy | None = None,
+    engine: ChartEngine | str = ChartEngine.TABLE,
+    stream: Stream = STDERR,
 ) -> SimResult:
-    """Run a scenario. ``laws`` (pan, tilt) default to :func:`head_laws` with ``backend``
-    (explicit laws, compiled and cached on first use, or ``"online"``)."""
+    """Run a scenario in simulated time and return its arrays and transitions.
+
+    ``laws``: one :class:`UnitLaws` for every eye, or one per eye name; by default
+    :func:`scenario_laws` with ``backend`` (explicit laws, compiled and cached on first use
+    with progress on ``stream``, or ``"online"``). ``sources``: a measurement source per eye
+    name (default: ideal). ``sinks`` see every tick and transition besides the trace.
+    ``scan``: a scan policy for every eye (default: the behaviour's). ``engine``: how the
+    eyes take their charts' transitions (:class:`~oculomotor.automaton.eye.ChartEngine`).
+    """
     wall0 = time.perf_counter()
-    if scenario.camera.kind is not CameraKind.IDEAL:
+    if not isinstance(scenario, Scenario):
+        raise ConfigError(
+            f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
+            key="scenario",
+        )
+    if scenario.camera.kind is not CameraKind.IDEAL and not sources:
         raise ConfigError(
             f"camera kind '{scenario.camera.kind.value}' is not available yet; use 'ideal'",
             file=scenario.source or None,
             key="camera.kind",
         )
+    names = [e.name for e in scenario.eyes]
+    for what, given in (("laws", laws), ("sources", sources)):
+        if isinstance(given, Mapping):
+            unknown = sorted(set(given) - set(names))
+            if unknown:
+                raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
     if laws is None:
-        laws = head_laws(scenario, backend, cache)
-    Ts = scenario.head.camera.period_s
+        laws = scenario_laws(scenario, backend, cache, stream)
+    head = scenario.build_head()
+    plant = scenario.plant
+    Ts = plant.camera.period_s
     n = round(scenario.duration_s / Ts)
-    t = np.arange(n) * Ts
-    rng = scenario.rng()
-    cam = scenario.head.camera
-    source = IdealCamera(
-        kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad), scenario.camera.noise_rad
-    )
-    sims = (CameraAxisSim(scenario.head.pan, Ts), CameraAxisSim(scenario.head.tilt, Ts))
-    kalman = _kalman(scenario)
-    transitions: list[Transition] = []
-    eyes: dict[str, EyeTrace] = {}
-    controllers: list[tuple[EyeController, np.ndarray, list[list[float]], np.ndarray]] = []
-    for spec in scenario.eyes:
-        pos = np.array(spec.position_m, dtype=float)
-        truth = _eye_angles(scenario, pos, t)
-        start = Mode.SMOOTH_PURSUIT if spec.start is StartMode.ON_TARGET else Mode.SCAN
-        ctl = EyeController(
-            spec.name, scenario.behavior, laws, kalman, transitions.append, start=start
-        )
-        if spec.start is StartMode.ON_TARGET:
-            dt = 1e-4
-            near = _eye_angles(scenario, pos, np.array([-dt, dt]))[0]
-            rates = (near[1] - near[0]) / (2 * dt)
-            a0 = truth[0, 0]
-            ctl.init_on_target((a0[0], a0[1]), (rates[0], rates[1]))
-            state = [[a0[0], rates[0]], [a0[1], rates[1]]]
-        else:
-            state = [[spec.pan_rad, 0.0], [spec.tilt_rad, 0.0]]
-        eyes[spec.name] = EyeTrace.empty(n)
-        controllers.append((ctl, pos, state, truth))
-    for k in range(n):
-        for ctl, _pos, state, truth in controllers:
-            tr = eyes[ctl.name]
-            pose = (state[0][0], state[1][0])
-            dirs = [
-                kin.direction_from_angles(truth[j, k, 0], truth[j, k, 1])
-                for j in range(truth.shape[0])
-            ]
-            meas = source.measure(pose, dirs, rng)
-            out = ctl.tick(
-                k, float(t[k]), ((state[0][0], state[0][1]), (state[1][0], state[1][1])), meas
+    defaults = ideal_sources(scenario)
+    scene = Scene(scenario.targets)
+    slots = []
+    for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
+        eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
+        if isinstance(eye_laws, Mapping) or not isinstance(eye_laws, UnitLaws):
+            raise ConfigError(
+                f"expected UnitLaws for eye '{spec.name}', got {type(eye_laws).__name__}",
+                key="laws",
             )
-            tr.pan[k], tr.pan_rate[k] = state[0]
-            tr.tilt[k], tr.tilt_rate[k] = state[1]
-            tr.target_pan[k], tr.target_tilt[k] = truth[0, k]
-            tr.err_pan[k] = kin.wrap_angle(truth[0, k, 0] - state[0][0])
-            tr.err_tilt[k] = truth[0, k, 1] - state[1][0]
-            tr.mode[k] = out.mode.value
-            tr.visible[k] = meas is not None
-            tr.horizon_pan[k], tr.horizon_tilt[k] = out.horizon
-            for i in range(2):
-                a, r, u = sims[i].step(state[i][0], state[i][1], out.u[i])
-                state[i][0], state[i][1] = a, r
-                (tr.u_pan if i == 0 else tr.u_tilt)[k] = u
-        if progress is not None:
-            progress(k + 1, n)
+        on_target = spec.start is StartMode.ON_TARGET
+        eye = Eye(
+            spec.name,
+            scenario.behavior,
+            eye_laws,
+            scan=scan,
+            start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
+            engine=ChartEngine(engine),
+        )
+        if on_target:
+            start, rates = _on_target_start(scene, head_eye)
+            eye.start_on_target((start.pan.angle_rad, start.tilt.angle_rad), rates)
+        else:
+            start = EyeState(AxisState(spec.pan_rad, 0.0), AxisState(spec.tilt_rad, 0.0))
+        source = (sources or {}).get(spec.name) or defaults[spec.name]
+        slots.append(EyeSlot(eye, head_eye.mount, source, SimulatedUnit(plant, Ts, start)))
+    trace, log = TraceSink(), TransitionLog()
+    loop = HeadLoop(slots, scene, sinks=(trace, log, *sinks))
+    loop.run(SimClock(Ts, n), name=scenario.name)
     return SimResult(
         scenario=scenario.name,
         period_s=Ts,
         window_rad=scenario.behavior.pursuit.window_rad,
-        t=t,
-        eyes=eyes,
-        transitions=transitions,
+        t=trace.t,
+        eyes=trace.traces(),
+        transitions=log.transitions,
         wall_time_s=time.perf_counter() - wall0,
     )
+
+
+def realtime_factor(result: SimResult) -> float:
+    """Simulated seconds per wall second of a result."""
+    return result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else math.inf

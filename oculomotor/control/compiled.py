@@ -1,0 +1,245 @@
+"""Compiled LPs: the record of an explicit law's partition, how it is built and cached.
+
+``compile_lp`` takes a :class:`ParametricLP` (the same object the online solver uses),
+extracts its affine data, solves the epsilon-regularised problem multi-parametrically
+(:mod:`oculomotor.control.mpqp`) over a parameter box and keeps, per region, only what a law
+needs: the half-spaces, the first input's affine law and the LP cost's affine law. Results are
+cached keyed by a hash of the problem data, the box, epsilon and the solver version.
+
+Array names are the same here, in the law table of :mod:`oculomotor.control.fastloc` and in its
+kernel: ``A``, ``b`` (all regions' rows) with ``rptr`` (region ``i`` is rows
+``rptr[i]:rptr[i+1]``), ``u_gain``/``u_offset``, ``cost_gain``/``cost_offset``, ``pinned``
+(parameters the LP ignores), ``verts`` with ``vptr``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.optimize
+
+from oculomotor.control.cache import DiskCache, cache_key
+from oculomotor.control.lp import ParametricLP
+from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
+from oculomotor.control.native_output import native_stdout_to_stderr
+from oculomotor.control.pointloc import bounding_box, region_vertices
+from oculomotor.errors import ControllerBuildError
+
+log = logging.getLogger(__name__)
+
+SOLVER_VERSION = "mpqp-4"  # bump when the solver or the record's arrays change
+DEFAULT_EPS = 1e-6
+
+
+@dataclass(frozen=True)
+class CompiledLP:
+    """A compiled LP: regions and the affine laws of the first input and of the cost.
+
+    A : (M, d), b : (M,), rptr : (R + 1,) row offsets; u_gain : (R, d), u_offset : (R,);
+    cost_gain : (R, d), cost_offset : (R,). ``pinned`` lists parameters the LP does not depend
+    on (they are set to the box centre before location).
+    """
+
+    name: str
+    key: str
+    lower: np.ndarray
+    upper: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    rptr: np.ndarray
+    u_gain: np.ndarray
+    u_offset: np.ndarray
+    cost_gain: np.ndarray
+    cost_offset: np.ndarray
+    pinned: np.ndarray
+    u_index: int
+    boxes: np.ndarray  # (R, 2, d): each region's bounding box
+    verts: np.ndarray  # (V, d): the regions' vertices, stacked (for the point locator)
+    vptr: np.ndarray  # (R + 1,): region i's vertices are verts[vptr[i]:vptr[i+1]]
+    build_time_s: float
+    from_cache: bool
+    path: Path | None
+    complete: bool = True  # False: the solver left facet pieces unresolved (holes possible)
+
+    @property
+    def n_regions(self) -> int:
+        return int(self.rptr.size - 1)
+
+    def region(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        s, e = int(self.rptr[i]), int(self.rptr[i + 1])
+        return self.A[s:e], self.b[s:e]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            k: getattr(self, k)
+            for k in (
+                "lower",
+                "upper",
+                "A",
+                "b",
+                "rptr",
+                "u_gain",
+                "u_offset",
+                "cost_gain",
+                "cost_offset",
+                "pinned",
+                "boxes",
+                "verts",
+                "vptr",
+            )
+        }
+
+
+def compile_lp(
+    lp: ParametricLP,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    *,
+    u_index: int,
+    eps: float = DEFAULT_EPS,
+    cache: DiskCache | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    max_regions: int | None = None,
+) -> CompiledLP:
+    """Build (or load from ``cache``) the explicit solution of ``lp`` over the box."""
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    M = lp.matrices()
+    key = cache_key(SOLVER_VERSION, M.digest(), lower, upper, eps, u_index)
+    if cache is not None:
+        hit = cache.load(lp.name, key)
+        if hit is not None:
+            arrays, meta = hit
+            return CompiledLP(
+                name=lp.name,
+                key=key,
+                u_index=u_index,
+                build_time_s=float(meta["build_time_s"]),
+                from_cache=True,
+                path=cache.path(lp.name, key),
+                complete=bool(meta.get("complete", False)),
+                **arrays,
+            )
+    t0 = time.perf_counter()
+    free = np.nonzero(~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0))[0]
+    lo, hi = lower.copy(), upper.copy()
+    mid = 0.5 * (lower + upper)
+    # a parameter the LP ignores is pinned to a thin slab: the partition is a cylinder along it
+    lo[free] = mid[free] - 1e-3
+    hi[free] = mid[free] + 1e-3
+    with native_stdout_to_stderr():
+        sol = solve_mpqp(
+            from_lp_matrices(M, eps), lo, hi, progress=progress, max_regions=max_regions
+        )
+    regs = sol.regions
+    d = lower.size
+    A = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
+    b = np.concatenate([r.b for r in regs]) if regs else np.zeros(0)
+    rptr = np.cumsum([0] + [r.A.shape[0] for r in regs]).astype(np.int64)
+    u_gain = np.array([r.F[u_index] for r in regs]).reshape(-1, d)
+    u_offset = np.array([r.f[u_index] for r in regs])
+    cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
+    cost_offset = np.array([M.c @ r.f for r in regs])
+    # the solver's own vertices where it has them (Qhull per region); enumerated here else
+    vlist = [r.V if r.V is not None else region_vertices(r.A, r.b, lo, hi) for r in regs]
+    boxes = np.array(
+        [
+            bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])
+            for r, V in zip(regs, vlist, strict=True)
+        ]
+    ).reshape(-1, 2, d)
+    verts = np.vstack([V for V in vlist if V is not None] or [np.zeros((0, d))])
+    vptr = np.cumsum([0] + [0 if V is None else V.shape[0] for V in vlist]).astype(np.int64)
+    build = time.perf_counter() - t0
+    out = CompiledLP(
+        name=lp.name,
+        key=key,
+        lower=lower,
+        upper=upper,
+        A=A,
+        b=b,
+        rptr=rptr,
+        u_gain=u_gain,
+        u_offset=u_offset,
+        cost_gain=cost_gain,
+        cost_offset=cost_offset,
+        pinned=free.astype(np.int64),
+        u_index=u_index,
+        boxes=boxes,
+        verts=verts,
+        vptr=vptr,
+        build_time_s=build,
+        from_cache=False,
+        complete=bool(sol.stats.get("complete", False)),
+        path=None,
+    )
+    if cache is not None:
+        path = cache.store(
+            lp.name,
+            key,
+            out.arrays(),
+            {
+                "build_time_s": build,
+                "regions": out.n_regions,
+                "solver": SOLVER_VERSION,
+                "complete": out.complete,
+            },
+        )
+        out = CompiledLP(**{**out.__dict__, "path": path})
+    log.info("%s: %d regions in %.1f s", lp.name, out.n_regions, build)
+    return out
+
+
+def feasible_box(
+    lp: ParametricLP, cap_lower: np.ndarray, cap_upper: np.ndarray, margin: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding box of the LP's feasible parameters ``{p : some z is feasible}`` within the cap
+    box (2 d LPs in ``(z, p)``), widened by ``margin`` (relative) but never beyond the cap.
+
+    Compiling over this box rather than a guessed one means the explicit law's feasible set is
+    the LP's whole feasible set (within the cap): no feasible parameter lies outside it.
+    Raises :class:`ControllerBuildError` when no parameter in the cap is feasible.
+    """
+    M = lp.matrices()
+    lo_c = np.asarray(cap_lower, dtype=float)
+    hi_c = np.asarray(cap_upper, dtype=float)
+    nz, d = M.Gz.shape[1], M.Gp.shape[1]
+    G = np.hstack([M.Gz, M.Gp])
+    up = np.isfinite(M.ubg)
+    dn = np.isfinite(M.lbg)
+    A_ub = np.vstack([G[up], -G[dn]])
+    b_ub = np.concatenate([M.ubg[up] - M.g0[up], M.g0[dn] - M.lbg[dn]])
+    bounds = [
+        (None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
+        for a, b in zip(M.lbx, M.ubx, strict=True)
+    ] + list(zip(lo_c, hi_c, strict=True))
+    lo, hi = lo_c.copy(), hi_c.copy()
+    for i in range(d):
+        for sign in (1.0, -1.0):
+            c = np.zeros(nz + d)
+            c[nz + i] = sign
+            res = scipy.optimize.linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+            if res.status == 2:
+                raise ControllerBuildError(
+                    f"{lp.name}: no parameter in the box {lo_c.tolist()} .. {hi_c.tolist()} "
+                    "is feasible"
+                )
+            if res.status != 0:
+                continue  # keep the cap on this side
+            v = float(res.x[nz + i])
+            if sign > 0:
+                lo[i] = v
+            else:
+                hi[i] = v
+    pad = margin * np.maximum(hi - lo, 1e-9)
+    lo = np.maximum(lo - pad, lo_c)
+    hi = np.minimum(hi + pad, hi_c)
+    # a parameter the LP ignores keeps the cap (it is pinned at compile time)
+    free = ~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0)
+    lo[free], hi[free] = lo_c[free], hi_c[free]
+    return lo, hi

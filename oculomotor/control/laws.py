@@ -1,0 +1,409 @@
+"""The one way to get the laws of a pan-tilt unit: :func:`build_laws`.
+
+Per axis (pan and tilt share a law when their LPs agree, e.g. the pursuit): the smooth-pursuit
+law over ``[psi, psi_dot, e, e_dot]``, the minimum-time saccade laws for ``N = 1..n_max`` over
+``[psi, psi_dot, e, e_dot, v_bar]`` and the saccade fallback, combined into the minimum-time
+selection. Two backends answer the same ``law(p) -> (u, info)`` contract:
+
+* :attr:`Backend.EXPLICIT` (the default): piecewise-affine laws, compiled by the project's own
+  multi-parametric solver from the same CasADi LPs and cached on disk. Each law is compiled
+  over the bounding box of its LP's feasible parameters (found by LPs,
+  :func:`~oculomotor.control.compiled.feasible_box`), so the explicit feasible set ``K_N`` is
+  the LP's whole feasible set, not a guessed box's share of it. The fallback is feasible
+  everywhere; it is compiled over a cap box and its parameter clipped to it.
+* :attr:`Backend.ONLINE`: the LPs solved by HiGHS at every call.
+
+:func:`compile_explicit` fills the cache ahead of time (``oculomotor compile``, the test
+suite's session fixture) through the same per-law path, so each build is paid once. Which axis
+a law belongs to is passed explicitly (``"pan"``/``"tilt"``), never recovered by identity.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import functools
+import logging
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from oculomotor.control.cache import DiskCache
+from oculomotor.control.compiled import CompiledLP, compile_lp, feasible_box
+from oculomotor.control.explicit import ExplicitLaw, ExplicitMinTimeSaccadeLaw
+from oculomotor.control.law import AxisLaws, UnitLaws
+from oculomotor.control.lp import OnlineLP, ParametricLP
+from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
+from oculomotor.control.saccade import (
+    OnlineMinTimeSaccadeLaw,
+    build_saccades,
+    landing_set,
+    saccade_domain,
+)
+from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
+from oculomotor.errors import ConfigError, ControllerBuildError
+from oculomotor.models.head import EyePlant
+from oculomotor.models.plant import AxisPlant, tracking_model
+from oculomotor.progress import STDERR, Stream, build_bar, resolve
+
+log = logging.getLogger(__name__)
+
+AXES = ("pan", "tilt")
+# The pursuit's compile cap (its feasible set must lie strictly inside, checked): radians, rad/s.
+CAP_ERROR_RAD = 1.0
+CAP_ERROR_RATE_RAD_S = 4.0
+
+
+class Backend(enum.Enum):
+    EXPLICIT = "explicit"  # piecewise-affine laws, compiled once and cached
+    ONLINE = "online"  # the LPs solved by HiGHS at every call
+
+    @classmethod
+    def parse(cls, value: Backend | str, key: str = "backend") -> Backend:
+        if isinstance(value, Backend):
+            return value
+        try:
+            return cls(value)
+        except ValueError:
+            raise ConfigError(
+                f"expected one of {[b.value for b in cls]}, got {value!r}", key=key
+            ) from None
+
+
+class LawKind(enum.Enum):
+    PURSUIT = "pursuit"
+    SACCADE = "saccade"  # one horizon N of the minimum-time selection
+    FALLBACK = "fallback"
+
+
+ALL_KINDS = (LawKind.PURSUIT, LawKind.SACCADE, LawKind.FALLBACK)
+
+
+@dataclass(frozen=True)
+class CompileJob:
+    """One explicit law to compile: an LP over a parameter box."""
+
+    label: str  # e.g. "saccade-N2-pan"
+    axis_name: str
+    kind: LawKind
+    horizon: int | None
+    lp: ParametricLP
+    lower: np.ndarray
+    upper: np.ndarray
+    u_index: int
+
+    @functools.cached_property
+    def digest(self) -> str:
+        """Identity of the law (LP data and box): computed once, it is looked up often."""
+        return self.lp.matrices().digest() + self.lower.tobytes().hex() + self.upper.tobytes().hex()
+
+
+@dataclass(frozen=True)
+class LawReport:
+    """What building (or loading) one explicit law did, for ``oculomotor compile``."""
+
+    label: str
+    regions: int
+    build_time_s: float
+    tree_time_s: float | None  # None: the tree came from the cache
+    from_cache: bool
+    complete: bool
+    path: Path | None
+
+
+@functools.lru_cache(maxsize=128)
+def _axis_jobs_cached(
+    axis_name: str,
+    axis: AxisPlant,
+    period_s: float,
+    pursuit_tuning: PursuitTuning,
+    saccade_tuning: SaccadeTuning,
+    max_n: int | None,
+    kinds: tuple[LawKind, ...],
+) -> tuple[CompileJob, ...]:
+    """The jobs of one axis, built once per process and configuration: building the CasADi
+    problems and their feasible boxes takes ~0.5 s, and a session runs many scenarios."""
+    return tuple(
+        _build_axis_jobs(
+            axis_name, axis, period_s, pursuit_tuning, saccade_tuning, max_n=max_n, kinds=kinds
+        )
+    )
+
+
+def _axis_jobs(
+    axis_name: str,
+    axis: AxisPlant,
+    period_s: float,
+    pursuit_tuning: PursuitTuning,
+    saccade_tuning: SaccadeTuning,
+    *,
+    max_n: int | None = None,
+    kinds: Iterable[LawKind] = ALL_KINDS,
+) -> list[CompileJob]:
+    return list(
+        _axis_jobs_cached(
+            axis_name, axis, period_s, pursuit_tuning, saccade_tuning, max_n, tuple(kinds)
+        )
+    )
+
+
+def _build_axis_jobs(
+    axis_name: str,
+    axis: AxisPlant,
+    period_s: float,
+    pursuit_tuning: PursuitTuning,
+    saccade_tuning: SaccadeTuning,
+    *,
+    max_n: int | None = None,
+    kinds: Iterable[LawKind] = ALL_KINDS,
+) -> list[CompileJob]:
+    kinds = tuple(kinds)
+    model = tracking_model(axis, period_s, pursuit_tuning.target_speed_time_constant_s)
+    pursuit = build_pursuit(model, pursuit_tuning)
+    sacc = build_saccades(model, saccade_tuning, pursuit)
+    r = axis.max_rate_rad_s
+    jobs: list[CompileJob] = []
+    if LawKind.PURSUIT in kinds:
+        # psi plays no part in the pursuit LP (pinned): a canonical cap, so both axes share it
+        cap_lo = np.array([-1.0, -r, -CAP_ERROR_RAD, -CAP_ERROR_RATE_RAD_S])
+        lo, hi = _checked_box(pursuit.lp, cap_lo, -cap_lo, free_ok=(0, 1))
+        jobs.append(
+            CompileJob(
+                f"pursuit-{axis_name}",
+                axis_name,
+                LawKind.PURSUIT,
+                None,
+                pursuit.lp,
+                lo,
+                hi,
+                pursuit.u_index,
+            )
+        )
+    dom_lo, dom_hi = saccade_domain(axis)
+    if LawKind.SACCADE in kinds:
+        n = len(sacc.horizons) if max_n is None else min(max_n, len(sacc.horizons))
+        for N, lp in enumerate(sacc.horizons[:n], start=1):
+            lo, hi = feasible_box(lp, dom_lo, dom_hi)
+            jobs.append(
+                CompileJob(
+                    f"saccade-N{N}-{axis_name}",
+                    axis_name,
+                    LawKind.SACCADE,
+                    N,
+                    lp,
+                    lo,
+                    hi,
+                    lp.labels["u"].start,
+                )
+            )
+    if LawKind.FALLBACK in kinds:
+        lp = sacc.fallback
+        jobs.append(
+            CompileJob(
+                f"fallback-{axis_name}",
+                axis_name,
+                LawKind.FALLBACK,
+                None,
+                lp,
+                dom_lo,
+                dom_hi,
+                lp.labels["u"].start,
+            )
+        )
+    return jobs
+
+
+def _checked_box(
+    lp: ParametricLP, cap_lo: np.ndarray, cap_hi: np.ndarray, free_ok: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The feasible box; a side that stays on the cap (other than for the parameters in
+    ``free_ok``, whose caps are physical limits) means the cap cuts the feasible set."""
+    lo, hi = feasible_box(lp, cap_lo, cap_hi)
+    for i in range(lo.size):
+        if i in free_ok:
+            continue
+        if lo[i] <= cap_lo[i] or hi[i] >= cap_hi[i]:
+            raise ControllerBuildError(
+                f"{lp.name}: its feasible set reaches the compile cap on parameter {i} "
+                f"([{cap_lo[i]:.4g}, {cap_hi[i]:.4g}]); the explicit law would miss part of it"
+            )
+    return lo, hi
+
+
+def compile_jobs(
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    *,
+    max_n: int | None = None,
+    kinds: Iterable[LawKind] = ALL_KINDS,
+) -> list[CompileJob]:
+    """The distinct explicit laws of both axes (a law both axes share is listed once)."""
+    kinds = tuple(kinds)
+    jobs: list[CompileJob] = []
+    seen: set[str] = set()
+    for name in AXES:
+        axis = getattr(plant, name)
+        for job in _axis_jobs(
+            name, axis, plant.camera.period_s, pursuit, saccade, max_n=max_n, kinds=kinds
+        ):
+            if job.digest not in seen:
+                seen.add(job.digest)
+                jobs.append(job)
+    return jobs
+
+
+# Laws loaded in this process, by cache folder and law identity: a sweep or a test session
+# that runs many scenarios of one tuning loads each law (and its tree) once.
+_LOADED: dict[tuple[str, str], tuple[ExplicitLaw, LawReport]] = {}
+_LOADED_MAX = 64
+
+
+def _explicit(
+    job: CompileJob, cache: DiskCache, stream: Stream, max_regions: int | None = None
+) -> tuple[ExplicitLaw, LawReport]:
+    """One law ready to evaluate: compiled (or loaded) with a progress bar, with its
+    point-location tree (built, or loaded). An incomplete build gets an online backstop."""
+    memo_key = (str(cache.folder), job.digest)
+    if max_regions is None and memo_key in _LOADED:
+        law, report = _LOADED[memo_key]  # loaded before in this process: a cache hit
+        return law, dataclasses.replace(report, from_cache=True, tree_time_s=None)
+    out = resolve(stream)
+    with build_bar(out, job.label) as bar:
+        compiled: CompiledLP = compile_lp(
+            job.lp,
+            job.lower,
+            job.upper,
+            u_index=job.u_index,
+            cache=cache,
+            progress=bar.regions,
+            max_regions=max_regions,
+        )
+        bar.done(compiled.n_regions, compiled.build_time_s, compiled.complete, compiled.from_cache)
+    backstop = None
+    if not compiled.complete:
+        log.warning(
+            "%s: the explicit build left facet pieces unresolved; parameters in no "
+            "region are solved online",
+            job.label,
+        )
+        backstop = OnlineLP(job.lp)
+    with build_bar(out, f"{job.label} tree") as tree_bar:
+        law = ExplicitLaw(
+            compiled,
+            job.horizon,
+            clip=job.kind is LawKind.FALLBACK,
+            backstop=backstop,
+            tree_cache=cache,
+            announce=tree_bar.start,
+        )
+        if law.tree_build_s is not None:
+            tree_bar.finish(f"point-location tree in {law.tree_build_s:.1f} s")
+    report = LawReport(
+        label=job.label,
+        regions=compiled.n_regions,
+        build_time_s=compiled.build_time_s,
+        tree_time_s=law.tree_build_s,
+        from_cache=compiled.from_cache,
+        complete=compiled.complete,
+        path=compiled.path,
+    )
+    if max_regions is None:
+        if len(_LOADED) >= _LOADED_MAX:
+            _LOADED.pop(next(iter(_LOADED)))
+        _LOADED[memo_key] = (law, report)
+    return law, report
+
+
+def compile_explicit(
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    *,
+    cache: DiskCache | None = None,
+    stream: Stream = STDERR,
+    max_n: int | None = None,
+    kinds: Iterable[LawKind] = ALL_KINDS,
+    max_regions: int | None = None,
+) -> list[LawReport]:
+    """Build (or load) and cache a unit's explicit laws ahead of time, one progress bar per
+    law and tree on ``stream`` (None: silent); ``max_regions`` caps each build (it is then
+    reported incomplete)."""
+    cache = DiskCache() if cache is None else cache
+    jobs = compile_jobs(plant, pursuit, saccade, max_n=max_n, kinds=kinds)
+    return [_explicit(job, cache, stream, max_regions)[1] for job in jobs]
+
+
+def build_laws(
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    *,
+    backend: Backend | str = Backend.EXPLICIT,
+    cache: DiskCache | None = None,
+    stream: Stream = STDERR,
+) -> UnitLaws:
+    """The laws of both axes of ``plant`` for these tunings.
+
+    ``backend="explicit"`` (the default): piecewise-affine laws from the disk cache (``cache``,
+    default the user cache, see :class:`~oculomotor.control.cache.DiskCache`), compiled with a
+    progress bar on ``stream`` where missing; ``"online"``: the same LPs solved by HiGHS at
+    every call.
+    """
+    backend = Backend.parse(backend)
+    period = plant.camera.period_s
+    axes: list[AxisLaws] = []
+    if backend is Backend.ONLINE:
+        for name in AXES:
+            axis = getattr(plant, name)
+            model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
+            problem = build_pursuit(model, pursuit)
+            saccades = build_saccades(model, saccade, problem)
+            axes.append(
+                AxisLaws(
+                    axis_name=name,
+                    model=model,
+                    pursuit=OnlinePursuitLaw(problem),
+                    saccade=OnlineMinTimeSaccadeLaw(saccades),
+                )
+            )
+        return UnitLaws(axes[0], axes[1])
+    cache = DiskCache() if cache is None else cache
+    for name in AXES:
+        axis = getattr(plant, name)
+        model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
+        jobs = _axis_jobs(name, axis, period, pursuit, saccade)
+        laws = [_explicit(job, cache, stream)[0] for job in jobs]
+        by_kind = {j.kind: law for j, law in zip(jobs, laws, strict=True)}
+        horizons: Sequence[ExplicitLaw] = [
+            law for j, law in zip(jobs, laws, strict=True) if j.kind is LawKind.SACCADE
+        ]
+        axes.append(
+            AxisLaws(
+                axis_name=name,
+                model=model,
+                pursuit=by_kind[LawKind.PURSUIT],
+                saccade=ExplicitMinTimeSaccadeLaw(
+                    landing_set(saccade), horizons, by_kind[LawKind.FALLBACK], saccade_domain(axis)
+                ),
+            )
+        )
+    return UnitLaws(axes[0], axes[1])
+
+
+def format_reports(reports: Sequence[LawReport]) -> str:
+    """The table ``oculomotor compile`` prints."""
+    lines = [
+        f"  {'law':<18}{'regions':>9}{'build s':>10}{'tree s':>8}  {'cache':<5}  "
+        f"{'complete':<8}  path"
+    ]
+    for r in reports:
+        tree = "hit" if r.tree_time_s is None else f"{r.tree_time_s:.1f}"
+        lines.append(
+            f"  {r.label:<18}{r.regions:>9}{r.build_time_s:>10.1f}{tree:>8}  "
+            f"{'hit' if r.from_cache else 'new':<5}  {'yes' if r.complete else 'NO':<8}"
+            f"  {r.path}"
+        )
+    return "\n".join(lines)

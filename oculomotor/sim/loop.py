@@ -1,0 +1,113 @@
+"""The loop: one camera frame at a time, over pluggable parts (:mod:`oculomotor.sim.parts`).
+
+Per tick, for each eye in the head's order: the unit's state -> the source observes the scene
+from the eye's pose -> the eye steps (observation in, command out; its transitions reach the
+sinks as they happen) -> the unit applies the command. Then every sink sees the tick. Data
+flows down this list once per tick and never back up: the loop knows the scene only to hand it
+to sources and to record the truth, which no eye sees.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from oculomotor.automaton.chart import Transition
+from oculomotor.automaton.eye import Eye
+from oculomotor.models.head import Mount
+from oculomotor.sim.parts import (
+    Actuator,
+    Clock,
+    EyePose,
+    EyeTick,
+    MeasurementSource,
+    RunInfo,
+    Scene,
+    Sink,
+    Tick,
+    unit_angles,
+)
+
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass
+class EyeSlot:
+    """One eye of the loop with its parts."""
+
+    eye: Eye
+    mount: Mount
+    source: MeasurementSource
+    actuator: Actuator
+
+    @property
+    def name(self) -> str:
+        return self.eye.name
+
+
+class HeadLoop:
+    """The eyes of a head, stepped together frame by frame.
+
+    :meth:`step` advances one frame (a real-time runner or a coordinator can call it
+    directly); :meth:`run` drives it from a clock, with the sinks told of the start and end.
+    """
+
+    def __init__(self, slots: Sequence[EyeSlot], scene: Scene, sinks: Sequence[Sink] = ()):
+        self.slots = tuple(slots)
+        self.scene = scene
+        self.sinks = tuple(sinks)
+        self._truth: list[tuple[float, float] | None] = [None] * len(self.slots)
+        for slot in self.slots:
+            slot.eye.subscribe(self._forward)
+
+    def _forward(self, transition: Transition) -> None:
+        for sink in self.sinks:
+            sink.on_transition(transition)
+
+    def _truth_of(
+        self, j: int, slot: EyeSlot, points: list[tuple[float, float, float]]
+    ) -> tuple[float, float]:
+        """The primary target's unit-frame angles, pan unwrapped along the run."""
+        if not points:
+            return (math.nan, math.nan)
+        ang = unit_angles(slot.mount, points[0])
+        if ang is None:
+            return (math.nan, math.nan)
+        pan, tilt = ang
+        last = self._truth[j]
+        if last is not None and abs(pan - last[0]) > math.pi:
+            pan -= _TWO_PI * round((pan - last[0]) / _TWO_PI)
+        out = (pan, tilt)
+        self._truth[j] = out
+        return out
+
+    def step(self, tick: int, time_s: float) -> Tick:
+        scene = self.scene.at(time_s)
+        eyes = []
+        for j, slot in enumerate(self.slots):
+            state = slot.actuator.state()
+            obs = slot.source.observe(scene, EyePose(slot.mount, state[0][0], state[1][0]))
+            command = slot.eye.step(tick, time_s, state, obs)
+            applied = slot.actuator.apply(command)
+            truth = self._truth_of(j, slot, scene.points)
+            eyes.append(EyeTick(slot.eye.name, state, obs, command, applied, truth))
+        out = Tick(tick, time_s, tuple(eyes))
+        for sink in self.sinks:
+            sink.on_tick(out)
+        return out
+
+    def run(self, clock: Clock, name: str = "") -> None:
+        info = RunInfo(
+            name=name,
+            period_s=clock.period_s,
+            n_ticks=clock.n_ticks,
+            eyes=tuple(s.name for s in self.slots),
+        )
+        for sink in self.sinks:
+            sink.on_start(info)
+        step = self.step
+        for k, t in clock:
+            step(k, t)
+        for sink in self.sinks:
+            sink.on_end()
