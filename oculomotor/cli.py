@@ -1,6 +1,10 @@
 """The ``oculomotor`` command.
 
-Exit codes: 0 success, 1 an expectation failed, 2 a bad file or argument.
+Exit codes, one meaning each: 0 passed; 1 an expectation failed (or, for ``compile``, a build
+stopped incomplete); 2 bad input (a file, an argument, a cache folder, controllers that cannot
+be built from the given tuning); 3 the simulation could not go on (e.g. a Zeno loop); 4 an
+internal error (a bug: one line, the traceback with ``--debug``); 130 interrupted (Ctrl-C:
+one line, nothing half-written is presented as complete).
 """
 
 from __future__ import annotations
@@ -10,10 +14,11 @@ import json
 import logging
 import math
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from oculomotor.errors import ConfigError, ControllerBuildError
+from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
 
 log = logging.getLogger("oculomotor")
 
@@ -160,6 +165,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scenario, check its [expect] table")
     r.add_argument("scenario", type=Path)
@@ -211,10 +217,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except ControllerBuildError as exc:
         print(f"error: cannot build the controllers: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        print(f"error: the simulation cannot go on: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION
+    except KeyboardInterrupt:
+        print("interrupted; nothing was written as complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error of ours
+        return 0
+    except Exception as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(
+            f"internal error: {type(exc).__name__}: {exc} (a bug; run with --debug for the "
+            "traceback and report it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+EXIT_BAD_INPUT = 2
+EXIT_SIMULATION = 3
+EXIT_INTERNAL = 4
+EXIT_INTERRUPTED = 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,21 +5,45 @@ result (domain, regularisation) and the solver's version, so a changed tuning is
 new solver invalidates old entries. Entries are ``.npz`` files (arrays only, loaded with
 ``allow_pickle=False``) written atomically (temporary file, then rename), so an interrupted
 build never leaves a half-written entry behind.
+
+Nothing on disk can break a run: an entry that cannot be read (truncated, empty, garbled,
+missing arrays) is a miss, rebuilt and replaced; the caller checks what it loads further
+(:func:`oculomotor.control.compiled.compile_lp` refuses arrays of inconsistent shapes the
+same way). Temporary files older than :data:`STALE_TMP_S` (an interrupted writer's) are
+removed. Builders of one entry take a lock file (``fcntl.flock``) so that two processes on an
+empty cache build it once, the second loading what the first stored. A folder that cannot
+hold a cache is a :class:`~oculomotor.errors.ConfigError` when the user chose it
+(``--cache``, ``$OCULOMOTOR_CACHE``); the default folder falls back to a temporary one, with a
+warning.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import logging
 import os
 import tempfile
-from collections.abc import Mapping
+import time
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from oculomotor.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
 ENV_VAR = "OCULOMOTOR_CACHE"
+TMP_SUFFIX = ".tmp.npz"
+STALE_TMP_S = 600.0  # a writer renames its temporary file within a second of creating it
+
+try:  # POSIX; elsewhere builders do not wait for one another (each builds, both valid)
+    import fcntl
+except ImportError:  # pragma: no cover
+    fcntl = None  # type: ignore[assignment]
 
 
 def default_cache_dir() -> Path:
@@ -46,24 +70,72 @@ def cache_key(*parts: str | bytes | float | int | np.ndarray) -> str:
 
 
 class DiskCache:
-    """Arrays plus a JSON meta record per key, under one folder."""
+    """Arrays plus a JSON meta record per key, under one folder.
+
+    ``folder`` None: the default (:func:`default_cache_dir`); ``$OCULOMOTOR_CACHE`` or a
+    folder given here count as the user's choice (an unusable one is an error, not a
+    fallback).
+    """
 
     def __init__(self, folder: str | Path | None = None):
+        chosen = folder is not None or bool(os.environ.get(ENV_VAR))
+        self.chosen = chosen
         self.folder = Path(folder) if folder is not None else default_cache_dir()
+        self._checked = False
 
     def path(self, kind: str, key: str) -> Path:
         return self.folder / f"{kind}-{key[:32]}.npz"
 
+    # ------------------------------------------------------------------ the folder
+    def ensure_usable(self) -> None:
+        """Make sure the folder exists and takes files; else a ConfigError naming it (a folder
+        the user chose) or a switch to a fresh temporary folder with a warning (the default).
+        Also removes stale temporary files. Idempotent."""
+        if self._checked:
+            return
+        problem = _unusable(self.folder)
+        if problem is not None:
+            if self.chosen:
+                raise ConfigError(
+                    f"expected a folder the explicit-law cache can write to, got "
+                    f"{str(self.folder)!r}: {problem}",
+                    key="cache",
+                )
+            fallback = Path(tempfile.mkdtemp(prefix="oculomotor-cache-"))
+            log.warning(
+                "the default cache folder %s is unusable (%s); using %s for this run",
+                self.folder,
+                problem,
+                fallback,
+            )
+            self.folder = fallback
+        self._remove_stale_tmp()
+        self._checked = True
+
+    def _remove_stale_tmp(self) -> None:
+        now = time.time()
+        with contextlib.suppress(OSError):
+            for p in self.folder.glob(f"*{TMP_SUFFIX}"):
+                with contextlib.suppress(OSError):
+                    if now - p.stat().st_mtime > STALE_TMP_S:
+                        p.unlink()
+
+    # ------------------------------------------------------------------ entries
     def load(self, kind: str, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]] | None:
+        """The entry, or None when absent or unreadable in any way (then rebuilt)."""
         p = self.path(kind, key)
-        if not p.exists():
+        if not p.is_file():
             return None
         try:
             with np.load(p, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files if k != "__meta__"}
+                arrays = {k: np.asarray(data[k]) for k in data.files if k != "__meta__"}
                 meta = json.loads(bytes(data["__meta__"]).decode())
-        except (OSError, ValueError, KeyError, json.JSONDecodeError):
-            return None  # unreadable entry: treated as a miss and rebuilt
+            if not isinstance(meta, dict):
+                raise ValueError("meta record is not a table")
+        except Exception as exc:  # any damage to a file is a miss (zip, zlib, EOF, JSON, ...)
+            why = f"{type(exc).__name__}: {exc}"
+            log.warning("cache entry %s is unreadable (%s); rebuilding", p, why)
+            return None
         if meta.get("key") != key:
             return None
         return arrays, meta
@@ -71,12 +143,12 @@ class DiskCache:
     def store(
         self, kind: str, key: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]
     ) -> Path:
-        self.folder.mkdir(parents=True, exist_ok=True)
+        self.ensure_usable()
         p = self.path(kind, key)
         record = dict(meta, key=key)
         payload = dict(arrays)
         payload["__meta__"] = np.frombuffer(json.dumps(record).encode(), dtype=np.uint8)
-        fd, tmp = tempfile.mkstemp(dir=self.folder, suffix=".tmp.npz")
+        fd, tmp = tempfile.mkstemp(dir=self.folder, suffix=TMP_SUFFIX)
         os.close(fd)
         try:
             save: Any = np.savez_compressed  # numpy's stub types **kwds as allow_pickle
@@ -86,3 +158,40 @@ class DiskCache:
             if os.path.exists(tmp):
                 os.unlink(tmp)
         return p
+
+    @contextlib.contextmanager
+    def lock(self, kind: str, key: str) -> Iterator[None]:
+        """Hold the entry's lock file while building it: a second builder of the same entry
+        waits here, then finds the entry stored. Lock files are left in place (tiny)."""
+        self.ensure_usable()
+        if fcntl is None:  # pragma: no cover
+            yield
+            return
+        path = self.folder / f"{kind}-{key[:32]}.lock"
+        with open(path, "a+b") as fh:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
+def _unusable(folder: Path) -> str | None:
+    """Why ``folder`` cannot hold a cache, or None."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return "it is a file, not a folder"
+    except NotADirectoryError:
+        return "a part of the path is a file"
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if not folder.is_dir():
+        return "it is not a folder"
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, suffix=TMP_SUFFIX)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return f"cannot write there ({exc.strerror or exc})"
+    return None

@@ -24,7 +24,7 @@ import numpy as np
 import scipy.optimize
 
 from oculomotor.control.cache import DiskCache, cache_key
-from oculomotor.control.lp import ParametricLP
+from oculomotor.control.lp import LPMatrices, ParametricLP
 from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
 from oculomotor.control.native_output import native_stdout_to_stderr
 from oculomotor.control.pointloc import bounding_box, region_vertices
@@ -34,6 +34,24 @@ log = logging.getLogger(__name__)
 
 SOLVER_VERSION = "mpqp-4"  # bump when the solver or the record's arrays change
 DEFAULT_EPS = 1e-6
+
+
+# The arrays of a compiled law, as stored in the cache.
+_ARRAYS = (
+    "lower",
+    "upper",
+    "A",
+    "b",
+    "rptr",
+    "u_gain",
+    "u_offset",
+    "cost_gain",
+    "cost_offset",
+    "pinned",
+    "boxes",
+    "verts",
+    "vptr",
+)
 
 
 @dataclass(frozen=True)
@@ -75,24 +93,7 @@ class CompiledLP:
         return self.A[s:e], self.b[s:e]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {
-            k: getattr(self, k)
-            for k in (
-                "lower",
-                "upper",
-                "A",
-                "b",
-                "rptr",
-                "u_gain",
-                "u_offset",
-                "cost_gain",
-                "cost_offset",
-                "pinned",
-                "boxes",
-                "verts",
-                "vptr",
-            )
-        }
+        return {k: getattr(self, k) for k in _ARRAYS}
 
 
 def compile_lp(
@@ -112,19 +113,100 @@ def compile_lp(
     M = lp.matrices()
     key = cache_key(SOLVER_VERSION, M.digest(), lower, upper, eps, u_index)
     if cache is not None:
-        hit = cache.load(lp.name, key)
-        if hit is not None:
-            arrays, meta = hit
+        found = _cached(cache, lp.name, key, lower, upper, u_index)
+        if found is not None:
+            return found
+        with cache.lock(lp.name, key):
+            # another process may have built it while this one waited for the lock
+            found = _cached(cache, lp.name, key, lower, upper, u_index)
+            if found is not None:
+                return found
+            return _build(lp, M, key, lower, upper, u_index, eps, cache, progress, max_regions)
+    return _build(lp, M, key, lower, upper, u_index, eps, None, progress, max_regions)
+
+
+def _cached(
+    cache: DiskCache, name: str, key: str, lower: np.ndarray, upper: np.ndarray, u_index: int
+) -> CompiledLP | None:
+    """The cached law, or None when absent or not a consistent record of this law."""
+    hit = cache.load(name, key)
+    if hit is None:
+        return None
+    arrays, meta = hit
+    problem = _inconsistent(arrays, lower, upper)
+    if problem is None:
+        try:
             return CompiledLP(
-                name=lp.name,
+                name=name,
                 key=key,
                 u_index=u_index,
                 build_time_s=float(meta["build_time_s"]),
                 from_cache=True,
-                path=cache.path(lp.name, key),
+                path=cache.path(name, key),
                 complete=bool(meta.get("complete", False)),
-                **arrays,
+                **{k: arrays[k] for k in _ARRAYS},
             )
+        except (KeyError, TypeError, ValueError) as exc:
+            problem = f"{type(exc).__name__}: {exc}"
+    log.warning("cache entry %s is inconsistent (%s); rebuilding", cache.path(name, key), problem)
+    return None
+
+
+def _inconsistent(a: dict[str, np.ndarray], lower: np.ndarray, upper: np.ndarray) -> str | None:
+    """What is wrong with a cached record's arrays (None: a consistent record of this box)."""
+    missing = [k for k in _ARRAYS if k not in a]
+    if missing:
+        return f"missing arrays {missing}"
+    d = lower.size
+    rptr, vptr = a["rptr"], a["vptr"]
+    if rptr.ndim != 1 or rptr.size < 1 or rptr.dtype.kind not in "iu":
+        return "region pointers of the wrong shape"
+    R = rptr.size - 1
+    M = int(a["b"].size)
+    V = int(a["verts"].shape[0]) if a["verts"].ndim == 2 else -1
+    shapes = {
+        "lower": (d,),
+        "upper": (d,),
+        "A": (M, d),
+        "b": (M,),
+        "u_gain": (R, d),
+        "u_offset": (R,),
+        "cost_gain": (R, d),
+        "cost_offset": (R,),
+        "boxes": (R, 2, d),
+        "verts": (V, d),
+        "vptr": (R + 1,),
+    }
+    for k, shape in shapes.items():
+        if a[k].shape != shape or a[k].dtype.kind not in "fiu":
+            return f"{k} of shape {a[k].shape}, expected {shape}"
+    if rptr[0] != 0 or rptr[-1] != M or np.any(np.diff(rptr) < 0):
+        return "region pointers out of order"
+    if vptr.dtype.kind not in "iu" or vptr[0] != 0 or vptr[-1] != V or np.any(np.diff(vptr) < 0):
+        return "vertex pointers out of order"
+    pinned = a["pinned"]
+    if pinned.ndim != 1 or pinned.dtype.kind not in "iu" or np.any((pinned < 0) | (pinned >= d)):
+        return "pinned parameters out of range"
+    if not (np.array_equal(a["lower"], lower) and np.array_equal(a["upper"], upper)):
+        return "compiled over another box"
+    for k in ("A", "b", "u_gain", "u_offset", "cost_gain", "cost_offset"):
+        if not np.all(np.isfinite(a[k])):
+            return f"{k} is not finite"
+    return None
+
+
+def _build(
+    lp: ParametricLP,
+    M: LPMatrices,
+    key: str,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    u_index: int,
+    eps: float,
+    cache: DiskCache | None,
+    progress: Callable[[int, int], None] | None,
+    max_regions: int | None,
+) -> CompiledLP:
     t0 = time.perf_counter()
     free = np.nonzero(~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0))[0]
     lo, hi = lower.copy(), upper.copy()

@@ -33,24 +33,54 @@ def _tree(
     is called first) and stored. The third item is the build time, None when loaded."""
     regions = [compiled.region(i) for i in range(compiled.n_regions)]
     kind, key = f"{compiled.name}-tree", cache_key(TREE_VERSION, compiled.key)
-    hit = cache.load(kind, key) if cache is not None else None
-    if hit is not None:
-        a = hit[0]
-        try:
-            arrays = TreeArrays(
-                root=int(a["root"]),
-                na=a["na"],
-                nb=a["nb"],
-                nch=a["nch"],
-                lptr=a["lptr"],
-                lcand=a["lcand"],
-            )
-            hull = (a["hull_a"], a["hull_b"])
-            if hull[0].shape != (hull[1].size, compiled.lower.size):
-                raise ValueError("hull rows of the wrong shape")
-            return HyperplaneTree(regions, arrays=arrays), hull, None
-        except (KeyError, ValueError):
-            pass  # an entry that does not fit these regions: rebuilt below
+    found = _cached_tree(cache, kind, key, regions, compiled) if cache is not None else None
+    if found is not None:
+        return found
+    if cache is None:
+        return _build_tree(compiled, regions, None, kind, key, announce)
+    with cache.lock(kind, key):
+        found = _cached_tree(cache, kind, key, regions, compiled)
+        if found is not None:
+            return found
+        return _build_tree(compiled, regions, cache, kind, key, announce)
+
+
+def _cached_tree(
+    cache: DiskCache,
+    kind: str,
+    key: str,
+    regions: list[tuple[np.ndarray, np.ndarray]],
+    compiled: CompiledLP,
+) -> tuple[HyperplaneTree, tuple[np.ndarray, np.ndarray], float | None] | None:
+    hit = cache.load(kind, key)
+    if hit is None:
+        return None
+    a = hit[0]
+    try:
+        arrays = TreeArrays(
+            root=int(a["root"]),
+            na=a["na"],
+            nb=a["nb"],
+            nch=a["nch"],
+            lptr=a["lptr"],
+            lcand=a["lcand"],
+        )
+        hull = (a["hull_a"], a["hull_b"])
+        if hull[0].shape != (hull[1].size, compiled.lower.size):
+            raise ValueError("hull rows of the wrong shape")
+        return HyperplaneTree(regions, arrays=arrays), hull, None
+    except (KeyError, ValueError, TypeError, IndexError):
+        return None  # an entry that does not fit these regions: rebuilt
+
+
+def _build_tree(
+    compiled: CompiledLP,
+    regions: list[tuple[np.ndarray, np.ndarray]],
+    cache: DiskCache | None,
+    kind: str,
+    key: str,
+    announce: Callable[[], None] | None,
+) -> tuple[HyperplaneTree, tuple[np.ndarray, np.ndarray], float | None]:
     if announce is not None:
         announce()
     t0 = time.perf_counter()

@@ -114,24 +114,6 @@ class LawReport:
 
 
 @functools.lru_cache(maxsize=128)
-def _axis_jobs_cached(
-    axis_name: str,
-    axis: AxisPlant,
-    period_s: float,
-    pursuit_tuning: PursuitTuning,
-    saccade_tuning: SaccadeTuning,
-    max_n: int | None,
-    kinds: tuple[LawKind, ...],
-) -> tuple[CompileJob, ...]:
-    """The jobs of one axis, built once per process and configuration: building the CasADi
-    problems and their feasible boxes takes ~0.5 s, and a session runs many scenarios."""
-    return tuple(
-        _build_axis_jobs(
-            axis_name, axis, period_s, pursuit_tuning, saccade_tuning, max_n=max_n, kinds=kinds
-        )
-    )
-
-
 def _axis_jobs(
     axis_name: str,
     axis: AxisPlant,
@@ -140,26 +122,11 @@ def _axis_jobs(
     saccade_tuning: SaccadeTuning,
     *,
     max_n: int | None = None,
-    kinds: Iterable[LawKind] = ALL_KINDS,
-) -> list[CompileJob]:
-    return list(
-        _axis_jobs_cached(
-            axis_name, axis, period_s, pursuit_tuning, saccade_tuning, max_n, tuple(kinds)
-        )
-    )
-
-
-def _build_axis_jobs(
-    axis_name: str,
-    axis: AxisPlant,
-    period_s: float,
-    pursuit_tuning: PursuitTuning,
-    saccade_tuning: SaccadeTuning,
-    *,
-    max_n: int | None = None,
-    kinds: Iterable[LawKind] = ALL_KINDS,
-) -> list[CompileJob]:
-    kinds = tuple(kinds)
+    kinds: tuple[LawKind, ...] = ALL_KINDS,
+) -> tuple[CompileJob, ...]:
+    """The explicit laws of one axis, built once per process and configuration: building
+    the CasADi problems and their feasible boxes takes ~0.5 s, and a session runs many
+    scenarios of one tuning."""
     model = tracking_model(axis, period_s, pursuit_tuning.target_speed_time_constant_s)
     pursuit = build_pursuit(model, pursuit_tuning)
     sacc = build_saccades(model, saccade_tuning, pursuit)
@@ -212,7 +179,7 @@ def _build_axis_jobs(
                 lp.labels["u"].start,
             )
         )
-    return jobs
+    return tuple(jobs)
 
 
 def _checked_box(
@@ -332,6 +299,7 @@ def compile_explicit(
     law and tree on ``stream`` (None: silent); ``max_regions`` caps each build (it is then
     reported incomplete)."""
     cache = DiskCache() if cache is None else cache
+    cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
     jobs = compile_jobs(plant, pursuit, saccade, max_n=max_n, kinds=kinds)
     return [_explicit(job, cache, stream, max_regions)[1] for job in jobs]
 
@@ -371,10 +339,11 @@ def build_laws(
             )
         return UnitLaws(axes[0], axes[1])
     cache = DiskCache() if cache is None else cache
+    cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
     for name in AXES:
         axis = getattr(plant, name)
         model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
-        jobs = _axis_jobs(name, axis, period, pursuit, saccade)
+        jobs = list(_axis_jobs(name, axis, period, pursuit, saccade))
         laws = [_explicit(job, cache, stream)[0] for job in jobs]
         by_kind = {j.kind: law for j, law in zip(jobs, laws, strict=True)}
         horizons: Sequence[ExplicitLaw] = [

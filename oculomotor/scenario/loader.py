@@ -162,6 +162,7 @@ from oculomotor.sim.config import (
 __all__ = ["check_file", "load_behavior", "load_plant", "load_scenario", "resolve_reference"]
 
 PathLike = str | Path
+MAX_FILE_BYTES = 1 << 20  # a scenario, plant or behaviour file is a few KB
 PROFILES: dict[str, type[Any]] = {
     "still": Still,
     "sinusoid": Sinusoid,
@@ -206,7 +207,14 @@ def _read(path: PathLike) -> dict[str, Any]:
     if not isinstance(path, str | os.PathLike) or not str(path):
         raise ConfigError(f"expected the path of a TOML file, got {path!r}", key="path")
     try:
-        text = Path(path).read_bytes().decode("utf-8")
+        raw = Path(path).read_bytes()
+        if len(raw) > MAX_FILE_BYTES:
+            raise ConfigError(
+                f"expected a TOML file of at most {MAX_FILE_BYTES} bytes, got {len(raw)}",
+                file=str(path),
+            )
+        # a UTF-8 byte-order mark (some editors write one) is not part of the text
+        text = raw.decode("utf-8-sig")
     except OSError as exc:
         raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from exc
     except UnicodeDecodeError as exc:
@@ -215,6 +223,11 @@ def _read(path: PathLike) -> dict[str, Any]:
         ) from exc
     try:
         return tomllib.loads(text)
+    except RecursionError as exc:
+        raise ConfigError(
+            "expected tables and arrays nested a few levels deep, got nesting too deep to read",
+            file=str(path),
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         at = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)

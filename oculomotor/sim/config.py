@@ -14,6 +14,7 @@ from oculomotor.errors import ConfigError
 from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
 from oculomotor.models.trajectory import Target
 
+MIN_CLEARANCE_M = 0.01  # a target never comes nearer an eye than this
 MIN_TICKS = 3  # the metrics difference the target's angle (np.gradient needs two samples)
 MAX_DURATION_S = 4 * 3600.0  # the trace is kept in memory: ~0.5 KB per eye and tick
 
@@ -199,9 +200,26 @@ class Scenario:
             raise ConfigError(f"expected a CameraMode, got {self.camera!r}", key="camera")
         if not self.targets:
             raise ConfigError("expected at least one target", key="targets")
+        reach = max((math.hypot(*e.position_m) for e in self.eyes), default=0.0)
+        nyquist = 0.5 / period
         for i, target in enumerate(self.targets):
             if not isinstance(target, Target):
                 raise ConfigError(f"expected a Target, got {target!r}", key=f"targets[{i}]")
+            if target.range_m < reach + MIN_CLEARANCE_M:
+                raise ConfigError(
+                    f"expected a range of at least {reach + MIN_CLEARANCE_M:g} m (the farthest "
+                    f"eye is {reach:g} m from the head centre; the target must stay "
+                    f"{MIN_CLEARANCE_M:g} m clear of it), got {target.range_m:g}",
+                    key=f"targets[{i}].range_m",
+                )
+            for axis in ("azimuth", "elevation"):
+                f = getattr(getattr(target, axis), "frequency_hz", None)
+                if f is not None and f > nyquist:
+                    raise ConfigError(
+                        f"expected a frequency of at most {nyquist:g} Hz (half the camera's "
+                        f"frame rate: faster motion is aliased), got {f:g}",
+                        key=f"targets[{i}].{axis}.frequency_hz",
+                    )
         for i, spec in enumerate(self.eyes):
             if not isinstance(spec, EyeSpec):
                 raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")

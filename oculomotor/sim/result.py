@@ -8,6 +8,20 @@ import numpy as np
 
 from oculomotor.automaton.chart import Mode, Transition
 
+# The float arrays of an EyeTrace, in order (the trace sink's columns follow it).
+FLOAT_FIELDS = (
+    "pan",
+    "tilt",
+    "pan_rate",
+    "tilt_rate",
+    "target_pan",
+    "target_tilt",
+    "err_pan",
+    "err_tilt",
+    "u_pan",
+    "u_tilt",
+)
+
 
 @dataclass
 class EyeTrace:
@@ -35,21 +49,7 @@ class EyeTrace:
 
     @classmethod
     def empty(cls, n: int) -> EyeTrace:
-        f = {
-            k: np.zeros(n)
-            for k in (
-                "pan",
-                "tilt",
-                "pan_rate",
-                "tilt_rate",
-                "target_pan",
-                "target_tilt",
-                "err_pan",
-                "err_tilt",
-                "u_pan",
-                "u_tilt",
-            )
-        }
+        f = {k: np.zeros(n) for k in FLOAT_FIELDS}
         return cls(
             **f,
             mode=np.zeros(n, dtype=np.int8),

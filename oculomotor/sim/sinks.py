@@ -15,33 +15,29 @@ import numpy as np
 from oculomotor.automaton.chart import Transition
 from oculomotor.models.kinematics import wrap_angle
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
-from oculomotor.sim.result import EyeTrace
-
-_FLOAT_FIELDS = (
-    "pan",
-    "tilt",
-    "pan_rate",
-    "tilt_rate",
-    "target_pan",
-    "target_tilt",
-    "err_pan",
-    "err_tilt",
-    "u_pan",
-    "u_tilt",
-)
+from oculomotor.sim.result import FLOAT_FIELDS, EyeTrace
 
 
 class TraceSink(BaseSink):
     """The per-tick arrays of every eye (:class:`~oculomotor.sim.result.EyeTrace`) and the
-    time axis, built from the ticks."""
+    time axis, built from the ticks.
+
+    Rows are kept as tuples for :data:`CHUNK` ticks, then packed into a float64 block (14
+    columns, 112 bytes per eye and tick), so a long run's memory grows by what its arrays
+    need, not by Python objects: a one-hour run of two eyes holds ~25 MB of trace.
+    """
+
+    CHUNK = 4096
 
     def __init__(self) -> None:
         self._t: list[float] = []
         self._rows: dict[str, list[tuple[Any, ...]]] = {}
+        self._blocks: dict[str, list[np.ndarray]] = {}
 
     def on_start(self, info: RunInfo) -> None:
         self._t = []
         self._rows = {name: [] for name in info.eyes}
+        self._blocks = {name: [] for name in info.eyes}
 
     def on_tick(self, tick: Tick) -> None:
         self._t.append(tick.time_s)
@@ -50,7 +46,8 @@ class TraceSink(BaseSink):
             (pan, pan_rate), (tilt, tilt_rate) = e.state
             tp, tt = e.truth
             c = e.command
-            rows[e.name].append(
+            row = rows[e.name]
+            row.append(
                 (
                     pan,
                     tilt,
@@ -68,6 +65,9 @@ class TraceSink(BaseSink):
                     c.horizon_tilt,
                 )
             )
+            if len(row) >= self.CHUNK:
+                self._blocks[e.name].append(np.array(row, dtype=float).reshape(-1, 14))
+                row.clear()
 
     @property
     def t(self) -> np.ndarray:
@@ -76,14 +76,15 @@ class TraceSink(BaseSink):
     def traces(self) -> dict[str, EyeTrace]:
         out = {}
         for name, rows in self._rows.items():
-            cols = list(zip(*rows, strict=True)) if rows else [()] * 14
-            f = {k: np.array(cols[i], dtype=float) for i, k in enumerate(_FLOAT_FIELDS)}
+            blocks = [*self._blocks[name], np.array(rows, dtype=float).reshape(-1, 14)]
+            cols = np.concatenate(blocks, axis=0).T
+            f = {k: np.ascontiguousarray(cols[i]) for i, k in enumerate(FLOAT_FIELDS)}
             out[name] = EyeTrace(
                 **f,
-                mode=np.array(cols[10], dtype=np.int8),
-                visible=np.array(cols[11], dtype=bool),
-                horizon_pan=np.array(cols[12], dtype=np.int16),
-                horizon_tilt=np.array(cols[13], dtype=np.int16),
+                mode=cols[10].astype(np.int8),
+                visible=cols[11].astype(bool),
+                horizon_pan=cols[12].astype(np.int16),
+                horizon_tilt=cols[13].astype(np.int16),
             )
         return out
 
