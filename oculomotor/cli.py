@@ -10,13 +10,16 @@ one line, nothing half-written is presented as complete).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
+import os
 import sys
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
 
@@ -64,9 +67,17 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     laws = scenario_laws(scenario, backend, cache)
-    result = simulate(scenario, laws=laws, sinks=() if quiet else (ProgressSink(),))
+    sinks: list = [] if quiet else [ProgressSink()]
+    with _recorder(args, scenario) as recorder:
+        if recorder is not None:
+            sinks.append(recorder)
+        result = simulate(scenario, laws=laws, sinks=sinks)
+    if args.rrd is not None and not quiet:
+        print(f"recording written to {args.rrd}", file=sys.stderr)
     checks = check_expectations(scenario, result)
     summ = summary(scenario, result, checks)
+    if args.rrd is not None:
+        summ["recording"] = str(args.rrd)
     if args.png is not None:
         from oculomotor.viz.figures import plot_run
 
@@ -78,6 +89,45 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print(_table(summ, checks))
     return 0 if summ["passed"] else 1
+
+
+@contextlib.contextmanager
+def _recorder(args: argparse.Namespace, scenario: Any) -> Iterator[Any]:
+    """A rerun sink for ``--rrd FILE`` / ``--spawn`` (None without them). The recording is
+    written to ``FILE.partial`` and renamed only when the run completes, so an interrupted or
+    failed run never leaves a file that looks complete."""
+    if args.rrd is None and not args.spawn:
+        yield None
+        return
+    from oculomotor.viz.rerun_sink import RerunSink, recording
+
+    final = Path(args.rrd) if args.rrd is not None else None
+    partial = final.with_name(final.name + ".partial") if final is not None else None
+    if final is not None and not final.parent.is_dir():
+        raise ConfigError(
+            f"expected an existing folder for the recording, got {str(final.parent)!r}",
+            key="--rrd",
+        )
+    eyes = tuple(e.name for e in scenario.eyes)
+    try:
+        rec = recording(
+            scenario.name, eyes, path=None if partial is None else str(partial), spawn=args.spawn
+        )
+    except Exception as exc:  # the viewer binary, a display or the file: the user's setup
+        raise ConfigError(f"cannot start the recording: {exc}", key="--spawn") from exc
+    ok = False
+    try:
+        yield RerunSink(rec)
+        ok = True
+    finally:
+        rec.flush()
+        rec.disconnect()
+        if partial is not None and final is not None:
+            if ok:
+                os.replace(partial, final)
+            else:
+                with contextlib.suppress(OSError):
+                    partial.unlink()
 
 
 def _json_default(obj: object) -> object:
@@ -148,6 +198,22 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0 if all(r.complete for r in reports) else 1
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from oculomotor.viz.report import run_report
+
+    def progress(k: int, n: int, row: Any) -> None:
+        print(
+            f"  [{k}/{n}] {row.scenario}: {row.status} ({row.wall_time_s:.1f} s)", file=sys.stderr
+        )
+
+    rows, path = run_report(args.target, args.out, workers=args.workers, cache=args.cache,
+                            progress=progress)  # fmt: skip
+    print(f"report written to {path}")
+    if any(r.status.startswith("error") for r in rows):
+        return EXIT_BAD_INPUT
+    return 0 if all(r.status == "passed" for r in rows) else 1
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from oculomotor.bench import default_scenario_path, format_bench, run_bench
     from oculomotor.scenario import load_scenario
@@ -177,6 +243,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="solve the LPs online (HiGHS) instead of the explicit laws (the default)",
     )
     r.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    r.add_argument(
+        "--rrd", type=Path, default=None, help="write a rerun recording (.rrd) of the run"
+    )
+    r.add_argument(
+        "--spawn", action="store_true", help="show the run in a rerun viewer (needs a display)"
+    )
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")
     c.add_argument("files", nargs="+", type=Path)
@@ -194,6 +266,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop a build at this many regions (it is then reported incomplete)",
     )
     k.set_defaults(func=cmd_compile)
+    rp = sub.add_parser("report", help="run scenarios on all cores; figures, recordings, summary")
+    rp.add_argument("target", type=Path, help="a scenario file or a folder of them")
+    rp.add_argument("--out", type=Path, required=True, help="folder for the report")
+    rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    rp.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    rp.set_defaults(func=cmd_report)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")

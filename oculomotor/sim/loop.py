@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye
-from oculomotor.models.head import Mount
+from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import (
     Actuator,
     Clock,
@@ -53,8 +53,15 @@ class HeadLoop:
     directly); :meth:`run` drives it from a clock, with the sinks told of the start and end.
     """
 
-    def __init__(self, slots: Sequence[EyeSlot], scene: Scene, sinks: Sequence[Sink] = ()):
+    def __init__(
+        self,
+        slots: Sequence[EyeSlot],
+        scene: Scene,
+        sinks: Sequence[Sink] = (),
+        head: Head | None = None,
+    ):
         self.slots = tuple(slots)
+        self.head = head
         self.scene = scene
         self.sinks = tuple(sinks)
         self._truth: list[tuple[float, float] | None] = [None] * len(self.slots)
@@ -92,7 +99,7 @@ class HeadLoop:
             applied = slot.actuator.apply(command)
             truth = self._truth_of(j, slot, scene.points)
             eyes.append(EyeTick(slot.eye.name, state, obs, command, applied, truth))
-        out = Tick(tick, time_s, tuple(eyes))
+        out = Tick(tick, time_s, tuple(eyes), scene)
         for sink in self.sinks:
             sink.on_tick(out)
         return out
@@ -103,6 +110,7 @@ class HeadLoop:
             period_s=clock.period_s,
             n_ticks=clock.n_ticks,
             eyes=tuple(s.name for s in self.slots),
+            head=self.head,
         )
         for sink in self.sinks:
             sink.on_start(info)

@@ -22,7 +22,7 @@ import numpy as np
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import AxisState, Command, EyeState, Observation
 from oculomotor.models import kinematics as kin
-from oculomotor.models.head import EyePlant, Mount
+from oculomotor.models.head import EyePlant, Head, Mount
 from oculomotor.models.plant import AxisSim
 from oculomotor.models.trajectory import Target
 
@@ -199,19 +199,23 @@ class EyeTick(NamedTuple):
 
 
 class Tick(NamedTuple):
+    """One frame of a run: every eye's tick, and the scene they saw (for recorders)."""
+
     tick: int
     time_s: float
     eyes: tuple[EyeTick, ...]
+    scene: SceneAt
 
 
 @dataclass(frozen=True)
 class RunInfo:
-    """What a sink learns when a run starts."""
+    """What a sink learns when a run starts (``head``: the rig, when the loop knows it)."""
 
     name: str
     period_s: float
     n_ticks: int | None
     eyes: tuple[str, ...]
+    head: Head | None = None
 
 
 class Sink(Protocol):

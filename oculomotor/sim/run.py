@@ -156,7 +156,7 @@ def simulate(
         source = (sources or {}).get(spec.name) or defaults[spec.name]
         slots.append(EyeSlot(eye, head_eye.mount, source, SimulatedUnit(plant, Ts, start)))
     trace, log = TraceSink(), TransitionLog()
-    loop = HeadLoop(slots, scene, sinks=(trace, log, *sinks))
+    loop = HeadLoop(slots, scene, sinks=(trace, log, *sinks), head=head)
     loop.run(SimClock(Ts, n), name=scenario.name)
     return SimResult(
         scenario=scenario.name,

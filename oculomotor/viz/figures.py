@@ -21,8 +21,25 @@ MODE_COLOURS = {
 }
 
 
-def plot_run(result: SimResult, path: str | Path, *, axis: str = "pan") -> Path:
-    """Write one PNG per run: angle traces per eye plus a mode strip. Returns the path."""
+FIG_WIDTH_IN = 9.0
+DPI = 110
+
+
+def figure_size_px(n_eyes: int, target_accel: bool) -> tuple[int, int]:
+    """The pixel size of :func:`plot_run`'s PNG (width, height)."""
+    return round(FIG_WIDTH_IN * DPI), round(_height_in(n_eyes, target_accel) * DPI)
+
+
+def _height_in(n_eyes: int, target_accel: bool) -> float:
+    return 3.2 * n_eyes + 0.8 + (1.6 if target_accel else 0.0)
+
+
+def plot_run(
+    result: SimResult, path: str | Path, *, axis: str = "pan", target_accel: bool = False
+) -> Path:
+    """Write one PNG per run: angle traces per eye plus a mode strip (Fig. 4); with
+    ``target_accel`` the primary target's acceleration above them (Fig. 5, from the recorded
+    target angle of the first eye). Returns the path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -32,17 +49,25 @@ def plot_run(result: SimResult, path: str | Path, *, axis: str = "pan") -> Path:
     if axis not in ("pan", "tilt"):
         raise ValueError(f"axis must be 'pan' or 'tilt', got {axis!r}")
     eyes = list(result.eyes)
+    extra = 1 if target_accel else 0
     fig, axes = plt.subplots(
-        2 * len(eyes),
+        2 * len(eyes) + extra,
         1,
-        figsize=(9, 3.2 * len(eyes) + 0.8),
+        figsize=(FIG_WIDTH_IN, _height_in(len(eyes), target_accel)),
         sharex=True,
-        gridspec_kw={"height_ratios": [4, 0.6] * len(eyes)},
+        gridspec_kw={"height_ratios": [1.6] * extra + [4, 0.6] * len(eyes)},
     )
     t = result.t
+    if target_accel:
+        tgt0 = np.degrees(getattr(result.eyes[eyes[0]], f"target_{axis}"))
+        acc = np.gradient(np.gradient(tgt0, result.period_s), result.period_s)
+        axes[0].plot(t, acc, color="#444444", lw=1.2)
+        axes[0].set_ylabel("target accel.\n(deg/s$^2$)", fontsize=8)
+        axes[0].grid(alpha=0.3)
+        axes[0].set_title(f"{result.scenario}: target acceleration", fontsize=10)
     for k, name in enumerate(eyes):
         tr = result.eyes[name]
-        ax, strip = axes[2 * k], axes[2 * k + 1]
+        ax, strip = axes[extra + 2 * k], axes[extra + 2 * k + 1]
         cam = np.degrees(getattr(tr, axis))
         tgt = np.degrees(getattr(tr, f"target_{axis}"))
         ax.plot(t, tgt, "k--", lw=1.2, label="target")
@@ -81,6 +106,6 @@ def plot_run(result: SimResult, path: str | Path, *, axis: str = "pan") -> Path:
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return out

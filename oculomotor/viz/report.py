@@ -1,0 +1,152 @@
+"""``oculomotor report``: run scenarios on every core, write a figure and a recording each, and a
+Markdown summary with a row per scenario.
+
+Each scenario runs in its own worker process (``spawn``: no state of the parent is inherited)
+with the explicit laws from the shared cache (builders of one law wait for one another, so a
+tuning's laws are built once even when several workers start on an empty cache). A scenario
+that fails (a bad file, a build error) is a row with its error, not a failed report.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from oculomotor.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ReportRow:
+    """One scenario's line of the summary."""
+
+    scenario: str
+    source: str
+    status: str  # "passed", "FAILED" (an expectation), or "error: ..."
+    eyes: dict[str, dict[str, Any]]
+    failed_checks: list[str]
+    figure: str | None
+    recording: str | None
+    wall_time_s: float
+
+
+def scenario_files(target: str | Path) -> list[Path]:
+    """A scenario file, or every ``*.toml`` with a ``[scenario]`` table under a folder."""
+    p = Path(target)
+    if p.is_file():
+        return [p]
+    if not p.is_dir():
+        raise ConfigError(f"expected a scenario file or folder, got {str(p)!r}", key="target")
+    files = sorted(
+        f for f in p.rglob("*.toml") if f.read_text(errors="replace").find("[scenario]") >= 0
+    )
+    if not files:
+        raise ConfigError(f"expected scenario files under {str(p)!r}, found none", key="target")
+    return files
+
+
+def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
+    """Run one scenario in a worker: its figure, its recording, its row."""
+    import oculomotor
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.models.trajectory import Accelerate, Piecewise
+    from oculomotor.sim.metrics import check_expectations, summary
+    from oculomotor.viz.figures import plot_run
+    from oculomotor.viz.rerun_sink import RerunSink, recording
+
+    t0 = time.perf_counter()
+    stem = Path(path).stem
+    try:
+        sc = oculomotor.load_scenario(path)
+        rrd = Path(out) / f"{stem}.rrd"
+        partial = rrd.with_name(rrd.name + ".partial")
+        rec = recording(sc.name, tuple(e.name for e in sc.eyes), path=str(partial))
+        result = oculomotor.simulate(
+            sc, sinks=[RerunSink(rec)], cache=DiskCache(cache) if cache else None, stream=None
+        )
+        rec.flush()
+        rec.disconnect()
+        os.replace(partial, rrd)
+        accel = any(isinstance(t.azimuth, Accelerate | Piecewise) for t in sc.targets)
+        png = plot_run(result, Path(out) / f"{stem}.png", target_accel=accel)
+        checks = check_expectations(sc, result)
+        summ = summary(sc, result, checks)
+        return ReportRow(
+            scenario=sc.name,
+            source=path,
+            status="passed" if summ["passed"] else "FAILED",
+            eyes=summ["eyes"],
+            failed_checks=[f"{c.check} ({c.eye})" for c in checks if not c.passed],
+            figure=png.name,
+            recording=rrd.name,
+            wall_time_s=time.perf_counter() - t0,
+        )
+    except Exception as exc:  # a row with its error, never a crashed report
+        return ReportRow(stem, path, f"error: {exc}", {}, [], None, None, time.perf_counter() - t0)
+
+
+def run_report(
+    target: str | Path,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    cache: str | Path | None = None,
+    progress: Any = None,
+) -> tuple[list[ReportRow], Path]:
+    """Run every scenario of ``target`` into ``out`` (created) on ``workers`` processes
+    (default: every core); returns the rows and the summary's path (``out/README.md``)."""
+    files = scenario_files(target)
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the report folder: {exc}", key="--out") from exc
+    workers = workers or os.cpu_count() or 1
+    ctx = multiprocessing.get_context("spawn")
+    rows: list[ReportRow] = []
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(files)), mp_context=ctx) as pool:
+        futures = {
+            pool.submit(_run_one, str(f), str(out), None if cache is None else str(cache)): f
+            for f in files
+        }
+        for fut in cf.as_completed(futures):
+            rows.append(fut.result())
+            if progress is not None:
+                progress(len(rows), len(files), rows[-1])
+    rows.sort(key=lambda r: r.source)
+    summary = out / "README.md"
+    summary.write_text(markdown(rows, target))
+    return rows, summary
+
+
+def markdown(rows: list[ReportRow], target: str | Path) -> str:
+    """The summary table: a row per scenario (per eye: saccades, time in window, lost)."""
+    lines = [
+        f"# oculomotor report: {target}",
+        "",
+        f"{sum(r.status == 'passed' for r in rows)} of {len(rows)} scenarios passed.",
+        "",
+        "| scenario | eye | saccades | in window | lost | expectations | figure | recording |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        status = r.status if not r.failed_checks else f"FAILED: {', '.join(r.failed_checks)}"
+        fig = f"[png]({r.figure})" if r.figure else ""
+        rrd = f"[rrd]({r.recording})" if r.recording else ""
+        if not r.eyes:
+            lines.append(f"| {r.scenario} | | | | | {status} | {fig} | {rrd} |")
+        for i, (eye, e) in enumerate(r.eyes.items()):
+            first = i == 0
+            lines.append(
+                f"| {r.scenario if first else ''} | {eye} | {e['saccades']} | "
+                f"{e['in_window_fraction']:.3f} | {'yes' if e['lost'] else 'no'} | "
+                f"{status if first else ''} | {fig if first else ''} | {rrd if first else ''} |"
+            )
+    lines += ["", "Figures: target dashed, camera solid, saccades thick with their onsets marked, "
+              "a strip of each eye's modes; acceleration scenarios add the target's acceleration "
+              "above. Recordings open in the rerun viewer (`rerun FILE.rrd`).", ""]  # fmt: skip
+    return "\n".join(lines)

@@ -1,0 +1,51 @@
+"""``oculomotor report``: the paper scenarios on two workers give a summary row, a figure of the
+expected size and a recording each; a broken scenario is a row with its error."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import oculomotor
+from oculomotor.cli import main
+from oculomotor.models.trajectory import Accelerate, Piecewise
+from oculomotor.viz.figures import figure_size_px
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper"
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR", path
+    return struct.unpack(">II", data[16:24])
+
+
+def test_report_of_the_paper_scenarios(tmp_path, capsys, default_law_cache):
+    out = tmp_path / "report"
+    assert main(["report", str(PAPER), "--out", str(out), "--workers", "2",
+                 "--cache", str(default_law_cache)]) == 0  # fmt: skip
+    summary = (out / "README.md").read_text()
+    scenarios = sorted(PAPER.glob("*.toml"))
+    assert f"{len(scenarios)} of {len(scenarios)} scenarios passed" in summary
+    for path in scenarios:
+        sc = oculomotor.load_scenario(path)
+        assert f"| {sc.name} | left |" in summary
+        png = out / f"{path.stem}.png"
+        accel = any(isinstance(t.azimuth, Accelerate | Piecewise) for t in sc.targets)
+        assert png_size(png) == figure_size_px(len(sc.eyes), accel), png
+        assert f"[png]({png.name})" in summary
+        rrd = out / f"{path.stem}.rrd"
+        assert rrd.stat().st_size > 1000 and f"[rrd]({rrd.name})" in summary
+    assert not list(out.glob("*.partial"))
+
+
+def test_a_broken_scenario_is_a_row_with_its_error(tmp_path, capsys):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    good = (PAPER / "accel-60.toml").read_text()
+    (folder / "good.toml").write_text(good)
+    (folder / "bad.toml").write_text(good.replace("duration_s = 2.25", "duration_s = -1"))
+    assert main(["report", str(folder), "--out", str(tmp_path / "r"), "--workers", "1"]) == 2
+    summary = (tmp_path / "r" / "README.md").read_text()
+    assert "error:" in summary and "duration_s" in summary and "| accel-60 | left |" in summary
