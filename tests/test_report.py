@@ -49,3 +49,39 @@ def test_a_broken_scenario_is_a_row_with_its_error(tmp_path, capsys):
     assert main(["report", str(folder), "--out", str(tmp_path / "r"), "--workers", "1"]) == 2
     summary = (tmp_path / "r" / "README.md").read_text()
     assert "error:" in summary and "duration_s" in summary and "| accel-60 | left |" in summary
+
+
+def test_forward_components_and_main_sequence(tmp_path):
+    import math
+
+    import numpy as np
+
+    from oculomotor.models.head import Mount
+    from oculomotor.viz.figures import (
+        forward_components,
+        plot_forward_backward,
+        plot_main_sequence,
+        saccade_metrics,
+    )
+
+    sc = oculomotor.load_scenario(ROOT / "scenarios" / "head" / "binocular-sinusoid.toml")
+    res = oculomotor.simulate(sc, stream=None)
+    lateral = {
+        "left": Mount(rest_rad=(math.pi / 2, 0.0)),
+        "right": Mount(rest_rad=(-math.pi / 2, 0.0)),
+    }
+    comps = forward_components(res, lateral)
+    # a lateral eye looking along its rest direction has no forward component; turning its
+    # pan towards the front (right eye: +pan) brings it to sin(|pan|)
+    pan_r = res.eyes["right"].pan
+    np.testing.assert_allclose(comps["right"], np.cos(res.eyes["right"].tilt) * np.sin(pan_r))
+    forward = forward_components(res, {e.name: e.mount for e in sc.eyes})
+    assert np.all(forward["left"] > 0.9)
+    rows = saccade_metrics(res)
+    assert len(rows) == sum(len(res.saccades(e)) for e in res.eyes)
+    assert all(r["duration_s"] > 0 and r["peak_speed_deg_s"] > 0 for r in rows)
+    for png, size in (
+        (plot_forward_backward(res, {e.name: e.mount for e in sc.eyes}, tmp_path / "f.png"), None),
+        (plot_main_sequence(rows, tmp_path / "m.png"), None),
+    ):
+        assert png_size(png)[0] == 990, size

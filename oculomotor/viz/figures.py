@@ -7,6 +7,7 @@ saccades drawn thicker and each saccade onset marked by a triangle below or abov
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -103,6 +104,104 @@ def plot_run(
             loc="upper right", bbox_to_anchor=(1, -0.35), fontsize=7, ncol=4, frameon=False
         )
     axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return out
+
+
+def forward_components(result: SimResult, mounts: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Each eye's forward/backward component per tick: the projection of its gaze on the
+    head's forward axis (+1 forward, -1 backward). ``mounts``: eye name -> Mount."""
+    out = {}
+    for name, tr in result.eyes.items():
+        az, el = mounts[name].rest_rad
+        # gaze = rot_z(az) rot_y(-el) [cos t cos p, cos t sin p, sin t]; its x component
+        cp, sp, ct, st = np.cos(tr.pan), np.sin(tr.pan), np.cos(tr.tilt), np.sin(tr.tilt)
+        x, y, z = ct * cp, ct * sp, st
+        xe = np.cos(el) * x - np.sin(el) * z
+        out[name] = np.cos(az) * xe - np.sin(az) * y
+    return out
+
+
+def plot_forward_backward(result: SimResult, mounts: dict[str, Any], path: str | Path) -> Path:
+    """Both eyes' forward/backward components against time, with their Pearson correlation
+    (the chameleon's negative correlation shows as a value below zero)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    comps = forward_components(result, mounts)
+    names = list(comps)
+    fig, ax = plt.subplots(figsize=(FIG_WIDTH_IN, 3.0))
+    for name in names:
+        ax.plot(result.t, comps[name], lw=1.4, label=name)
+    title = f"{result.scenario}: forward/backward components"
+    if len(names) >= 2:
+        a, b = comps[names[0]], comps[names[1]]
+        if np.std(a) > 0 and np.std(b) > 0:
+            title += f" (correlation {float(np.corrcoef(a, b)[0, 1]):+.2f})"
+    ax.set_title(title, fontsize=10)
+    ax.set_ylabel("gaze . forward")
+    ax.set_xlabel("time (s)")
+    ax.set_ylim(-1.05, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return out
+
+
+def saccade_metrics(result: SimResult) -> list[dict[str, Any]]:
+    """Every saccade of a run: amplitude (deg, pan and tilt combined), duration (s, onset to
+    the end of the saccade mode) and peak speed (deg/s)."""
+    rows = []
+    for name, tr in result.eyes.items():
+        sacc = tr.mode == Mode.SACCADE.value
+        edges = np.flatnonzero(np.diff(np.r_[0, sacc.astype(int), 0]))
+        for start, stop in zip(edges[::2], edges[1::2], strict=True):
+            end = min(stop, len(tr.pan) - 1)
+            dp = np.degrees(tr.pan[end] - tr.pan[start])
+            dt_ = np.degrees(tr.tilt[end] - tr.tilt[start])
+            speed = np.degrees(
+                np.hypot(tr.pan_rate[start : end + 1], tr.tilt_rate[start : end + 1])
+            )
+            rows.append(
+                {
+                    "eye": name,
+                    "amplitude_deg": float(np.hypot(dp, dt_)),
+                    "duration_s": float((end - start) * result.period_s),
+                    "peak_speed_deg_s": float(np.max(speed)),
+                }
+            )
+    return rows
+
+
+def plot_main_sequence(rows: list[dict[str, Any]], path: str | Path) -> Path:
+    """The saccade main sequence of a set of runs (rows of :func:`saccade_metrics`): duration
+    and peak speed against amplitude."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(FIG_WIDTH_IN, 3.4))
+    amp = [r["amplitude_deg"] for r in rows]
+    a1.plot(amp, [r["duration_s"] for r in rows], "o", color="#d62728", ms=4)
+    a2.plot(amp, [r["peak_speed_deg_s"] for r in rows], "o", color="#1f77b4", ms=4)
+    a1.set_xlabel("amplitude (deg)")
+    a1.set_ylabel("duration (s)")
+    a2.set_xlabel("amplitude (deg)")
+    a2.set_ylabel("peak speed (deg/s)")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.suptitle(f"saccade main sequence ({len(rows)} saccades)", fontsize=10)
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -32,6 +32,8 @@ class ReportRow:
     figure: str | None
     recording: str | None
     wall_time_s: float
+    saccades: tuple[dict[str, Any], ...] = ()
+    extra_figures: tuple[str, ...] = ()
 
 
 def scenario_files(target: str | Path) -> list[Path]:
@@ -55,7 +57,7 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
     from oculomotor.control.cache import DiskCache
     from oculomotor.models.trajectory import Accelerate, Piecewise
     from oculomotor.sim.metrics import check_expectations, summary
-    from oculomotor.viz.figures import plot_run
+    from oculomotor.viz.figures import plot_forward_backward, plot_run, saccade_metrics
     from oculomotor.viz.rerun_sink import RerunSink, recording
 
     t0 = time.perf_counter()
@@ -73,6 +75,11 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
         os.replace(partial, rrd)
         accel = any(isinstance(t.azimuth, Accelerate | Piecewise) for t in sc.targets)
         png = plot_run(result, Path(out) / f"{stem}.png", target_accel=accel)
+        extra = []
+        if len(sc.eyes) >= 2:
+            mounts = {e.name: e.mount for e in sc.eyes}
+            fb = plot_forward_backward(result, mounts, Path(out) / f"{stem}-forward.png")
+            extra.append(fb.name)
         checks = check_expectations(sc, result)
         summ = summary(sc, result, checks)
         return ReportRow(
@@ -84,6 +91,8 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
             figure=png.name,
             recording=rrd.name,
             wall_time_s=time.perf_counter() - t0,
+            saccades=tuple(saccade_metrics(result)),
+            extra_figures=tuple(extra),
         )
     except Exception as exc:  # a row with its error, never a crashed report
         return ReportRow(stem, path, f"error: {exc}", {}, [], None, None, time.perf_counter() - t0)
@@ -118,12 +127,16 @@ def run_report(
             if progress is not None:
                 progress(len(rows), len(files), rows[-1])
     rows.sort(key=lambda r: r.source)
+    from oculomotor.viz.figures import plot_main_sequence
+
+    metrics = [m for r in rows for m in r.saccades]
+    main_sequence = plot_main_sequence(metrics, out / "main-sequence.png") if metrics else None
     summary = out / "README.md"
-    summary.write_text(markdown(rows, target))
+    summary.write_text(markdown(rows, target, main_sequence))
     return rows, summary
 
 
-def markdown(rows: list[ReportRow], target: str | Path) -> str:
+def markdown(rows: list[ReportRow], target: str | Path, main_sequence: Path | None = None) -> str:
     """The summary table: a row per scenario (per eye: saccades, time in window, lost)."""
     lines = [
         f"# oculomotor report: {target}",
@@ -135,7 +148,7 @@ def markdown(rows: list[ReportRow], target: str | Path) -> str:
     ]
     for r in rows:
         status = r.status if not r.failed_checks else f"FAILED: {', '.join(r.failed_checks)}"
-        fig = f"[png]({r.figure})" if r.figure else ""
+        fig = " ".join(f"[png]({f})" for f in (r.figure, *r.extra_figures) if f)
         rrd = f"[rrd]({r.recording})" if r.recording else ""
         if not r.eyes:
             lines.append(f"| {r.scenario} | | | | | {status} | {fig} | {rrd} |")
@@ -146,6 +159,10 @@ def markdown(rows: list[ReportRow], target: str | Path) -> str:
                 f"{e['in_window_fraction']:.3f} | {'yes' if e['lost'] else 'no'} | "
                 f"{status if first else ''} | {fig if first else ''} | {rrd if first else ''} |"
             )
+    if main_sequence is not None:
+        n = sum(len(r.saccades) for r in rows)
+        lines += ["", f"Saccade main sequence over the {n} saccades: ![main sequence]"
+                  f"({main_sequence.name})"]  # fmt: skip
     lines += ["", "Figures: target dashed, camera solid, saccades thick with their onsets marked, "
               "a strip of each eye's modes; acceleration scenarios add the target's acceleration "
               "above. Recordings open in the rerun viewer (`rerun FILE.rrd`).", ""]  # fmt: skip
