@@ -37,4 +37,7 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
     assert ("pursuit-pan", "do-mpc") in pairs
     assert {"p50_us", "p99_us"} <= set(out["tick"]) and out["tick"]["p99_us"] > 0
     assert out["sim_ticks_per_s"] > 0
+    head = out["head_tick"]
+    assert head["eyes"] == 2 and 0 < head["p50_us"] <= head["p99_us"]
+    assert out["head_realtime_factor"] > 0 and out["head_scenario"] == "binocular-sinusoid"
     assert list(cache.glob("saccade_N1-*.npz"))  # the missing law was built and cached

@@ -168,3 +168,21 @@ def test_lateral_eyes_track_from_a_file(tmp_path):
     assert abs(left.pan[0]) < 1e-9  # the target starts straight along the unit's rest
     assert not res.lost("left") and res.in_window_fraction("left") > 0.99
     assert Mode(int(left.mode[-1])) is Mode.SMOOTH_PURSUIT
+
+
+@pytest.mark.parametrize(
+    "path",
+    [*sorted(PAPER.glob("*.toml")), ROOT / "scenarios" / "head" / "binocular-sinusoid.toml"],
+    ids=lambda p: p.stem,
+)
+def test_table_and_library_chart_engines_agree(path):
+    """The eye's own transition table and python-statemachine's send take the same
+    transitions, with the same records, and the runs are identical."""
+    sc = oculomotor.load_scenario(path)
+    laws = oculomotor.scenario_laws(sc, stream=None)
+    a = oculomotor.simulate(sc, laws=laws, engine="table", stream=None)
+    b = oculomotor.simulate(sc, laws=laws, engine="library", stream=None)
+    assert a.transitions == b.transitions
+    for eye in a.eyes:
+        for name, arr in a.eyes[eye].arrays().items():
+            np.testing.assert_array_equal(arr, b.eyes[eye].arrays()[name], err_msg=name)
