@@ -68,16 +68,36 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     laws = scenario_laws(scenario, backend, cache)
     sinks: list = [] if quiet else [ProgressSink()]
+    trace = None
+    if args.trace is not None:
+        from oculomotor.sim.sinks import ParquetTraceSink
+
+        if not Path(args.trace).parent.is_dir():
+            raise ConfigError(
+                f"expected an existing folder for the trace, got {str(Path(args.trace).parent)!r}",
+                key="--trace",
+            )
+        trace = ParquetTraceSink(args.trace)
+        sinks.append(trace)
     with _recorder(args, scenario) as recorder:
         if recorder is not None:
             sinks.append(recorder)
-        result = simulate(scenario, laws=laws, sinks=sinks)
+        try:
+            result = simulate(scenario, laws=laws, sinks=sinks)
+        except BaseException:
+            if trace is not None:
+                trace.abort()
+            raise
+    if trace is not None and not quiet:
+        print(f"trace written to {args.trace}", file=sys.stderr)
     if args.rrd is not None and not quiet:
         print(f"recording written to {args.rrd}", file=sys.stderr)
     checks = check_expectations(scenario, result)
     summ = summary(scenario, result, checks)
     if args.rrd is not None:
         summ["recording"] = str(args.rrd)
+    if trace is not None:
+        summ["trace"] = str(args.trace)
     if args.png is not None:
         from oculomotor.viz.figures import plot_run
 
@@ -248,6 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--spawn", action="store_true", help="show the run in a rerun viewer (needs a display)"
+    )
+    r.add_argument(
+        "--trace", type=Path, default=None, help="write a per-tick trace (Parquet), a row per eye"
     )
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate plant, behavior or scenario files")

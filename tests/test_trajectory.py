@@ -215,3 +215,51 @@ def test_numbers_are_normalised_and_profiles_frozen() -> None:
     with pytest.raises(AttributeError):
         p.start_rad = 2.0  # type: ignore[misc]
     assert isinstance(p, Profile)
+
+
+def test_step_and_step_ramp_profiles():
+    from oculomotor.models.trajectory import Step, StepRamp
+
+    sr = StepRamp(start_rad=0.1, at_s=1.0, step_rad=0.2, speed_rad_s=0.5)
+    t = np.array([0.0, 0.99, 1.0, 1.5, 3.0])
+    angle, rate, accel = sr.sample(t)
+    np.testing.assert_allclose(angle, [0.1, 0.1, 0.3, 0.55, 1.3])
+    np.testing.assert_allclose(rate, [0.0, 0.0, 0.5, 0.5, 0.5])
+    assert not np.any(accel)
+    assert [sr.angle_at(float(x)) for x in t] == pytest.approx(angle.tolist())
+    st = Step(start_rad=0.0, at_s=0.5, step_rad=-0.3)
+    assert st.angle_at(0.49) == 0.0 and st.angle_at(0.5) == -0.3 and st.kind == "step"
+    with pytest.raises(ConfigError, match="at_s"):
+        StepRamp(0.0, -1.0, 0.1, 0.0)
+    with pytest.raises(ConfigError, match="step_ramp"):
+        Step(0.0, 1.0, 0.1, 0.2)
+
+
+def test_step_profiles_load_from_files(tmp_path):
+    from pathlib import Path
+
+    import oculomotor
+    from oculomotor.models.trajectory import Step, StepRamp
+
+    root = Path(__file__).resolve().parents[1]
+    base = (root / "scenarios" / "paper" / "accel-60.toml").read_text()
+    i = base.index("[targets.azimuth]")
+    j = base.index("[expect]")
+    for kind, extra, cls in (("step", "", Step), ("step_ramp", "speed_deg_s = 10.0\n", StepRamp)):
+        text = (
+            base[:i]
+            + (
+                f'[targets.azimuth]\nkind = "{kind}"\nstart_deg = 1.0\nat_s = 0.5\nstep_deg = 8.0\n'
+                + extra
+            )
+            + base[j:]
+        )
+        p = tmp_path / f"{kind}.toml"
+        p.write_text(text)
+        prof = oculomotor.load_scenario(p).targets[0].azimuth
+        assert isinstance(prof, cls) and prof.step_rad == pytest.approx(np.radians(8.0))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base[:i] + '[targets.azimuth]\nkind = "step"\nstart_deg = 1.0\nat_s = -1\n'
+                   'step_deg = 2.0\n' + base[j:])  # fmt: skip
+    with pytest.raises(ConfigError, match=r"targets\[0\]\.azimuth\.at_s"):
+        oculomotor.load_scenario(bad)

@@ -32,6 +32,8 @@ __all__ = [
     "Piecewise",
     "Profile",
     "Sinusoid",
+    "Step",
+    "StepRamp",
     "Still",
     "Target",
 ]
@@ -284,6 +286,61 @@ class Piecewise:
         i = bisect.bisect_right(self._bounds_list, t)
         tau = t - self._t0_list[i]
         return self._angle0_list[i] + self._rate0_list[i] * tau + 0.5 * self._accel_list[i] * tau**2
+
+
+@dataclass(frozen=True)
+class StepRamp:
+    """Rashbass's step-ramp: ``start`` until ``at_s``, then a jump of ``step`` and from there a
+    ramp at ``speed`` (``speed = 0``: a plain step). Right-continuous: at ``at_s`` the angle
+    is already ``start + step``; the rate there is ``speed`` (the jump itself has no finite
+    rate, and the sampled rate and acceleration ignore it).
+
+    Parameters
+    ----------
+    start_rad, step_rad, speed_rad_s : finite.  at_s : finite, >= 0.
+    """
+
+    kind: ClassVar[str] = "step_ramp"
+    start_rad: float
+    at_s: float
+    step_rad: float
+    speed_rad_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        _number(self, "start_rad")
+        if _number(self, "at_s") < 0.0:
+            raise ConfigError(f"expected at_s >= 0, got {self.at_s}", key="at_s")
+        _number(self, "step_rad")
+        _number(self, "speed_rad_s")
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
+        tt = _times(t)
+        after = tt >= self.at_s
+        tau = np.where(after, tt - self.at_s, 0.0)
+        angle = self.start_rad + np.where(after, self.step_rad + self.speed_rad_s * tau, 0.0)
+        rate = np.where(after, self.speed_rad_s, 0.0)
+        return angle, rate, np.zeros_like(tt)
+
+    def angle_at(self, t: float) -> float:
+        if t < self.at_s:
+            return self.start_rad
+        return self.start_rad + self.step_rad + self.speed_rad_s * (t - self.at_s)
+
+
+@dataclass(frozen=True)
+class Step(StepRamp):
+    """A step: ``start`` until ``at_s``, then ``start + step`` (a step-ramp of speed 0)."""
+
+    kind: ClassVar[str] = "step"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.speed_rad_s != 0.0:
+            raise ConfigError(
+                f"expected no speed for a step (use step_ramp), got {self.speed_rad_s}",
+                key="speed_rad_s",
+            )
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,8 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     #   still       value_deg
     #   sinusoid    center_deg, amplitude_deg, frequency_hz (> 0), phase_deg (optional, 0)
     #   accelerate  start_deg, base_speed_deg_s, base_duration_s (>= 0), acceleration_deg_s2
+    #   step        start_deg, at_s (>= 0), step_deg
+    #   step_ramp   start_deg, at_s (>= 0), step_deg, speed_deg_s (Rashbass: a jump, then a ramp)
     #   piecewise   start_deg, start_speed_deg_s,
     #               segments = [[duration_s, accel_deg_s2], ...]   (durations >= 0)
 
@@ -141,7 +143,16 @@ from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, EyePlant
 from oculomotor.models.plant import AxisKind, AxisPlant
-from oculomotor.models.trajectory import Accelerate, Piecewise, Profile, Sinusoid, Still, Target
+from oculomotor.models.trajectory import (
+    Accelerate,
+    Piecewise,
+    Profile,
+    Sinusoid,
+    Step,
+    StepRamp,
+    Still,
+    Target,
+)
 from oculomotor.scenario.paths import resolve_reference
 from oculomotor.scenario.schema import (
     FILE_KINDS,
@@ -168,6 +179,8 @@ PROFILES: dict[str, type[Any]] = {
     "sinusoid": Sinusoid,
     "accelerate": Accelerate,
     "piecewise": Piecewise,
+    "step": Step,
+    "step_ramp": StepRamp,
 }
 
 

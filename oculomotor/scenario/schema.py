@@ -510,6 +510,17 @@ PROFILE_KINDS: dict[str, tuple[Field, ...]] = {
         req("start_speed_deg_s", FLT, "start_speed_rad_s", unit=DEG),
         req("segments", ROWS, "segments", width=2, column_units=(None, DEG)),
     ),
+    "step": (
+        req("start_deg", FLT, "start_rad", unit=DEG),
+        req("at_s", FLT, "at_s", **NONNEG),
+        req("step_deg", FLT, "step_rad", unit=DEG),
+    ),
+    "step_ramp": (
+        req("start_deg", FLT, "start_rad", unit=DEG),
+        req("at_s", FLT, "at_s", **NONNEG),
+        req("step_deg", FLT, "step_rad", unit=DEG),
+        req("speed_deg_s", FLT, "speed_rad_s", unit=DEG),
+    ),
 }
 PROFILE = Table(
     (req("kind", STR, choices=tuple(PROFILE_KINDS)),), variant=Variant("kind", PROFILE_KINDS)

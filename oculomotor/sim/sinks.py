@@ -7,7 +7,10 @@ failed run: a sink must not present partial results as complete).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
@@ -146,3 +149,104 @@ class ProgressSink(BaseSink):
         if self._bar is not None:
             self._bar.close()
             self._bar = None
+
+
+class ParquetTraceSink(BaseSink):
+    """A per-tick trace on disk: one row per eye and tick, streamed in row groups of
+    ``rows_per_group`` ticks (memory stays flat however long the run). Written to
+    ``path.partial`` and renamed to ``path`` when the run ends, so an interrupted run leaves
+    nothing that looks complete.
+
+    Columns: ``tick``, ``t_s``, ``eye``, ``mode``, ``pan_deg``, ``tilt_deg``,
+    ``pan_rate_deg_s``, ``tilt_rate_deg_s``, ``target_pan_deg``, ``target_tilt_deg``,
+    ``err_pan_deg``, ``err_tilt_deg``, ``u_pan``, ``u_tilt`` (the applied inputs: rad/s for a
+    velocity servo, rad/s^2 for a double integrator), ``visible``, ``horizon_pan``,
+    ``horizon_tilt`` (-1 outside saccades or in the fallback, 0 landed).
+    """
+
+    COLUMNS = (
+        "tick",
+        "t_s",
+        "eye",
+        "mode",
+        "pan_deg",
+        "tilt_deg",
+        "pan_rate_deg_s",
+        "tilt_rate_deg_s",
+        "target_pan_deg",
+        "target_tilt_deg",
+        "err_pan_deg",
+        "err_tilt_deg",
+        "u_pan",
+        "u_tilt",
+        "visible",
+        "horizon_pan",
+        "horizon_tilt",
+    )
+
+    def __init__(self, path: str | Path, rows_per_group: int = 4096) -> None:
+        self.path = Path(path)
+        self.partial = self.path.with_name(self.path.name + ".partial")
+        self.rows_per_group = rows_per_group
+        self._writer: Any = None
+        self._buf: dict[str, list[Any]] = {}
+
+    def on_start(self, info: RunInfo) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        f64, i32 = pa.float64(), pa.int32()
+        types = {"tick": pa.int64(), "eye": pa.string(), "mode": pa.string(), "visible": pa.bool_()}
+        types |= {"horizon_pan": i32, "horizon_tilt": i32}
+        self._schema = pa.schema([(c, types.get(c, f64)) for c in self.COLUMNS])
+        self._writer = pq.ParquetWriter(self.partial, self._schema)
+        self._buf = {c: [] for c in self.COLUMNS}
+
+    def on_tick(self, tick: Tick) -> None:
+        b = self._buf
+        deg = math.degrees
+        for e in tick.eyes:
+            (pan, pan_rate), (tilt, tilt_rate) = e.state
+            tp, tt = e.truth
+            c = e.command
+            b["tick"].append(tick.tick)
+            b["t_s"].append(tick.time_s)
+            b["eye"].append(e.name)
+            b["mode"].append(c.mode.label)
+            b["pan_deg"].append(deg(pan))
+            b["tilt_deg"].append(deg(tilt))
+            b["pan_rate_deg_s"].append(deg(pan_rate))
+            b["tilt_rate_deg_s"].append(deg(tilt_rate))
+            b["target_pan_deg"].append(deg(tp))
+            b["target_tilt_deg"].append(deg(tt))
+            b["err_pan_deg"].append(deg(wrap_angle(tp - pan)))
+            b["err_tilt_deg"].append(deg(tt - tilt))
+            b["u_pan"].append(e.applied[0])
+            b["u_tilt"].append(e.applied[1])
+            b["visible"].append(e.observation is not None)
+            b["horizon_pan"].append(c.horizon_pan)
+            b["horizon_tilt"].append(c.horizon_tilt)
+        if len(b["tick"]) >= self.rows_per_group:
+            self._flush()
+
+    def _flush(self) -> None:
+        import pyarrow as pa
+
+        if self._buf["tick"]:
+            self._writer.write_table(pa.Table.from_pydict(self._buf, schema=self._schema))
+            self._buf = {c: [] for c in self.COLUMNS}
+
+    def on_end(self) -> None:
+        self._flush()
+        self._writer.close()
+        self._writer = None
+        os.replace(self.partial, self.path)
+
+    def abort(self) -> None:
+        """Close and remove the partial file (an interrupted or failed run)."""
+        if self._writer is not None:
+            with contextlib.suppress(Exception):
+                self._writer.close()
+            self._writer = None
+        with contextlib.suppress(OSError):
+            self.partial.unlink()
