@@ -26,6 +26,19 @@ FIG_WIDTH_IN = 9.0
 DPI = 110
 
 
+def _save(fig: Any, path: str | Path) -> Path:
+    """Lay out, write at :data:`DPI` (the figure's size in pixels is its size in inches times
+    DPI: no tight bounding box) and close."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return out
+
+
 def figure_size_px(n_eyes: int, target_accel: bool) -> tuple[int, int]:
     """The pixel size of :func:`plot_run`'s PNG (width, height)."""
     return round(FIG_WIDTH_IN * DPI), round(_height_in(n_eyes, target_accel) * DPI)
@@ -104,12 +117,7 @@ def plot_run(
             loc="upper right", bbox_to_anchor=(1, -0.35), fontsize=7, ncol=4, frameon=False
         )
     axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=DPI)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def forward_components(result: SimResult, mounts: dict[str, Any]) -> dict[str, np.ndarray]:
@@ -150,12 +158,7 @@ def plot_forward_backward(result: SimResult, mounts: dict[str, Any], path: str |
     ax.set_ylim(-1.05, 1.05)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=DPI)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def saccade_metrics(result: SimResult) -> list[dict[str, Any]]:
@@ -202,9 +205,4 @@ def plot_main_sequence(rows: list[dict[str, Any]], path: str | Path) -> Path:
     for a in (a1, a2):
         a.grid(alpha=0.3)
     fig.suptitle(f"saccade main sequence ({len(rows)} saccades)", fontsize=10)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=DPI)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
