@@ -265,3 +265,28 @@ def test_a_scan_policy_plugs_in():
     e.step(1, TS, state(), None)
     first, second = s.saccade.calls[0], s.saccade.calls[2]  # pan's calls, ticks 0 and 1
     assert first[2] == pytest.approx(0.3) and second[2] == pytest.approx(-0.3)
+
+
+def test_a_jump_of_the_target_restarts_the_estimate_instead_of_inventing_a_speed():
+    e, s, _ = tracking_eye()
+    e.start_on_target((0.0, 0.0), (0.2, 0.0))  # moving at 0.2 rad/s
+    e.step(0, 0.0, state(), Observation(0.0, 0.0))  # where the track expects it
+    est = e.target_estimate()
+    assert est is not None and est[0].rate_rad_s == pytest.approx(0.2, abs=0.02)
+    jump = math.radians(5.0)
+    s.pursuit.status = LawStatus.INFEASIBLE  # out of the window: pursuit fails, a saccade starts
+    s.saccade.status = LawStatus.OPTIMAL
+    e.step(1, TS, state(), Observation(jump, 0.0))
+    est = e.target_estimate()
+    assert est is not None
+    assert est[0].angle_rad == pytest.approx(jump, abs=1e-6)
+    assert est[0].rate_rad_s == 0.0 and est[0].accel_rad_s2 == 0.0  # no speed from the jump
+    assert e.mode is Mode.SACCADE
+
+
+def test_a_small_surprise_is_motion_not_a_jump():
+    e, _, _ = tracking_eye()
+    e.start_on_target((0.0, 0.0), (0.0, 0.0))
+    e.step(0, 0.0, state(), Observation(math.radians(1.0), 0.0))  # under the 1.5 deg threshold
+    est = e.target_estimate()
+    assert est is not None and est[0].rate_rad_s > 0.05  # the filter attributes it to motion

@@ -18,9 +18,12 @@ class EstimatorTuning:
     meas_var_rad2: float = 1e-8
     init_rate_var: float = 0.01
     init_accel_var: float = 1.0
+    # A measurement this far from the predicted angle is a jump of the target (a new track),
+    # not motion: 1.5 deg is ~7x the largest one-frame surprise of a 400 deg/s^2 target.
+    jump_rad: float = 0.02618
 
     def __post_init__(self) -> None:
-        for key in ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var"):
+        for key in ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var", "jump_rad"):
             val = getattr(self, key)
             if not (isinstance(val, (int, float)) and val > 0):
                 raise ConfigError(f"expected a positive number, got {val!r}", key=key)

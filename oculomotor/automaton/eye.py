@@ -371,15 +371,33 @@ class Eye:
                     self._kf[i] = kf_step(self.kalman, kf, None)
             return
         tgt = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, state[0][0], state[1][0])
+        zs = [float(tgt[0]), float(tgt[1])]
+        kf0 = self._kf[0]
+        if kf0 is not None:  # keep the pan estimate continuous across +-pi
+            zs[0] = kf0.angle + kin.wrap_angle(zs[0] - kf0.angle)
+        if self._jumped(zs):
+            # the target jumped: the old track's rate and acceleration say nothing about where
+            # it went, and differencing the jump would invent a speed that sends a saccade past
+            self._kf = [kf_init(self.kalman, zs[0]), kf_init(self.kalman, zs[1])]
+            return
         for i in range(2):
             kf = self._kf[i]
-            z = float(tgt[i])
-            if kf is None:
-                self._kf[i] = kf_init(self.kalman, z)
-            else:
-                if i == 0:  # keep the pan estimate continuous across +-pi
-                    z = kf.angle + kin.wrap_angle(z - kf.angle)
-                self._kf[i] = kf_step(self.kalman, kf, z)
+            self._kf[i] = (
+                kf_init(self.kalman, zs[i]) if kf is None else kf_step(self.kalman, kf, zs[i])
+            )
+
+    def _jumped(self, zs: list[float]) -> bool:
+        """Whether a measurement lies farther than the behaviour's jump threshold from where
+        the track predicts the target (per axis, one period ahead)."""
+        jump = self.behavior.estimator.jump_rad
+        T = self.period_s
+        for i in (0, 1):
+            kf = self._kf[i]
+            if kf is not None:
+                predicted = kf.angle + T * kf.rate + 0.5 * T * T * kf.accel
+                if abs(zs[i] - predicted) > jump:
+                    return True
+        return False
 
     def _x_est(self, i: int, cam: tuple[float, float]) -> tuple[float, float, float, float]:
         kf = self._kf[i]

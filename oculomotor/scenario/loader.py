@@ -62,6 +62,7 @@ quantities; an optional key left out takes the dataclass default::
     meas_std_deg = 0.0057          # -> meas_var_rad2 = rad(value)^2
     init_rate_std_deg_s = 5.7      # -> init_rate_var [rad^2/s^2] = rad(value)^2
     init_accel_std_deg_s2 = 57.0   # -> init_accel_var [rad^2/s^4] = rad(value)^2
+    jump_deg = 1.5                 # farther than this from the prediction: the target jumped
 
     [reacquire]                    # optional
     frames = 3                     # integer >= 1

@@ -453,6 +453,7 @@ ESTIMATOR = Table(
         opt("meas_std_deg", FLT, "meas_var_rad2", unit=STD_DEG, **POS),
         opt("init_rate_std_deg_s", FLT, "init_rate_var", unit=STD_DEG, **POS),
         opt("init_accel_std_deg_s2", FLT, "init_accel_var", unit=STD_DEG, **POS),
+        opt("jump_deg", FLT, "jump_rad", unit=DEG, **POS),
     )
 )
 BEHAVIOR_FILE = Table(
