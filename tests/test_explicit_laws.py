@@ -175,24 +175,60 @@ def test_unknown_backend_is_a_clear_error():
         oculomotor.simulate(SCENARIO, backend="fast")
 
 
-def test_flat_kernel_equals_the_unpacked_kernel(compiled):
-    """The per-tick path (one packed buffer per law table) answers exactly as the kernel on
-    the table's separate arrays, for single laws and the stacked minimum-time selection,
+def _brute_force(parts, p, landing, domain, tol):
+    """The law table's answer by exhaustive search (no tree, no hull, no packing): the first
+    law, and in it the lowest-indexed region, holding the clipped and pinned parameter."""
+    if np.any(np.isnan(p)):
+        return -1, -1, 0.0
+    if landing is not None:
+        H, h = landing
+        if np.all(H @ p[: H.shape[1]] <= h + 1e-9):
+            return -2, -1, 0.0
+    q0 = p if domain is None else np.clip(p, *domain)
+    for k, part in enumerate(parts):
+        q = q0.copy()
+        q[part.pinned] = 0.5 * (part.lower + part.upper)[part.pinned]
+        if part.clip:
+            q = np.clip(q, part.lower, part.upper)
+        elif np.any(q < part.lower) or np.any(q > part.upper):
+            continue
+        worst = np.maximum.reduceat(part.A @ q - part.b, part.rptr[:-1])
+        holding = np.flatnonzero(worst <= tol)
+        if holding.size:
+            r = int(holding[0])
+            return k, r, float(part.u_gain[r] @ q + part.u_offset[r])
+    return -1, -1, 0.0
+
+
+def test_law_tables_equal_an_exhaustive_search(compiled):
+    """The compiled kernel (tree descent, hull test, packed buffers) answers as an exhaustive
+    search over every region does, for single laws and the stacked minimum-time selection,
     inside and around their boxes."""
     laws = scenario_laws(SCENARIO, "explicit", stream=None)
     rng = np.random.default_rng(5)
     for axis in laws.axes:
-        for law in (axis.pursuit, axis.saccade):
-            table = law.table
-            lo, hi = (
-                (law.compiled.lower, law.compiled.upper)
-                if hasattr(law, "compiled")
-                else (law.domain)
-            )
+        sel = axis.saccade
+        cases = [
+            (axis.pursuit.table, [axis.pursuit.part], None, None,
+             axis.pursuit.compiled.lower, axis.pursuit.compiled.upper),
+            (sel.table, [h.part for h in sel.horizons] + [sel.fallback.part],
+             (sel.t_set.H, sel.t_set.h), sel.domain, *sel.domain),
+        ]  # fmt: skip
+        for table, parts, landing, domain, lo, hi in cases:
             span = hi - lo
+            near = parts[-2] if len(parts) > 1 else parts[0]  # K_nmax: every horizon inside
+            X = np.vstack(
+                [
+                    rng.uniform(lo - 0.2 * span, hi + 0.2 * span, (1000, lo.size)),
+                    rng.uniform(near.lower, near.upper, (1000, lo.size)),
+                ]
+            )
             seen = set()
-            for x in rng.uniform(lo - 0.2 * span, hi + 0.2 * span, (3000, lo.size)):
-                k, _, u, cost = table.evaluate(x)
-                assert table.kernel_call(x) == (k, u, cost), x
+            for x in X:
+                k, r, u, _ = table.evaluate(x)
+                assert table.kernel_call(x)[:2] == (k, u)
+                bk, br, bu = _brute_force(parts, x, landing, domain, table._tol)
+                assert (k, r) == (bk, br), x
+                assert abs(u - bu) <= 1e-9 * max(1.0, abs(bu)), x
                 seen.add(k)
-            assert len(seen) >= 2, seen  # both found and not found (or several horizons)
+            assert len(seen) >= 2, seen  # found and not found, or several horizons

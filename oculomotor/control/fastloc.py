@@ -75,83 +75,24 @@ def locate_kernel(q: np.ndarray, root: int, forest: tuple, tol: float) -> int:
 
 
 @numba.njit(cache=True, nogil=True)
-def evaluate_kernel(
-    p: np.ndarray,
-    landing_a: np.ndarray,
-    landing_b: np.ndarray,
-    domain_lower: np.ndarray,
-    domain_upper: np.ndarray,
-    root: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    clip: np.ndarray,
-    pinned: np.ndarray,
-    mid: np.ndarray,
-    hull_ptr: np.ndarray,
-    hull_a: np.ndarray,
-    hull_b: np.ndarray,
-    forest: tuple,
-    u_gain: np.ndarray,
-    u_offset: np.ndarray,
-    cost_gain: np.ndarray,
-    cost_offset: np.ndarray,
-    tol: float,
-) -> tuple[int, int, float, float]:
-    """``(k, region, u, cost)``: the first law ``k`` whose region holds ``p``, or ``k`` =
-    :data:`NONE` / :data:`LANDED` (then region -1 and u = 0).
-
-    First ``p[:landing_a.shape[1]]`` is tested against the landing set ``landing_a x <=
-    landing_b + 1e-9`` (no rows: never landed), then ``p`` is clipped to ``[domain_lower,
-    domain_upper]``. Per law ``k``: parameters with ``pinned[k]`` are set to ``mid[k]``, with
-    ``clip[k]`` the parameter is projected onto the law's box ``[lower[k], upper[k]]``, else
-    outside that box the law does not hold it; nor does it when ``q`` is clearly outside the
-    law's hull ``hull_a[hull_ptr[k]:hull_ptr[k+1]]``
-    (unit rows, see :func:`oculomotor.control.pointloc.hull_rows`), which saves searching
-    for a region that is not there. A parameter with a NaN entry is held by no law.
-    """
-    d = p.shape[0]
-    q = np.empty(d)  # per call: one law object may serve several axes or threads
-    for j in range(d):
-        if p[j] != p[j]:  # NaN would slip through every comparison below
-            return NONE, -1, 0.0, 0.0
-    # the landing set is over the first landing_a.shape[1] entries of p
-    if landing_a.shape[0] > 0 and _holds(landing_a, landing_b, 0, landing_a.shape[0], p, 1e-9):
-        return LANDED, -1, 0.0, 0.0
-    for k in range(root.shape[0]):
-        outside = False
-        for j in range(d):
-            v = min(max(p[j], domain_lower[j]), domain_upper[j])
-            if pinned[k, j]:
-                v = mid[k, j]
-            if clip[k]:
-                v = min(max(v, lower[k, j]), upper[k, j])
-            elif v < lower[k, j] or v > upper[k, j]:
-                outside = True
-            q[j] = v
-        if outside:
-            continue
-        if not _holds(hull_a, hull_b, hull_ptr[k], hull_ptr[k + 1], q, HULL_MARGIN):
-            continue  # clearly outside the law's hull: no search
-        r = locate_kernel(q, root[k], forest, tol)
-        if r >= 0:
-            u = u_offset[r]
-            cost = cost_offset[r]
-            for j in range(d):
-                u += u_gain[r, j] * q[j]
-                cost += cost_gain[r, j] * q[j]
-            return k, r, u, cost
-    return NONE, -1, 0.0, 0.0
-
-
-@numba.njit(cache=True, nogil=True)
 def evaluate_flat(
     p: np.ndarray, F: np.ndarray, J: np.ndarray, fo: np.ndarray, io: np.ndarray, tol: float
 ) -> tuple[int, int, float, float]:
-    """:func:`evaluate_kernel` on a law table packed into one float buffer ``F`` and one int
-    buffer ``J`` (:class:`LawTable`; ``fo``/``io`` hold ``(start, rows, cols)`` per array),
-    indexed directly: a compiled call's dispatch costs ~0.1 us per argument and the unpacked
-    kernel takes twenty-eight arrays (3 us of a 3.2 us call), while views cut from a buffer
-    inside the kernel cost as much again. Same answers (tested against the unpacked kernel).
+    """``(k, region, u, cost)``: the first law ``k`` of a :class:`LawTable` whose region holds
+    ``p``, or ``k`` = :data:`NONE` / :data:`LANDED` (then region -1 and u = 0).
+
+    First ``p`` is tested against the landing set (rows over its first entries, tolerance
+    1e-9; no rows: never landed), then clipped to the domain. Per law ``k``: pinned parameters
+    are set to the law's box centre; a clipped law projects ``q`` onto its box, any other law
+    does not hold a ``q`` outside its box, nor one clearly outside its hull (unit rows, see
+    :func:`oculomotor.control.pointloc.hull_rows`; this saves searching for a region that is
+    not there); then the law's tree is descended and the leaf's candidates, lowest index
+    first, are tested. A parameter with a NaN entry is held by no law.
+
+    The table is one float buffer ``F`` and one int buffer ``J`` (``fo``/``io`` hold
+    ``(start, rows, cols)`` per array), indexed in place: a compiled call's dispatch costs
+    ~0.1 us per argument, and the 28 separate arrays this replaced cost 3 us of a 3.2 us call
+    (views cut from a buffer inside the kernel would cost as much again).
 
     Float arrays: 0 landing rows, 1 landing bounds, 2/3 domain lower/upper, 4/5/6 per-law box
     lower/upper/mid, 7/8 hull rows/bounds, 9/10 node normals/offsets, 11/12 region rows/bounds,
@@ -277,7 +218,7 @@ class LawPart:
 
 
 class LawTable:
-    """``K`` laws stacked for :func:`evaluate_kernel`; ``evaluate(p)`` tries them in order.
+    """``K`` laws stacked for :func:`evaluate_flat`; ``evaluate(p)`` tries them in order.
 
     ``landing``: ``(H, h)`` of a set over ``p[:H.shape[1]]`` tested first; ``domain``:
     ``(lower, upper)`` that ``p`` is clipped to first.
@@ -353,53 +294,46 @@ class LawTable:
         lo = np.array([p.lower for p in parts], dtype=float)
         hi = np.array([p.upper for p in parts], dtype=float)
 
-        def c(x: np.ndarray) -> np.ndarray:
-            return np.ascontiguousarray(x)
-
-        self._args = (
-            landing_a,
-            landing_b,
-            c(dom[0]),
-            c(dom[1]),
-            roots,
-            c(lo),
-            c(hi),
-            np.array([p.clip for p in parts], dtype=np.bool_),
-            pinned,
-            c(0.5 * (lo + hi)),
-            hull_ptr,
-            c(hull_a),
-            c(hull_b),
-            (
-                c(np.vstack(na) if node0 else np.zeros((0, d))),
-                c(np.concatenate(nb)),
-                c(np.vstack(nch) if node0 else np.zeros((0, 2), dtype=np.int64)),
-                c(np.concatenate(lptr)),
-                c(np.concatenate(lcand)),
-                c(np.vstack(A)),
-                c(np.concatenate(b)),
-                c(np.concatenate(rptr)),
-            ),
-            c(np.vstack(u_gain)),
-            c(np.concatenate(u_offset)),
-            c(np.vstack(cost_gain)),
-            c(np.concatenate(cost_offset)),
-            float(tol),
-        )
-        a = self._args
-        forest = a[13]
+        # the order evaluate_flat reads them in (see its docstring)
         self._F, self._fo = _pack(
-            [a[0], a[1], a[2], a[3], a[5], a[6], a[9], a[11], a[12], forest[0], forest[1],
-             forest[5], forest[6], a[14], a[15], a[16], a[17]],
+            [
+                landing_a,
+                landing_b,
+                dom[0],
+                dom[1],
+                lo,
+                hi,
+                0.5 * (lo + hi),
+                hull_a,
+                hull_b,
+                np.vstack(na) if node0 else np.zeros((0, d)),
+                np.concatenate(nb),
+                np.vstack(A),
+                np.concatenate(b),
+                np.vstack(u_gain),
+                np.concatenate(u_offset),
+                np.vstack(cost_gain),
+                np.concatenate(cost_offset),
+            ],
             np.float64,
-        )  # fmt: skip
+        )
         self._I, self._io = _pack(
-            [a[4], a[7], a[8], a[10], forest[2], forest[3], forest[4], forest[7]], np.int64
+            [
+                roots,
+                np.array([p.clip for p in parts], dtype=np.int64),
+                pinned.astype(np.int64),
+                hull_ptr,
+                np.vstack(nch) if node0 else np.zeros((0, 2), dtype=np.int64),
+                np.concatenate(lptr),
+                np.concatenate(lcand),
+                np.concatenate(rptr),
+            ],
+            np.int64,
         )
         self._tol = float(tol)
 
     def kernel_call(self, p: np.ndarray) -> tuple[int, float, float]:
-        """``(k, u, cost)`` of :func:`evaluate_kernel`: the per-tick path. A float64 array of
+        """``(k, u, cost)`` of :func:`evaluate_flat`: the per-tick path. A float64 array of
         the right shape goes straight to the kernel (the checks of :meth:`evaluate` cost as
         much as the search); anything else through :meth:`evaluate`."""
         if type(p) is np.ndarray and p.dtype is _F64 and p.shape == self._shape:
@@ -413,7 +347,7 @@ class LawTable:
         p = np.asarray(p, dtype=np.float64)
         if p.shape != (self.n_params,):
             raise ValueError(f"expected a parameter of shape ({self.n_params},), got {p.shape}")
-        k, r, u, cost = evaluate_kernel(p, *self._args)
+        k, r, u, cost = evaluate_flat(p, self._F, self._I, self._fo, self._io, self._tol)
         if k >= 0:
             r -= int(self.region_base[k])
         return int(k), int(r), float(u), float(cost)
