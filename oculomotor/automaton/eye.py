@@ -167,10 +167,9 @@ class Eye:
         self._mode = start
         self.engine = ChartEngine(engine)
         self.chart = EyeChart(self._on_change, start=start)
-        self._guards = self._bind_guards()
-        self._targets = {
-            (mode, ev): target for mode, row in EyeChart.guard_table().items() for ev, target in row
-        }
+        table = EyeChart.guard_table()
+        self._guards = self._bind_guards(table)
+        self._targets = {(mode, ev): target for mode, row in table.items() for ev, target in row}
         self._kf: list[KalmanState | None] = [None, None]
         # saccade / prediction state per axis: predicted target (angle, rate), v_bar
         self._pred: list[tuple[float, float]] = [(0.0, 0.0), (0.0, 0.0)]
@@ -185,8 +184,9 @@ class Eye:
         self.saccade_count = 0
         self._memo: list[tuple[tuple[float, ...], tuple[float, LawInfo]] | None] = [None] * 4
 
-    def _bind_guards(self) -> dict[Mode, tuple[tuple[Event, Callable[..., dict | None]], ...]]:
-        table = EyeChart.guard_table()
+    def _bind_guards(
+        self, table: dict[Mode, tuple[tuple[Event, Mode], ...]]
+    ) -> dict[Mode, tuple[tuple[Event, Callable[..., dict | None]], ...]]:
         events = {ev for row in table.values() for ev, _ in row}
         have = {n[len("_guard_") :] for n in dir(self) if n.startswith("_guard_")}
         missing = sorted(e.value for e in events if e.value not in have)

@@ -144,12 +144,6 @@ class ProgressSink(BaseSink):
             self._bar.close()
             self._bar = None
 
-    def close(self) -> None:
-        """Close the bar without completing it (an interrupted run)."""
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
-
 
 class ParquetTraceSink(BaseSink):
     """A per-tick trace on disk: one row per eye and tick, streamed in row groups of

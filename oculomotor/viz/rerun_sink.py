@@ -63,10 +63,12 @@ class RerunSink(BaseSink):
         self._states: dict[str, list[tuple[int, float, str]]] = {}
         self._texts: dict[str, list[tuple[int, float, str]]] = {}
         self._started: set[str] = set()
+        self._mounts: dict[str, Mount] = {}
 
     # ------------------------------------------------------------------ the loop's calls
     def on_start(self, info: RunInfo) -> None:
         self._info = info
+        self._mounts = {e.name: e.mount for e in info.head.eyes} if info.head else {}
         self._cols = {e: {} for e in info.eyes}
         self._states = {e: [] for e in info.eyes}
         self._texts = {e: [] for e in info.eyes}
@@ -123,7 +125,6 @@ class RerunSink(BaseSink):
     def _rows(self, tick: Tick) -> dict[str, dict[str, Any]]:
         """The scalar and 3D values of one tick, per eye."""
         out: dict[str, dict[str, Any]] = {}
-        head = self._info.head if self._info is not None else None
         points = tick.scene.points
         for e in tick.eyes:
             row: dict[str, Any] = {}
@@ -137,8 +138,8 @@ class RerunSink(BaseSink):
                 row[f"{ax}/input"] = e.applied[i]
             row["horizon/pan"] = float(e.command.horizon_pan)
             row["horizon/tilt"] = float(e.command.horizon_tilt)
-            if head is not None:
-                mount = head.eye(e.name).mount
+            mount = self._mounts.get(e.name)
+            if mount is not None:
                 row["pose"] = (e.state[0][0], e.state[1][0])
                 row["sight"] = [list(mount.position_m), list(points[0])] if points else None
             out[e.name] = row
@@ -247,8 +248,7 @@ class RerunSink(BaseSink):
             )
 
     def _mount(self, eye: str) -> Mount:
-        head = self._info.head if self._info is not None else None
-        return head.eye(eye).mount if head is not None else Mount()
+        return self._mounts.get(eye, Mount())
 
     @staticmethod
     def _index(ticks: list[int], times: list[float]) -> list[rr.TimeColumn]:
