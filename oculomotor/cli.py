@@ -181,7 +181,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_compile(args: argparse.Namespace) -> int:
     from oculomotor.automaton.config import Behavior
     from oculomotor.control.cache import DiskCache
-    from oculomotor.control.laws import ALL_KINDS, LawKind, compile_explicit, format_reports
+    from oculomotor.control.laws import EYE_KINDS, LawKind, compile_explicit, format_reports
     from oculomotor.scenario import check_file, load_plant, resolve_reference
     from oculomotor.sim.config import Scenario
 
@@ -199,8 +199,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
     max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
     if max_n < 0:
         raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"expected --workers >= 1, got {args.workers}", key="--workers")
     cache = DiskCache(args.cache)
-    kinds = ALL_KINDS if args.laws == "all" else (LawKind(args.laws),)
+    kinds = EYE_KINDS if args.laws == "all" else (LawKind(args.laws),)
     print(
         f"compiling the explicit laws of {head.name} / {behavior.name} into {cache.folder}",
         file=sys.stderr,
@@ -210,9 +212,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
         behavior.pursuit,
         behavior.saccade,
         cache=cache,
-        max_n=max_n,
+        max_n=None if args.max_n is None else max_n,
         kinds=kinds,
         max_regions=args.max_regions,
+        workers=args.workers,
     )
     print(format_reports(reports))
     return 0 if all(r.complete for r in reports) else 1
@@ -281,7 +284,19 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
     k.add_argument("--max-n", type=int, default=None, help="saccade horizons 1..N (default n_max)")
     k.add_argument("--cache", type=Path, default=None, help="cache folder")
-    k.add_argument("--laws", choices=("all", "pursuit", "saccade", "fallback"), default="all")
+    k.add_argument(
+        "--laws",
+        choices=("all", "pursuit", "saccade", "fallback"),
+        default="all",
+        help="which laws: all (what an eye uses: pursuit and saccade horizons), or one kind "
+        "(fallback: the paper's fallback LP, which the eye no longer needs)",
+    )
+    k.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes building missing laws at once (default: one per core)",
+    )
     k.add_argument(
         "--max-regions",
         type=int,

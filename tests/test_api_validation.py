@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from oculomotor.automaton.config import FixationCycle, RangeCover
+
 import oculomotor
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, Mount
@@ -78,8 +80,9 @@ CASES = {
         lambda: Expectation(Check.MIN_IN_WINDOW_FRACTION, 1.5),
         "expect.min_in_window_fraction",
     ),
+    "scan overlap": (lambda: RangeCover(overlap=1.5), "scan.overlap"),
     "scan fixation nan": (
-        lambda: replace(SC.behavior.scan, fixations=((NAN, 0.0),)),
+        lambda: FixationCycle(((NAN, 0.0),)),
         "scan.fixations_deg[0]",
     ),
     "load None": (lambda: oculomotor.load_scenario(None), "path"),  # type: ignore[arg-type]

@@ -90,7 +90,13 @@ def tree(tmp_path: Path) -> Path:
     (tmp_path / "scenarios" / "deep").mkdir(parents=True)
     shutil.copy(PLANT, tmp_path / "plants" / "ptu.toml")
     shutil.copy(EYE_PLANT, tmp_path / "plants" / "eye.toml")
-    shutil.copy(BEHAVIOR, tmp_path / "behaviors" / "paper.toml")
+    # the fixation-list policy (the shipped file covers the range instead): its keys are the
+    # ones most of the mistakes below are made in
+    text = BEHAVIOR.read_text()
+    assert text.count("[scan]\n") == 1 and text.rstrip().endswith("dwell_s = 0.5")
+    text = text[: text.index("[scan]\n")]
+    text += "[scan]\nfixations_deg = [[-60, 0], [0, 0], [60, 0]]\ndwell_s = 0.5\n"
+    (tmp_path / "behaviors" / "paper.toml").write_text(text)
     (tmp_path / "scenarios" / "deep" / "s.toml").write_text(SCENARIO)
     return tmp_path
 
@@ -237,6 +243,12 @@ OTHER_KIND = [
     ("eye", "range_deg = [-90.0, 90.0]", "range_deg = [-90.0, 90.0]\ntime_constant_s = 0.1",
      "axes.pan.time_constant_s", "not allowed when kind = 'double_integrator'",
      "'velocity_servo'"),
+    ("behavior", "fixations_deg = [[-60, 0], [0, 0], [60, 0]]",
+     'policy = "cover"\nfixations_deg = [[-60, 0], [0, 0], [60, 0]]', "scan.fixations_deg",
+     "not allowed when policy = 'cover'", "policy = 'fixations'"),
+    ("behavior", "fixations_deg = [[-60, 0], [0, 0], [60, 0]]",
+     "fixations_deg = [[-60, 0], [0, 0], [60, 0]]\noverlap = 0.2", "scan.overlap",
+     "not allowed when policy = 'fixations'", "policy = 'cover'"),
 ]
 WRONG_TYPE = [
     ("behavior", "window_deg = 3.0", 'window_deg = "abc"', "pursuit.window_deg",
@@ -284,6 +296,8 @@ MISSING = [
      "expected exactly one of 'max_accel_deg_s2', 'max_accel_steps_s2'", "got neither"),
 ]
 BAD_VALUE = [
+    ("behavior", "fixations_deg = [[-60, 0], [0, 0], [60, 0]]", 'policy = "cover"\noverlap = 0.95',
+     "scan.overlap", "expected a value in [0, 0.9]", "got float 0.95"),
     ("scenario", "duration_s = 2.0", "duration_s = 0", "scenario.duration_s",
      "expected a value > 0", "got int 0"),
     ("behavior", "dwell_s = 0.5", "dwell_s = -0.5", "scan.dwell_s", "expected a value >= 0",
@@ -326,6 +340,8 @@ BAD_ENUM = [
     ("scenario", 'kind = "sinusoid"', 'kind = "sinusiod"', "targets[0].azimuth.kind",
      "one of 'still', 'sinusoid'", "got str 'sinusiod'; did you mean 'sinusoid'?"),
     ("behavior", 'norm = "1"', "norm = 1", "pursuit.norm", "one of '1', 'inf'", "got int 1"),
+    ("behavior", "fixations_deg = [[-60, 0], [0, 0], [60, 0]]", 'policy = "covr"',
+     "scan.policy", "one of 'fixations', 'cover'", "did you mean 'cover'?"),
     ("scenario", 'start = "scan"', 'start = "tracking"', "head.eyes[0].start",
      "one of 'on_target', 'scan'", "got str 'tracking'"),
     ("scenario", 'kind = "ideal"', 'kind = "fake"', "camera.kind", "one of 'ideal', 'rendered'",

@@ -1,6 +1,6 @@
 """The default tuning's explicit laws, checked against the online LPs they were compiled from.
 
-For every law (pursuit, saccade horizons N = 1..n_max, fallback; pan and tilt where they
+For every law an eye uses (pursuit, saccade horizons N = 1..n_max; pan and tilt where they
 differ): 10,000 parameters sampled in the LP's feasible set (hit-and-run, independent of the
 explicit solution) all fall in a region, and the explicit input agrees with the online one, or,
 where the LP's optimiser is not unique, is feasible with the online optimal cost; parameters
@@ -63,7 +63,8 @@ def fixed_input_cost(M, p, iu, u):
 def test_every_default_law_compiles_complete(compiled):
     labels = {job.label for job, _ in compiled}
     n_max = SCENARIO.behavior.saccade.n_max
-    assert "pursuit-pan" in labels and "fallback-pan" in labels
+    # the eye needs no fallback law: beyond K_nmax the minimum-time plan takes over
+    assert "pursuit-pan" in labels and "fallback-pan" not in labels
     assert {f"saccade-N{N}-pan" for N in range(1, n_max + 1)} <= labels
     for job, c in compiled:
         assert c.complete and c.n_regions >= 1, job.label
@@ -71,8 +72,8 @@ def test_every_default_law_compiles_complete(compiled):
 
 @pytest.mark.parametrize(
     "label",
-    ["pursuit-pan", "saccade-N1-pan", "saccade-N2-pan", "saccade-N3-pan", "fallback-pan",
-     "saccade-N1-tilt", "saccade-N2-tilt", "saccade-N3-tilt", "fallback-tilt"],
+    ["pursuit-pan", "saccade-N1-pan", "saccade-N2-pan", "saccade-N3-pan",
+     "saccade-N1-tilt", "saccade-N2-tilt", "saccade-N3-tilt"],
 )  # fmt: skip
 def test_coverage_and_agreement(compiled, label):
     found = [(j, c) for j, c in compiled if j.label == label]
@@ -119,7 +120,8 @@ def test_minimum_time_selection_matches_online(compiled):
     online = scenario_laws(SCENARIO, "online").axes
     n_max = SCENARIO.behavior.saccade.n_max
     for axis, name in enumerate(("pan", "tilt")):
-        ex, on = explicit[axis].saccade, online[axis].saccade
+        # the selection over K_1..K_nmax (what the plan of mintime extends beyond K_nmax)
+        ex, on = explicit[axis].saccade.near, online[axis].saccade.near
         lp3 = next(j for j, _ in compiled if j.label == f"saccade-N{n_max}-{name}")
         # half inside K_{n_max} (all horizons get exercised), half anywhere in the domain
         P = np.vstack(
@@ -207,16 +209,18 @@ def test_law_tables_equal_an_exhaustive_search(compiled):
     laws = scenario_laws(SCENARIO, "explicit", stream=None)
     rng = np.random.default_rng(5)
     for axis in laws.axes:
-        sel = axis.saccade
+        sel = axis.saccade.near
+        fallback = [] if sel.fallback is None else [sel.fallback.part]
         cases = [
             (axis.pursuit.table, [axis.pursuit.part], None, None,
              axis.pursuit.compiled.lower, axis.pursuit.compiled.upper),
-            (sel.table, [h.part for h in sel.horizons] + [sel.fallback.part],
+            (sel.table, [h.part for h in sel.horizons] + fallback,
              (sel.t_set.H, sel.t_set.h), sel.domain, *sel.domain),
         ]  # fmt: skip
         for table, parts, landing, domain, lo, hi in cases:
             span = hi - lo
-            near = parts[-2] if len(parts) > 1 else parts[0]  # K_nmax: every horizon inside
+            # K_nmax: every horizon inside
+            near = parts[-1 - len(fallback)] if len(parts) > 1 else parts[0]
             X = np.vstack(
                 [
                     rng.uniform(lo - 0.2 * span, hi + 0.2 * span, (1000, lo.size)),

@@ -79,6 +79,7 @@ FAR = Observation(math.radians(10.0), 0.0)  # in the image, outside the reacquir
 
 def eye(start: Mode = Mode.SCAN, **kw) -> tuple[Eye, Stubs, list]:
     s = stubs()
+    kw.setdefault("field_of_view_rad", PLANT.camera.field_of_view_rad)
     e = Eye("left", BEHAVIOR, s.laws, start=start, **kw)
     log: list = []
     e.subscribe(log.append)
@@ -92,11 +93,13 @@ def tracking_eye() -> tuple[Eye, Stubs, list]:
 
 
 def into_saccade(e: Eye, s: Stubs) -> None:
-    """Pursuit fails (target out of view): the eye starts a saccade; the saccade law is told
-    not to have landed yet."""
+    """Pursuit fails (the target left the window): the eye starts a saccade; the saccade law
+    is told not to have landed yet."""
     s.saccade.status = LawStatus.OPTIMAL
     s.saccade.horizon = 3
-    e.step(0, 0.0, state(), None)
+    s.pursuit.status = LawStatus.INFEASIBLE
+    e.step(0, 0.0, state(), SEEN)
+    s.pursuit.status = LawStatus.OPTIMAL
     assert e.mode is Mode.SACCADE
 
 
@@ -110,7 +113,7 @@ def test_guards_are_bound_to_the_charts_events():
             return None
 
     with pytest.raises(TypeError, match="blink"):
-        Extra("x", BEHAVIOR, stubs().laws)
+        Extra("x", BEHAVIOR, stubs().laws, field_of_view_rad=(1.0, 0.8))
 
 
 def test_scan_ignores_images_while_it_moves_then_detects_and_tracks():
@@ -161,12 +164,34 @@ def test_pursuit_failed_when_infeasible():
     assert log[0].cause == "pursuit_failed" and log[0].numbers["visible"] is True
 
 
-def test_pursuit_failed_when_the_target_is_not_seen():
+def test_pursuit_rides_out_a_few_frames_without_the_target_then_fails():
     e, s, log = tracking_eye()
     s.saccade.status = LawStatus.OPTIMAL
-    e.step(0, 0.0, state(), None)
+    coast = BEHAVIOR.estimator.coast_frames
+    assert coast >= 1
+    for k in range(coast):  # a dropped frame, a blink: pursuit goes on, on the prediction
+        e.step(k, k * TS, state(), None)
+        assert e.mode is Mode.SMOOTH_PURSUIT
+    e.step(coast, coast * TS, state(), SEEN)  # seen again: the count starts over
+    for k in range(coast + 1, 2 * coast + 1):
+        e.step(k, k * TS, state(), None)
+        assert e.mode is Mode.SMOOTH_PURSUIT
+    e.step(2 * coast + 1, (2 * coast + 1) * TS, state(), None)
     assert e.mode is Mode.SACCADE
     assert log[0].cause == "pursuit_failed" and log[0].numbers["visible"] is False
+
+
+def test_pursuit_does_not_coast_on_a_prediction_it_no_longer_trusts():
+    from oculomotor.models.estimator import KalmanState
+
+    e, s, log = tracking_eye()
+    s.saccade.status = LawStatus.OPTIMAL
+    # a track whose angle is uncertain beyond a third of the window
+    sigma = BEHAVIOR.pursuit.window_rad / 2
+    vague = KalmanState(np.array([0.01, 0.0, 0.0]), np.diag([sigma**2, 1e-4, 1.0]))
+    e._kf = [vague, vague]
+    e.step(0, 0.0, state(), None)
+    assert e.mode is Mode.SACCADE and log[0].numbers["visible"] is False
 
 
 def test_a_saccade_uses_no_measurement():
@@ -194,14 +219,46 @@ def test_landed_then_found():
     assert est is not None and est[0].angle_rad == pytest.approx(SEEN.d_psi_rad, abs=1e-3)
 
 
-def test_reacquire_waits_for_a_target_inside_its_radius():
-    e, s, _log = tracking_eye()
+def test_reacquire_takes_the_target_wherever_it_is_in_the_image():
+    e, s, log = tracking_eye()
     into_saccade(e, s)
     s.saccade.status = LawStatus.LANDED
-    e.step(1, TS, state(), FAR)
-    assert e.mode is Mode.REACQUIRE  # seen, but outside the reacquire radius: not found yet
-    e.step(2, 2 * TS, state(), SEEN)
+    e.step(1, TS, state(), None)  # landed; nothing in this frame
+    assert e.mode is Mode.REACQUIRE
+    s.saccade.status = LawStatus.OPTIMAL  # the new saccade has somewhere to go
+    e.step(2, 2 * TS, state(), FAR)  # seen, outside the reacquire radius ...
+    assert e.mode is Mode.REACQUIRE  # ... once: one frame tells where, not how it moves
+    e.step(3, 3 * TS, state(), FAR)  # twice: a saccade to it
+    assert e.mode is Mode.SACCADE
+    assert [t.cause for t in log][-2:] == ["landed", "seen_far"]
+    assert log[-1].numbers["d_psi_deg"] == pytest.approx(10.0, abs=1e-6)
+    est = e.target_estimate()
+    assert est is not None and est[0].angle_rad == pytest.approx(FAR.d_psi_rad, abs=1e-3)
+    # the new saccade lands at once (stub) and this time the target is near the centre
+    s.saccade.status = LawStatus.LANDED
+    e.step(4, 4 * TS, state(), SEEN)
     assert e.mode is Mode.SMOOTH_PURSUIT
+
+
+def test_found_only_where_pursuit_can_hold_it():
+    e, s, log = tracking_eye()
+    into_saccade(e, s)
+    s.saccade.status = LawStatus.LANDED
+    s.pursuit.status = LawStatus.INFEASIBLE  # near the centre, but pursuit cannot take it
+    e.step(1, TS, state(), SEEN)
+    assert e.mode is Mode.REACQUIRE and "found" not in [t.cause for t in log]
+    s.saccade.status = LawStatus.OPTIMAL
+    e.step(2, 2 * TS, state(), SEEN)  # seen twice: a saccade to it, not pursuit
+    assert e.mode is Mode.SACCADE and log[-1].cause == "seen_far"
+
+
+def test_an_unreachable_saccade_is_refused_at_onset():
+    e, s, log = tracking_eye()
+    s.pursuit.status = LawStatus.INFEASIBLE
+    s.saccade.status, s.saccade.horizon = LawStatus.INFEASIBLE, None
+    e.step(0, 0.0, state(), SEEN)
+    assert [t.cause for t in log] == ["pursuit_failed", "unreachable"]
+    assert e.mode is Mode.SCAN and log[-1].tick == 0
 
 
 def test_not_found_returns_to_scan_at_the_expected_area():
@@ -215,30 +272,65 @@ def test_not_found_returns_to_scan_at_the_expected_area():
         assert k < 10
     assert [t.cause for t in log] == ["pursuit_failed", "landed", "not_found"]
     assert log[-1].numbers["ticks"] == BEHAVIOR.reacquire_frames
+    est = e.target_estimate()
+    assert est is not None  # the track goes on predicting while it is searched for
     s.saccade.calls.clear()
     s.saccade.status = LawStatus.OPTIMAL
     e.step(k, k * TS, state(), None)
-    # the first scan move goes to the target's predicted angle (0.01 rad), not a fixation
-    assert s.saccade.calls[0][2] == pytest.approx(0.01, abs=1e-3)
+    # the first scan move goes to the target's expected angle, not to a fixation
+    assert s.saccade.calls[0][2] == pytest.approx(est[0].angle_rad, abs=1e-9)
+    assert abs(est[0].angle_rad) < 0.1
 
 
-def test_saccade_timeout():
+def test_the_expected_area_is_searched_only_while_the_track_knows_where():
+    from oculomotor.models.estimator import KalmanState
+
     e, s, log = tracking_eye()
     into_saccade(e, s)
-    n = round(BEHAVIOR.saccade_timeout_s / TS)
+    s.saccade.status = LawStatus.LANDED
+    fov_h, fov_v = PLANT.camera.field_of_view_rad
+    vague = KalmanState(np.array([0.3, 0.0, 0.0]), np.diag([(fov_h / 3) ** 2, 1e-4, 1.0]))
+    k = 1
+    while e.mode is not Mode.SCAN:
+        e._kf = [vague, vague]  # the track has lost what it knew
+        e.step(k, k * TS, state(), None)
+        k += 1
+    assert e.target_estimate() is None  # dropped: the policy's fixations instead
+    s.saccade.calls.clear()
+    e.step(k, k * TS, state(), None)
+    first = e.scan.fixation("left", 0)
+    assert s.saccade.calls[0][2] == pytest.approx(first[0], abs=1e-9)
+
+
+def test_saccade_timeout_counts_from_the_planned_landing():
+    e, s, log = tracking_eye()
+    into_saccade(e, s)  # the stub plans 3 frames
+    n = 3 + math.ceil(BEHAVIOR.saccade_timeout_s / TS - 1e-9)
     for k in range(1, n + 2):
         e.step(k, k * TS, state(), None)
         if e.mode is not Mode.SACCADE:
             break
-    assert log[1].cause == "saccade_timeout" and log[1].numbers["ticks"] == n
+    assert log[1].cause == "saccade_timeout"
+    assert log[1].numbers["ticks"] == n and log[1].numbers["planned_ticks"] == 3
 
 
 def test_zeno_loop_is_an_error():
-    e, s, _ = tracking_eye()
-    s.pursuit.status = LawStatus.INFEASIBLE  # pursuit fails at once ...
-    s.saccade.status = LawStatus.LANDED  # ... the saccade lands at once ...
+    class Restless(Eye):  # guards that always hold: pursuit -> saccade -> reacquire -> ...
+        def _guard_pursuit_failed(self, state, obs):
+            return {}
+
+        def _guard_landed(self, state, obs):
+            return {}
+
+        def _guard_found(self, state, obs):
+            return {}
+
+    s = stubs()
+    e = Restless("left", BEHAVIOR, s.laws, start=Mode.SMOOTH_PURSUIT,
+                 field_of_view_rad=PLANT.camera.field_of_view_rad)  # fmt: skip
+    e.start_on_target((0.01, 0.0), (0.0, 0.0))
     with pytest.raises(SimulationError, match="Zeno"):
-        e.step(0, 0.0, state(), SEEN)  # ... and reacquire finds it at once, again and again
+        e.step(0, 0.0, state(), SEEN)
 
 
 def test_send_refuses_an_event_the_mode_does_not_take():

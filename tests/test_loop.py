@@ -1,5 +1,5 @@
 """The loop of pluggable parts: sinks see every tick and transition in order, the default
-trace equals the pre-redesign arrays on every paper scenario, and a source, a sink or a scan
+trace equals the recorded regression trace on every paper scenario, and a source, a sink or a scan
 policy of the user's plugs in from Python."""
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from oculomotor import BaseSink, Mode, Observation
 from oculomotor.models.head import Mount
 from oculomotor.models.kinematics import Pinhole
 from oculomotor.sim.parts import IdealSource, RunInfo, SceneAt, unit_angles
+from tests.golden import transitions_as_dicts
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = sorted((ROOT / "tests" / "data" / "golden").glob("*.npz"))
@@ -47,26 +48,15 @@ def test_golden_files_cover_every_paper_scenario():
 
 
 @pytest.mark.parametrize("golden", GOLDEN, ids=lambda p: p.stem)
-def test_trace_equals_the_arrays_before_the_redesign(golden):
-    """Recorded with the one-eye loop the loop of parts replaced (same seeds): transitions
-    identical (ticks, causes, numbers), modes, visibility and horizons identical, floats to
-    1e-9 rad (the scalar kinematics round differently in the last bits)."""
+def test_trace_equals_the_recorded_regression_trace(golden):
+    """Regression traces (``tests/golden.py`` says when and why they were recorded; same
+    seeds): transitions identical (ticks, causes, numbers), modes, visibility and horizons
+    identical, floats to 1e-9 rad."""
     sc = oculomotor.load_scenario(PAPER / f"{golden.stem}.toml")
     res = oculomotor.simulate(sc, stream=None)
     ref = np.load(golden)
     want = json.loads(bytes(ref["transitions_json"]).decode())
-    got = [
-        {
-            "tick": t.tick,
-            "time_s": t.time_s,
-            "eye": t.eye,
-            "source": t.source,
-            "target": t.target,
-            "cause": t.cause,
-            "numbers": t.numbers,
-        }
-        for t in res.transitions
-    ]
+    got = transitions_as_dicts(res)
     assert got == want
     np.testing.assert_allclose(res.t, ref["t"], rtol=0, atol=1e-12)
     for eye, trace in res.eyes.items():

@@ -39,7 +39,8 @@ def test_scenario_expectations_hold(path):
 def test_saccade_rate_does_not_decrease_with_acceleration():
     """Among the trackable ones (those that expect the target never lost)."""
     accel = sorted(
-        (p for p in SCENARIOS if p.stem.startswith("accel-") and not run(p)[1].lost("left")),
+        (p for p in SCENARIOS if p.parent.name == "paper" and p.stem.startswith("accel-")
+         and not run(p)[1].lost("left")),
         key=lambda p: int(p.stem.split("-")[1]),
     )
     assert len(accel) >= 4
@@ -79,14 +80,15 @@ def test_same_seed_identical_arrays():
 def test_transitions_are_recorded_with_numbers():
     sc, res = run(ROOT / "scenarios" / "paper" / "accel-400.toml")
     causes = [t.cause for t in res.transitions]
-    assert causes[:3] == ["pursuit_failed", "saccade_timeout", "not_found"] or \
-        causes[:3] == ["pursuit_failed", "landed", "not_found"]
+    # beyond the unit's acceleration: the saccade is refused at onset (no landing exists)
+    assert causes[:2] == ["pursuit_failed", "unreachable"]
+    assert res.transitions[1].tick == res.transitions[0].tick
     assert all(type(t.cause) is str and type(t.source) is str for t in res.transitions)
     first = res.transitions[0]
     assert first.source == "smooth_pursuit" and first.target == "saccade"
     assert "pan_v_bar_deg_s2" in first.numbers and first.tick >= 0
     modes = res.eyes["left"].mode
-    assert modes[first.tick + 1] == oculomotor.Mode.SACCADE
+    assert modes[first.tick + 1] == oculomotor.Mode.SCAN  # never moved ballistically
 
 
 def test_cli_run_json(capsys):

@@ -33,8 +33,10 @@ class Event(enum.Enum):
     DETECTED_FAR = "detected_far"  # scan -> saccade toward the target
     PURSUIT_FAILED = "pursuit_failed"  # smooth_pursuit -> saccade
     LANDED = "landed"  # saccade -> reacquire (predicted state in T_set)
-    SACCADE_TIMEOUT = "saccade_timeout"  # saccade -> reacquire (never reached T_set)
-    FOUND = "found"  # reacquire -> smooth_pursuit
+    UNREACHABLE = "unreachable"  # saccade -> scan (no landing possible: known at onset)
+    SACCADE_TIMEOUT = "saccade_timeout"  # saccade -> reacquire (not landed when planned)
+    FOUND = "found"  # reacquire -> smooth_pursuit (seen, and pursuit feasible there)
+    SEEN_FAR = "seen_far"  # reacquire -> saccade (seen elsewhere in the image: go to it)
     NOT_FOUND = "not_found"  # reacquire -> scan (expected area first)
 
 
@@ -52,8 +54,8 @@ class Transition:
 
 
 class EyeChart(StateChart):
-    """scan -> (smooth_pursuit | saccade); smooth_pursuit -> saccade -> reacquire ->
-    (smooth_pursuit | scan)."""
+    """scan -> (smooth_pursuit | saccade); smooth_pursuit -> saccade -> (reacquire | scan);
+    reacquire -> (smooth_pursuit | saccade | scan)."""
 
     catch_errors_as_events = False  # a broken guard must raise, not read as false
     allow_event_without_transition = False
@@ -67,8 +69,10 @@ class EyeChart(StateChart):
     detected_far = scan.to(saccade)
     pursuit_failed = smooth_pursuit.to(saccade)
     landed = saccade.to(reacquire)
+    unreachable = saccade.to(scan)
     saccade_timeout = saccade.to(reacquire)
     found = reacquire.to(smooth_pursuit)
+    seen_far = reacquire.to(saccade)
     not_found = reacquire.to(scan)
 
     def __init__(self, on_change: Callable[[str, str, str], None], start: Mode = Mode.SCAN):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from oculomotor.automaton.scan import ScanPolicy
+from oculomotor.automaton.scan import ScanPolicy, UnitView, cover_centres
 from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 
@@ -21,12 +21,19 @@ class EstimatorTuning:
     # A measurement this far from the predicted angle is a jump of the target (a new track),
     # not motion: 1.5 deg is ~7x the largest one-frame surprise of a 400 deg/s^2 target.
     jump_rad: float = 0.02618
+    # Frames in a row without the target that pursuit rides out on the prediction (while the
+    # prediction's angle is within a third of the pursuit window): a dropped frame or a blink
+    # is not a lost target. 0: the first frame without it ends pursuit.
+    coast_frames: int = 3
 
     def __post_init__(self) -> None:
         for key in ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var", "jump_rad"):
             val = getattr(self, key)
             if not (isinstance(val, (int, float)) and val > 0):
                 raise ConfigError(f"expected a positive number, got {val!r}", key=key)
+        c = self.coast_frames
+        if isinstance(c, bool) or not isinstance(c, int) or c < 0:
+            raise ConfigError(f"expected an integer >= 0, got {c!r}", key="coast_frames")
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,37 @@ class FixationCycle:
 
     def fixation(self, eye: str, index: int) -> tuple[float, float]:
         return self.fixations[index % len(self.fixations)]
+
+
+@dataclass(frozen=True)
+class RangeCover:
+    """A scan policy that sees the unit's whole range every cycle: fixations on a grid spaced
+    by the camera's field of view (less ``overlap`` of it, so neighbouring views overlap),
+    visited row by row in a snake, each held for ``dwell_s``. Bound to a unit by
+    :meth:`for_unit` (the eye does this), which gives the :class:`FixationCycle`.
+    """
+
+    overlap: float = 0.15
+    dwell_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        o = self.overlap
+        if isinstance(o, bool) or not isinstance(o, int | float) or not 0 <= o <= 0.9:
+            raise ConfigError(f"expected a fraction in [0, 0.9], got {o!r}", key="scan.overlap")
+        d = self.dwell_s
+        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < math.inf:
+            raise ConfigError(f"expected a finite number >= 0, got {d!r}", key="scan.dwell_s")
+
+    def for_unit(self, view: UnitView) -> FixationCycle:
+        pans = cover_centres(*view.pan_range, view.fov_h, self.overlap)
+        tilts = cover_centres(*view.tilt_range, view.fov_v, self.overlap)
+        # rows from the one nearest the rest direction outwards would favour the horizon; a
+        # snake from the top row down keeps every move between neighbours short
+        fix: list[tuple[float, float]] = []
+        for i, t in enumerate(sorted(tilts, reverse=True)):
+            row = pans if i % 2 == 0 else pans[::-1]
+            fix += [(p, t) for p in row]
+        return FixationCycle(tuple(fix), self.dwell_s)
 
 
 @dataclass(frozen=True)

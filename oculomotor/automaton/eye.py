@@ -24,7 +24,7 @@ import numpy as np
 
 from oculomotor.automaton.chart import Event, EyeChart, Mode, Transition
 from oculomotor.automaton.config import Behavior
-from oculomotor.automaton.scan import ScanPolicy
+from oculomotor.automaton.scan import ScanPolicy, bind_policy
 from oculomotor.control.law import AxisLaws, Law, LawInfo, LawStatus, UnitLaws
 from oculomotor.errors import SimulationError
 from oculomotor.models import kinematics as kin
@@ -51,7 +51,7 @@ class ChartEngine(enum.Enum):
 
 AXES = ("pan", "tilt")
 _PURSUIT, _SACCADE = 0, 1
-_STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED))
+_STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED, Event.SEEN_FAR))
 
 
 class AxisState(NamedTuple):
@@ -146,12 +146,15 @@ class Eye:
         scan: ScanPolicy | None = None,
         start: Mode = Mode.SCAN,
         engine: ChartEngine = ChartEngine.TABLE,
+        field_of_view_rad: tuple[float, float] | None = None,
     ):
         self.name = name
         self.behavior = behavior
         self.laws = laws
-        self.scan = behavior.scan if scan is None else scan
         axes: tuple[AxisLaws, AxisLaws] = laws.axes
+        self.field_of_view_rad = field_of_view_rad
+        policy = behavior.scan if scan is None else scan
+        self.scan: ScanPolicy = bind_policy(policy, axes, field_of_view_rad, name)
         self.period_s = axes[0].model.period_s
         self.kalman = kalman_config(behavior, self.period_s)
         self._pursuit_laws: tuple[Law, Law] = (axes[0].pursuit, axes[1].pursuit)
@@ -175,7 +178,11 @@ class Eye:
         self._pred: list[tuple[float, float]] = [(0.0, 0.0), (0.0, 0.0)]
         self._vbar = [0.0, 0.0]
         self._saccade_ticks = 0
+        self._saccade_planned = 0  # frames to landing planned at the saccade's onset
         self._reacquire_ticks = 0
+        self._coasted = 0  # frames of pursuit on the prediction alone (no image)
+        self._reacq_seen = 0  # frames of this reacquire that showed the target
+        self._reacq_seen_tick = -1
         self._fix_index = 0
         self._dwell_ticks = 0
         self._scan_goal: tuple[float, float] = self.scan.fixation(name, 0)
@@ -222,7 +229,7 @@ class Eye:
                 f"'{self._mode.label}'; expected one of {[e.value for e in allowed]}"
             )
         if event in _STARTS_SACCADE:
-            self._start_saccade()
+            numbers.update(self._start_saccade(with_accel=event is Event.PURSUIT_FAILED))
             numbers.update(self._vbar_numbers())
         self._cause_numbers = numbers
         self._cause = event.value
@@ -258,16 +265,23 @@ class Eye:
         self._tick, self._time = tick, time_s
         self._memo[0] = self._memo[1] = self._memo[2] = self._memo[3] = None
         mode = self._mode
-        if mode is Mode.SACCADE or (mode is Mode.SCAN and not self._landed_goal):
-            # ballistic: a saccade (or a scan move) uses no image
-            self._estimate(state, None)
-            if mode is Mode.SCAN:
-                obs = None
-        else:
-            self._estimate(state, obs)
+        if mode is Mode.SMOOTH_PURSUIT:
+            self._coasted = self._coasted + 1 if obs is None else 0
+        # The frame goes into the estimate once, by the first mode of this tick that uses
+        # images: not a saccade or a scan move (ballistic), but the reacquire a saccade lands
+        # in this tick does take it.
+        estimated = False
+        if mode is Mode.SCAN and not self._landed_goal:
+            obs = None
         for _ in range(MAX_MICROSTEPS):
-            for event, guard in self._guards[self._mode]:
-                numbers = guard(state, obs)
+            m = self._mode
+            blind = m is Mode.SACCADE or (m is Mode.SCAN and not self._landed_goal)
+            if not blind and not estimated:
+                self._estimate(state, obs)
+                estimated = True
+            seen = None if blind else obs
+            for event, guard in self._guards[m]:
+                numbers = guard(state, seen)
                 if numbers is not None:
                     self.send(event, **numbers)
                     break
@@ -278,6 +292,8 @@ class Eye:
                 f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {tick} "
                 "(Zeno loop)"
             )
+        if not estimated:
+            self._estimate(state, None)
         return self._act(state)
 
     # ------------------------------------------------------------------ transitions
@@ -299,8 +315,11 @@ class Eye:
         if mode is Mode.SACCADE:
             self.saccade_count += 1
             self._saccade_ticks = 0
+            self._saccade_planned = -1
         elif mode is Mode.REACQUIRE:
             self._reacquire_ticks = 0
+            self._reacq_seen = 0
+            self._reacq_seen_tick = -1
         elif mode is Mode.SMOOTH_PURSUIT and self._reacquired is not None:
             # Found after a ballistic saccade: restart the filter at the measured angle with
             # the predicted rate and input (the ballistic prediction is the best prior).
@@ -310,15 +329,14 @@ class Eye:
                 self._kf[i] = kf_init(self.kalman, self._reacquired[i], rate, accel)
             self._reacquired = None
         elif mode is Mode.SCAN:
-            self._kf = [None, None]  # the track is lost; a new detection starts afresh
-            # start with the target's expected area, then the policy's fixations
-            lim = self._limits
-            self._scan_goal = (
-                min(max(self._pred[0][0], lim[0][0]), lim[0][1]),
-                min(max(self._pred[1][0], lim[1][0]), lim[1][1]),
-            )
+            # Start with the target's expected area: the track keeps predicting (no image
+            # during scan moves) and is searched while it still says where the target is
+            # (see _search_goal); then the policy's fixations.
+            self._scan_goal = self._next_scan_goal()
             self._landed_goal = False
             self._dwell_ticks = 0
+        elif mode is Mode.SMOOTH_PURSUIT:
+            self._coasted = 0
 
     # ------------------------------------------------------------------ guards
     # One per chart event, tried in the chart's order; a guard returns the numbers to record
@@ -329,12 +347,32 @@ class Eye:
         return self._numbers(state)
 
     def _guard_detected_far(self, state: EyeState, obs: Observation | None) -> dict | None:
-        if obs is None or self._kf[0] is None:
+        if obs is None or self._kf[0] is None or not self._landable(state):
             return None
         return self._numbers(state)
 
+    def _landable(self, state: EyeState) -> bool:
+        """Whether a saccade to the track (as one started now would predict it) can land:
+        a target seen where the unit cannot go (beyond its range, or outrunning it) is
+        watched, not chased with a saccade refused every frame."""
+        for i in range(2):
+            kf = self._kf[i]
+            if kf is None:
+                return False
+            cam = state[i]
+            vbar = self._predictors[i].leak * kf.rate
+            p = (cam[0], cam[1], kf.angle - cam[0], kf.rate - cam[1], vbar)
+            if self._call(_SACCADE, i, p)[1].status is LawStatus.INFEASIBLE:
+                return False
+        return True
+
     def _guard_pursuit_failed(self, state: EyeState, obs: Observation | None) -> dict | None:
-        if obs is not None and self._pursuit_feasible(state):
+        if obs is None and self._coasted <= self.behavior.estimator.coast_frames:
+            # A frame without the target: pursue the prediction while it is still good
+            # (a dropped frame or a blink is not a lost target).
+            if self._pursuit_feasible(state) and self._knows_where(self._coast_sigma()):
+                return None
+        elif obs is not None and self._pursuit_feasible(state):
             return None
         return {"visible": obs is not None, **self._numbers(state)}
 
@@ -344,23 +382,91 @@ class Eye:
                 return None
         return {"ticks": self._saccade_ticks}
 
+    def _guard_unreachable(self, state: EyeState, obs: Observation | None) -> dict | None:
+        # only at onset: a plan made then stays reachable under the model it was made with
+        if self._saccade_ticks > 0:
+            return None
+        for i, ax in enumerate(AXES):
+            if self._saccade_law(i, state[i])[1].status is LawStatus.INFEASIBLE:
+                return {"axis": ax, **self._numbers(state)}
+        return None
+
     def _guard_saccade_timeout(self, state: EyeState, obs: Observation | None) -> dict | None:
-        if self._saccade_ticks * self.period_s >= self.behavior.saccade_timeout_s:
-            return {"ticks": self._saccade_ticks}
+        limit = self._saccade_planned + self.behavior.saccade_timeout_s / self.period_s
+        if self._saccade_planned >= 0 and self._saccade_ticks >= limit:
+            return {"ticks": self._saccade_ticks, "planned_ticks": self._saccade_planned}
         return None
 
     def _guard_found(self, state: EyeState, obs: Observation | None) -> dict | None:
+        if obs is not None and self._reacq_seen_tick != self._tick:
+            self._reacq_seen += 1
+            self._reacq_seen_tick = self._tick
         r = self.behavior.reacquire_radius_rad
         if obs is None or abs(obs.d_psi_rad) > r or abs(obs.d_theta_rad) > r:
             return None
         pan, tilt = state[0][0], state[1][0]
-        self._reacquired = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, pan, tilt)
+        seen = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, pan, tilt)
+        for i in range(2):  # pursuit must hold the target where it was found
+            cam = state[i]
+            angle, rate = float(seen[i]), self._pred[i][1]
+            if not self._call(_PURSUIT, i, (cam[0], cam[1], angle - cam[0], rate - cam[1]))[
+                1
+            ].feasible:
+                return None
+        self._reacquired = seen
         return {"ticks": self._reacquire_ticks, **self._numbers(state)}
+
+    def _guard_seen_far(self, state: EyeState, obs: Observation | None) -> dict | None:
+        # Seen away from where the saccade put it: a new saccade to it, once two frames have
+        # shown it (the filter, which takes every reacquire frame, then knows how it moves;
+        # from one frame a moving target would be chased to where it was).
+        if obs is None or self._reacq_seen < 2:
+            return None
+        return {
+            "ticks": self._reacquire_ticks,
+            "d_psi_deg": round(math.degrees(obs.d_psi_rad), 4),
+            "d_theta_deg": round(math.degrees(obs.d_theta_rad), 4),
+        }
 
     def _guard_not_found(self, state: EyeState, obs: Observation | None) -> dict | None:
         if self._reacquire_ticks >= self.behavior.reacquire_frames:
             return {"ticks": self._reacquire_ticks}
         return None
+
+    # ------------------------------------------------------------------ search
+    def _knows_where(self, sigma: tuple[float, float]) -> bool:
+        """Whether the track's angle standard deviation is within ``sigma`` on both axes."""
+        for i in range(2):
+            kf = self._kf[i]
+            if kf is None or kf.angle_var > sigma[i] * sigma[i]:
+                return False
+        return True
+
+    def _coast_sigma(self) -> tuple[float, float]:
+        w = self.behavior.pursuit.window_rad / 3.0
+        return w, w
+
+    def _search_sigma(self) -> tuple[float, float]:
+        """How uncertain the expected area may be and still be searched: a quarter of the
+        field of view (so +-2 sigma fits in one view), else the pursuit window."""
+        fov = self.field_of_view_rad
+        if fov is None:
+            w = self.behavior.pursuit.window_rad
+            return w, w
+        return fov[0] / 4.0, fov[1] / 4.0
+
+    def _next_scan_goal(self) -> tuple[float, float]:
+        """The expected area while the track still says where the target is (its angle's
+        standard deviation within :meth:`_search_sigma`), else the policy's next fixation."""
+        kf0, kf1 = self._kf
+        if kf0 is not None and kf1 is not None and self._knows_where(self._search_sigma()):
+            lim = self._limits
+            return (
+                min(max(kf0.angle, lim[0][0]), lim[0][1]),
+                min(max(kf1.angle, lim[1][0]), lim[1][1]),
+            )
+        self._kf = [None, None]  # the track no longer says anything: a new detection starts afresh
+        return self.scan.fixation(self.name, self._fix_index)
 
     # ------------------------------------------------------------------ estimation
     def _estimate(self, state: EyeState, obs: Observation | None) -> None:
@@ -405,13 +511,20 @@ class Eye:
             raise SimulationError(f"eye '{self.name}': no target estimate in {self._mode.label}")
         return (cam[0], cam[1], kf.angle - cam[0], kf.rate - cam[1])
 
-    def _start_saccade(self) -> None:
+    def _start_saccade(self, with_accel: bool) -> dict[str, object]:
+        """Set the ballistic prediction from the track: ``v_bar`` is the estimated input of
+        the target model, held for the whole saccade, as in the paper. The acceleration comes
+        from a pursuit's long track only (``with_accel``): a track of a frame or two, after a
+        detection or a reacquire, knows a position and roughly a rate, and an acceleration
+        differenced from it would send a long saccade far past the target."""
         for i in range(2):
             kf = self._kf[i]
             if kf is None:
                 raise SimulationError(f"eye '{self.name}': a saccade needs a target estimate")
             self._pred[i] = (kf.angle, kf.rate)
-            self._vbar[i] = kf.accel + self._predictors[i].leak * kf.rate
+            accel = kf.accel if with_accel else 0.0
+            self._vbar[i] = accel + self._predictors[i].leak * kf.rate
+        return {}
 
     # ------------------------------------------------------------------ laws
     def _call(self, kind: int, i: int, p: tuple[float, ...]) -> tuple[float, LawInfo]:
@@ -495,6 +608,8 @@ class Eye:
                 us[i] = u
                 self._pred[i] = self._predictors[i].step(*self._pred[i], self._vbar[i])
             if mode is Mode.SACCADE:
+                if self._saccade_ticks == 0:
+                    self._saccade_planned = max(hz)
                 self._saccade_ticks += 1
             else:
                 self._reacquire_ticks += 1
@@ -519,8 +634,9 @@ class Eye:
             if self._landed_goal:
                 self._dwell_ticks += 1
                 if self._dwell_ticks * self.period_s >= self.scan.dwell_s:
-                    self._fix_index += 1
-                    self._scan_goal = self.scan.fixation(self.name, self._fix_index)
+                    if self._kf[0] is None:
+                        self._fix_index += 1
+                    self._scan_goal = self._next_scan_goal()
                     self._landed_goal = False
                     self._dwell_ticks = 0
         return Command(mode, us[0], us[1], hz[0], hz[1])

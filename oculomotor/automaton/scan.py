@@ -2,14 +2,20 @@
 
 A policy is anything with a ``dwell_s`` and a ``fixation(eye, index)`` giving the ``index``-th
 fixation ``(pan_rad, tilt_rad)`` of the eye named ``eye`` (unit frame); an eye asks for the
-next one after dwelling ``dwell_s`` on the last. Behaviour files pick a shipped policy
+next one after dwelling ``dwell_s`` on the last. A policy that depends on the unit (its
+ranges, its camera's field of view) also has ``for_unit(view: UnitView) -> ScanPolicy``, which
+the eye calls once (:func:`bind_policy`). Behaviour files pick a shipped policy
 (:class:`~oculomotor.automaton.config.FixationCycle`); from Python any object with these two
 members plugs in (``simulate(..., scan=policy)``), without editing the package.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+import math
+from collections.abc import Sequence
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+from oculomotor.errors import ConfigError
 
 
 @runtime_checkable
@@ -19,3 +25,50 @@ class ScanPolicy(Protocol):
     def fixation(self, eye: str, index: int) -> tuple[float, float]:
         """The ``index``-th fixation (``index >= 0``) of ``eye``: (pan_rad, tilt_rad)."""
         ...
+
+
+class UnitView(NamedTuple):
+    """What a policy may know about the unit it scans with (radians): the pan and tilt
+    ranges and the camera's full horizontal and vertical fields of view."""
+
+    pan_range: tuple[float, float]
+    tilt_range: tuple[float, float]
+    fov_h: float
+    fov_v: float
+
+
+def bind_policy(
+    policy: Any, axes: Sequence[Any], fov: tuple[float, float] | None, eye: str
+) -> ScanPolicy:
+    """``policy`` made concrete for one eye's unit: ``policy.for_unit(view)`` when it has one
+    (``axes``: the unit's pan and tilt :class:`~oculomotor.control.law.AxisLaws`), else the
+    policy itself."""
+    bind = getattr(policy, "for_unit", None)
+    if bind is None:
+        return policy
+    if fov is None:
+        raise ConfigError(
+            f"eye '{eye}': scan policy {type(policy).__name__} spaces its fixations by the "
+            "camera's field of view; pass field_of_view_rad=(horizontal, vertical)",
+            key="field_of_view_rad",
+        )
+    pan, tilt = axes[0].axis, axes[1].axis
+    view = UnitView(
+        (pan.angle_min_rad, pan.angle_max_rad),
+        (tilt.angle_min_rad, tilt.angle_max_rad),
+        float(fov[0]),
+        float(fov[1]),
+    )
+    return bind(view)
+
+
+def cover_centres(lo: float, hi: float, fov: float, overlap: float) -> list[float]:
+    """Centres of the fewest views of width ``fov`` whose cells (each view less ``overlap`` of
+    its width) cover ``[lo, hi]``, evenly spaced; one centre when the view spans it all."""
+    cell = fov * (1.0 - overlap)
+    span = hi - lo
+    if span <= cell:
+        return [0.5 * (lo + hi)]
+    n = math.ceil(span / cell - 1e-9)
+    first, last = lo + 0.5 * cell, hi - 0.5 * cell
+    return [first + (last - first) * i / (n - 1) for i in range(n)]

@@ -217,7 +217,9 @@ class ExplicitLaw:
 class ExplicitMinTimeSaccadeLaw:
     """Minimum-time selection over explicit laws (paper II-C): the smallest ``N`` whose
     feasible set ``K_N`` holds ``p`` (a point location per horizon, smallest first), else the
-    fallback. ``p = [x (4), v_bar]`` : (5,), clipped to ``domain`` (see
+    fallback (when one is given; else the answer is ``INFEASIBLE``: outside ``K_nmax``,
+    which :class:`~oculomotor.control.mintime.PlannedSaccadeLaw` plans for).
+    ``p = [x (4), v_bar]`` : (5,), clipped to ``domain`` (see
     :func:`oculomotor.control.saccade.saccade_domain`) first. Same answers as
     :class:`oculomotor.control.saccade.OnlineMinTimeSaccadeLaw`.
 
@@ -232,21 +234,21 @@ class ExplicitMinTimeSaccadeLaw:
         self,
         t_set: Polytope,
         horizons: Sequence[ExplicitLaw],
-        fallback: ExplicitLaw,
+        fallback: ExplicitLaw | None,
         domain: tuple[np.ndarray, np.ndarray],
     ) -> None:
         self.t_set = t_set
         self.horizons = tuple(horizons)
         self.fallback = fallback
         self.domain = domain
-        laws = (*self.horizons, fallback)
+        laws = (*self.horizons, *(() if fallback is None else (fallback,)))
         self.table: LawTable | None = None
         if all(law.backstop is None for law in laws):
             self.table = LawTable(
                 [law.part for law in laws],
                 landing=(t_set.H, t_set.h),
                 domain=domain,
-                tol=fallback.locator.tol,
+                tol=laws[-1].locator.tol,
             )
         self._horizon_of = [law.horizon for law in self.horizons]
 
@@ -275,7 +277,7 @@ class ExplicitMinTimeSaccadeLaw:
                 return u, LawInfo(LawStatus.FALLBACK, None, cost)
             if k == LANDED:
                 return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
-            return 0.0, LawInfo(LawStatus.FAILED, None, np.inf)
+            return 0.0, LawInfo(LawStatus.INFEASIBLE, None, np.inf)  # outside K_nmax
         return self._call_by_law(p)
 
     def _call_by_law(self, p: np.ndarray) -> tuple[float, LawInfo]:
@@ -288,7 +290,8 @@ class ExplicitMinTimeSaccadeLaw:
             u, info = law(p)
             if info.status is LawStatus.OPTIMAL:
                 return u, info
-        u, info = self.fallback(p)
-        if info.status is LawStatus.OPTIMAL:
-            return u, LawInfo(LawStatus.FALLBACK, None, info.cost)
-        return 0.0, LawInfo(LawStatus.FAILED, None, np.inf)
+        if self.fallback is not None:
+            u, info = self.fallback(p)
+            if info.status is LawStatus.OPTIMAL:
+                return u, LawInfo(LawStatus.FALLBACK, None, info.cost)
+        return 0.0, LawInfo(LawStatus.INFEASIBLE, None, np.inf)

@@ -3,7 +3,9 @@
 Per axis (pan and tilt share a law when their LPs agree, e.g. the pursuit): the smooth-pursuit
 law over ``[psi, psi_dot, e, e_dot]``, the minimum-time saccade laws for ``N = 1..n_max`` over
 ``[psi, psi_dot, e, e_dot, v_bar]`` and the saccade fallback, combined into the minimum-time
-selection. Two backends answer the same ``law(p) -> (u, info)`` contract:
+selection, and beyond ``K_nmax`` the minimum-time plan of
+:class:`~oculomotor.control.mintime.PlannedSaccadeLaw` (whole range). Two backends answer
+the same ``law(p) -> (u, info)`` contract:
 
 * :attr:`Backend.EXPLICIT` (the default): piecewise-affine laws, compiled by the project's own
   multi-parametric solver from the same CasADi LPs and cached on disk. Each law is compiled
@@ -24,6 +26,7 @@ import dataclasses
 import enum
 import functools
 import logging
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +38,7 @@ from oculomotor.control.compiled import CompiledLP, compile_lp, feasible_box
 from oculomotor.control.explicit import ExplicitLaw, ExplicitMinTimeSaccadeLaw
 from oculomotor.control.law import AxisLaws, UnitLaws
 from oculomotor.control.lp import OnlineLP, ParametricLP
+from oculomotor.control.mintime import MinTimePlanner, PlannedSaccadeLaw
 from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
 from oculomotor.control.saccade import (
     OnlineMinTimeSaccadeLaw,
@@ -78,6 +82,10 @@ class LawKind(enum.Enum):
     FALLBACK = "fallback"
 
 
+# What an eye uses: the pursuit and the saccade horizons (beyond K_nmax the minimum-time plan
+# of oculomotor.control.mintime takes over, so the paper's fallback LP is not needed; it can
+# still be compiled on request, ``oculomotor compile --laws fallback``).
+EYE_KINDS = (LawKind.PURSUIT, LawKind.SACCADE)
 ALL_KINDS = (LawKind.PURSUIT, LawKind.SACCADE, LawKind.FALLBACK)
 
 
@@ -122,7 +130,7 @@ def _axis_jobs(
     saccade_tuning: SaccadeTuning,
     *,
     max_n: int | None = None,
-    kinds: tuple[LawKind, ...] = ALL_KINDS,
+    kinds: tuple[LawKind, ...] = EYE_KINDS,
 ) -> tuple[CompileJob, ...]:
     """The explicit laws of one axis, built once per process and configuration: building
     the CasADi problems and their feasible boxes takes ~0.5 s, and a session runs many
@@ -205,7 +213,7 @@ def compile_jobs(
     saccade: SaccadeTuning,
     *,
     max_n: int | None = None,
-    kinds: Iterable[LawKind] = ALL_KINDS,
+    kinds: Iterable[LawKind] = EYE_KINDS,
 ) -> list[CompileJob]:
     """The distinct explicit laws of both axes (a law both axes share is listed once)."""
     kinds = tuple(kinds)
@@ -284,6 +292,95 @@ def _explicit(
     return law, report
 
 
+def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
+    """Whether ``job``'s compiled law is in ``cache`` (its tree, a fraction of the build, is
+    not checked)."""
+    from oculomotor.control.cache import cache_key
+    from oculomotor.control.compiled import DEFAULT_EPS, SOLVER_VERSION, _cached
+
+    M = job.lp.matrices()
+    key = cache_key(SOLVER_VERSION, M.digest(), job.lower, job.upper, DEFAULT_EPS, job.u_index)
+    return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index) is not None
+
+
+def _build_in_worker(
+    plant: EyePlant, pursuit: PursuitTuning, saccade: SaccadeTuning, label: str, folder: str
+) -> str:
+    """A worker process: build one law (and its tree) into the cache folder."""
+    jobs = {j.label: j for j in compile_jobs(plant, pursuit, saccade)}
+    _explicit(jobs[label], DiskCache(Path(folder)), None)
+    return label
+
+
+def prebuild_parallel(
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    cache: DiskCache,
+    *,
+    workers: int | None = None,
+    stream: Stream = STDERR,
+) -> list[str]:
+    """Build the laws missing from ``cache`` in parallel processes (independent laws, one
+    per process; default: one process per core, at most one per missing law). Returns the
+    labels built. With one missing law, or one core, nothing is done here (the caller builds
+    it in-process, with its region-by-region progress)."""
+    import concurrent.futures
+    import multiprocessing
+    import os
+
+    jobs = compile_jobs(plant, pursuit, saccade)
+    missing = [j for j in jobs if not _is_cached(j, cache)]
+    n = min(workers or os.cpu_count() or 1, len(missing))
+    if n < 2:
+        return []
+    # the longest first, so the processes end together: the largest saccade horizons, then
+    # the pursuit, then the shorter horizons
+    n_max = saccade.n_max
+
+    def order(j: CompileJob) -> tuple[int, int]:
+        if j.kind is LawKind.SACCADE:
+            return (0 if j.horizon == n_max else 2, -(j.horizon or 0))
+        return (1, 0)
+
+    missing.sort(key=order)
+    out = resolve(stream)
+    done: list[str] = []
+    ctx = multiprocessing.get_context("spawn")
+    t0 = time.perf_counter()
+    bar = None
+    if out is not None:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=len(missing),
+            desc=f"  building {len(missing)} laws on {n} processes",
+            unit=" laws",
+            file=out,
+            leave=False,
+            dynamic_ncols=True,
+        )
+    try:
+        with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
+            futures = [
+                pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
+                for j in missing
+            ]
+            for f in concurrent.futures.as_completed(futures):
+                done.append(f.result())
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    if out is not None:
+        out.write(
+            f"  built {len(done)} laws on {n} processes in {time.perf_counter() - t0:.1f} s\n"
+        )
+        out.flush()
+    return done
+
+
 def compile_explicit(
     plant: EyePlant,
     pursuit: PursuitTuning,
@@ -292,14 +389,19 @@ def compile_explicit(
     cache: DiskCache | None = None,
     stream: Stream = STDERR,
     max_n: int | None = None,
-    kinds: Iterable[LawKind] = ALL_KINDS,
+    kinds: Iterable[LawKind] = EYE_KINDS,
     max_regions: int | None = None,
+    workers: int | None = None,
 ) -> list[LawReport]:
     """Build (or load) and cache a unit's explicit laws ahead of time, one progress bar per
     law and tree on ``stream`` (None: silent); ``max_regions`` caps each build (it is then
-    reported incomplete)."""
+    reported incomplete). What an eye uses is built on ``workers`` processes (default: one
+    per core) when several laws are missing."""
     cache = DiskCache() if cache is None else cache
     cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
+    kinds = tuple(kinds)
+    if max_regions is None and max_n is None and set(kinds) == set(EYE_KINDS):
+        prebuild_parallel(plant, pursuit, saccade, cache, workers=workers, stream=stream)
     jobs = compile_jobs(plant, pursuit, saccade, max_n=max_n, kinds=kinds)
     return [_explicit(job, cache, stream, max_regions)[1] for job in jobs]
 
@@ -334,12 +436,16 @@ def build_laws(
                     axis_name=name,
                     model=model,
                     pursuit=OnlinePursuitLaw(problem),
-                    saccade=OnlineMinTimeSaccadeLaw(saccades),
+                    saccade=PlannedSaccadeLaw(
+                        OnlineMinTimeSaccadeLaw(saccades, fallback=False),
+                        MinTimePlanner(model, saccade),
+                    ),
                 )
             )
         return UnitLaws(axes[0], axes[1])
     cache = DiskCache() if cache is None else cache
     cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
+    prebuild_parallel(plant, pursuit, saccade, cache, stream=stream)
     for name in AXES:
         axis = getattr(plant, name)
         model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
@@ -354,8 +460,11 @@ def build_laws(
                 axis_name=name,
                 model=model,
                 pursuit=by_kind[LawKind.PURSUIT],
-                saccade=ExplicitMinTimeSaccadeLaw(
-                    landing_set(saccade), horizons, by_kind[LawKind.FALLBACK], saccade_domain(axis)
+                saccade=PlannedSaccadeLaw(
+                    ExplicitMinTimeSaccadeLaw(
+                        landing_set(saccade), horizons, None, saccade_domain(axis)
+                    ),
+                    MinTimePlanner(model, saccade),
                 ),
             )
         )

@@ -161,12 +161,17 @@ def check_landing_inside_pursuit(t_set: Polytope, pursuit: PursuitProblem) -> No
 
 
 class OnlineMinTimeSaccadeLaw:
-    """Smallest feasible horizon, solved online. ``p = [x (4), v_bar]`` : (5,)."""
+    """Smallest feasible horizon, solved online. ``p = [x (4), v_bar]`` : (5,).
+
+    With ``fallback=False`` (what the eye uses) a state outside ``K_nmax`` answers
+    ``INFEASIBLE``, for :class:`~oculomotor.control.mintime.PlannedSaccadeLaw` to plan.
+    """
 
     n_params = 5
 
-    def __init__(self, problems: SaccadeProblems):
+    def __init__(self, problems: SaccadeProblems, *, fallback: bool = True):
         self.problems = problems
+        self.use_fallback = fallback
         self._solvers = [OnlineLP(lp) for lp in problems.horizons]
         self._fallback = OnlineLP(problems.fallback)
         self._iu = [lp.labels["u"].start for lp in problems.horizons]
@@ -189,6 +194,9 @@ class OnlineMinTimeSaccadeLaw:
             if sol.status is SolveStatus.OPTIMAL:
                 return float(sol.z[iu]), LawInfo(LawStatus.OPTIMAL, N, sol.cost)
             failed |= sol.status is SolveStatus.FAILED
+        if not self.use_fallback:
+            status = LawStatus.FAILED if failed else LawStatus.INFEASIBLE
+            return 0.0, LawInfo(status, None, np.inf)
         sol = self._fallback.solve(p)
         if sol.status is SolveStatus.OPTIMAL:
             return float(sol.z[self._iu_fb]), LawInfo(LawStatus.FALLBACK, None, sol.cost)

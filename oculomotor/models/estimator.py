@@ -188,6 +188,11 @@ class KalmanState:
     def accel(self) -> float:
         return self._flat[2]
 
+    @property
+    def angle_var(self) -> float:
+        """The variance of the angle (rad^2)."""
+        return self._flat[3]
+
 
 def kf_init(cfg: KalmanConfig, angle: float, rate: float = 0.0, accel: float = 0.0) -> KalmanState:
     """Initial belief: mean ``[angle, rate, accel]``, diagonal covariance

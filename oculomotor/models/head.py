@@ -44,6 +44,12 @@ class CameraSpec:
     def period_s(self) -> float:
         return 1.0 / self.frame_rate_hz
 
+    @property
+    def field_of_view_rad(self) -> tuple[float, float]:
+        """Full (horizontal, vertical) field of view of the pinhole image."""
+        f = (self.width_px / 2.0) / math.tan(self.fov_h_rad / 2.0)
+        return self.fov_h_rad, 2.0 * math.atan((self.height_px / 2.0) / f)
+
 
 @dataclass(frozen=True)
 class EyePlant:

@@ -344,6 +344,59 @@ class Step(StepRamp):
 
 
 @dataclass(frozen=True)
+class Staircase:
+    """Steps at given times: ``start`` until the first ``at_s``, then each step added at its
+    time (a main-sequence experiment: saccades of several amplitudes in one run).
+    Right-continuous; the rate and acceleration are zero between steps.
+
+    Parameters
+    ----------
+    start_rad : finite.  steps : ((at_s, step_rad), ...), at least one, times >= 0 and
+    strictly increasing, every number finite.
+    """
+
+    kind: ClassVar[str] = "staircase"
+    start_rad: float
+    steps: tuple[tuple[float, float], ...]
+    _times: list[float] = field(init=False, repr=False, compare=False)
+    _levels: list[float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _number(self, "start_rad")
+        rows = tuple(tuple(float(v) for v in row) for row in self.steps)
+        if not rows:
+            raise ConfigError("expected at least one [at_s, step_deg] row", key="steps")
+        last = -math.inf
+        for i, row in enumerate(rows):
+            if len(row) != 2 or not all(math.isfinite(v) for v in row):
+                raise ConfigError(
+                    f"expected a pair of finite numbers [at_s, step], got {row!r}",
+                    key=f"steps[{i}]",
+                )
+            if row[0] < 0 or row[0] <= last:
+                raise ConfigError(
+                    f"expected times >= 0 and increasing, got {row[0]} after {last}",
+                    key=f"steps[{i}]",
+                )
+            last = row[0]
+        object.__setattr__(self, "steps", rows)
+        object.__setattr__(self, "_times", [r[0] for r in rows])
+        levels = [self.start_rad]
+        for _, step in rows:
+            levels.append(levels[-1] + step)
+        object.__setattr__(self, "_levels", levels)
+
+    def sample(self, t: ArrayLike) -> Sample:
+        tt = _times(t)
+        idx = np.searchsorted(np.asarray(self._times, dtype=float), tt, side="right")
+        angle = np.asarray(self._levels, dtype=float)[idx]
+        return angle, np.zeros_like(tt), np.zeros_like(tt)
+
+    def angle_at(self, t: float) -> float:
+        return self._levels[bisect.bisect_right(self._times, t)]
+
+
+@dataclass(frozen=True)
 class Target:
     """A target moving on a sphere of radius ``range_m`` around the head.
 

@@ -63,14 +63,20 @@ quantities; an optional key left out takes the dataclass default::
     init_rate_std_deg_s = 5.7      # -> init_rate_var [rad^2/s^2] = rad(value)^2
     init_accel_std_deg_s2 = 57.0   # -> init_accel_var [rad^2/s^4] = rad(value)^2
     jump_deg = 1.5                 # farther than this from the prediction: the target jumped
+    coast_frames = 3               # frames without the target pursuit rides out (integer >= 0)
 
     [reacquire]                    # optional
     frames = 3                     # integer >= 1
     radius_deg = 3.0
 
     [scan]                         # required -> ScanPolicy
-    fixations_deg = [[-60, 0], [0, 0], [60, 0]]   # required, [pan, tilt] pairs, at least one
+    policy = "cover"               # optional: "fixations" (the default) or "cover"
     dwell_s = 0.5                  # optional
+    # policy = "fixations" -> FixationCycle:
+    fixations_deg = [[-60, 0], [0, 0], [60, 0]]   # required, [pan, tilt] pairs, at least one
+    # policy = "cover" -> RangeCover: a grid over the unit's whole range spaced by the field
+    # of view, so every direction the unit can point at is seen once a cycle
+    overlap = 0.15                 # optional, fraction of a view shared with its neighbour
 
 Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the file's path)::
 
@@ -113,6 +119,7 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     #   accelerate  start_deg, base_speed_deg_s, base_duration_s (>= 0), acceleration_deg_s2
     #   step        start_deg, at_s (>= 0), step_deg
     #   step_ramp   start_deg, at_s (>= 0), step_deg, speed_deg_s (Rashbass: a jump, then a ramp)
+    #   staircase   start_deg, steps = [[at_s, step_deg], ...] (steps at increasing times)
     #   piecewise   start_deg, start_speed_deg_s,
     #               segments = [[duration_s, accel_deg_s2], ...]   (durations >= 0)
 
@@ -127,6 +134,8 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     saccades_near_direction_changes_s = 0.3   # number > 0
     saccades_reacquire = true      # bool
     lost_after_saccade = 1         # integer >= 1
+    max_saccade_overshoot_deg = 0.5  # how far any saccade may carry the camera past the target
+    max_saccade_duration_s = 0.5   # the longest saccade
 """
 
 from __future__ import annotations
@@ -139,7 +148,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from oculomotor.automaton.config import Behavior, EstimatorTuning, FixationCycle
+from oculomotor.automaton.config import Behavior, EstimatorTuning, FixationCycle, RangeCover
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, EyePlant
@@ -149,6 +158,7 @@ from oculomotor.models.trajectory import (
     Piecewise,
     Profile,
     Sinusoid,
+    Staircase,
     Step,
     StepRamp,
     Still,
@@ -182,6 +192,7 @@ PROFILES: dict[str, type[Any]] = {
     "piecewise": Piecewise,
     "step": Step,
     "step_ramp": StepRamp,
+    "staircase": Staircase,
 }
 
 
@@ -312,7 +323,8 @@ def _behavior(file: str, data: dict[str, Any]) -> Behavior:
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
     saccade = _tuning(file, v["saccade"], SaccadeTuning)
     estimator = _tuning(file, v["estimator"], EstimatorTuning)
-    scan = _tuning(file, v["scan"], FixationCycle)
+    policy = RangeCover if v["scan"].values["policy"] == "cover" else FixationCycle
+    scan = _tuning(file, v["scan"], policy)
     extra = v["reacquire"].kwargs()
     timeout = v["saccade"].values["timeout_s"]
     if timeout is not OMIT:

@@ -454,7 +454,30 @@ ESTIMATOR = Table(
         opt("init_rate_std_deg_s", FLT, "init_rate_var", unit=STD_DEG, **POS),
         opt("init_accel_std_deg_s2", FLT, "init_accel_var", unit=STD_DEG, **POS),
         opt("jump_deg", FLT, "jump_rad", unit=DEG, **POS),
+        opt("coast_frames", INT, "coast_frames", minimum=0),
     )
+)
+SCAN = Table(
+    (
+        opt("policy", STR, choices=("fixations", "cover"), default="fixations"),
+        opt("dwell_s", FLT, "dwell_s", **NONNEG),
+    ),
+    variant=Variant(
+        "policy",
+        {
+            "fixations": (
+                req(
+                    "fixations_deg",
+                    ROWS,
+                    "fixations",
+                    width=2,
+                    min_items=1,
+                    column_units=(DEG, DEG),
+                ),
+            ),
+            "cover": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
+        },
+    ),
 )
 BEHAVIOR_FILE = Table(
     (
@@ -472,23 +495,7 @@ BEHAVIOR_FILE = Table(
                 )
             ),
         ),
-        req(
-            "scan",
-            TAB,
-            table=Table(
-                (
-                    req(
-                        "fixations_deg",
-                        ROWS,
-                        "fixations",
-                        width=2,
-                        min_items=1,
-                        column_units=(DEG, DEG),
-                    ),
-                    opt("dwell_s", FLT, "dwell_s", **NONNEG),
-                )
-            ),
-        ),
+        req("scan", TAB, table=SCAN),
     )
 )
 
@@ -521,6 +528,10 @@ PROFILE_KINDS: dict[str, tuple[Field, ...]] = {
         req("at_s", FLT, "at_s", **NONNEG),
         req("step_deg", FLT, "step_rad", unit=DEG),
         req("speed_deg_s", FLT, "speed_rad_s", unit=DEG),
+    ),
+    "staircase": (
+        req("start_deg", FLT, "start_rad", unit=DEG),
+        req("steps", ROWS, "steps", width=2, min_items=1, column_units=(None, DEG)),
     ),
 }
 PROFILE = Table(
@@ -558,6 +569,8 @@ EXPECT_FIELDS: dict[Check, Field] = {
     Check.SACCADES_NEAR_DIRECTION_CHANGES_S: opt("saccades_near_direction_changes_s", FLT, **POS),
     Check.SACCADES_REACQUIRE: opt("saccades_reacquire", BOOL),
     Check.LOST_AFTER_SACCADE: opt("lost_after_saccade", INT, minimum=1),
+    Check.MAX_SACCADE_OVERSHOOT_DEG: opt("max_saccade_overshoot_deg", FLT, **NONNEG),
+    Check.MAX_SACCADE_DURATION_S: opt("max_saccade_duration_s", FLT, **NONNEG),
 }
 if set(EXPECT_FIELDS) != set(Check) or any(c.value != f.name for c, f in EXPECT_FIELDS.items()):
     raise RuntimeError("EXPECT_FIELDS must cover oculomotor.sim.config.Check exactly")

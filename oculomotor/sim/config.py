@@ -116,6 +116,8 @@ class Check(enum.Enum):
     SACCADES_NEAR_DIRECTION_CHANGES_S = "saccades_near_direction_changes_s"
     SACCADES_REACQUIRE = "saccades_reacquire"  # bool: every saccade ends back in pursuit
     LOST_AFTER_SACCADE = "lost_after_saccade"  # int k: target lost after the k-th saccade
+    MAX_SACCADE_OVERSHOOT_DEG = "max_saccade_overshoot_deg"  # the camera past the target
+    MAX_SACCADE_DURATION_S = "max_saccade_duration_s"
 
 
 # What each check's limit takes: (kind, minimum, maximum); kinds "int", "float", "bool", "mode".
@@ -130,6 +132,8 @@ _LIMITS: dict[Check, tuple[str, float | None, float | None]] = {
     Check.SACCADES_NEAR_DIRECTION_CHANGES_S: ("float", 0.0, None),
     Check.SACCADES_REACQUIRE: ("bool", None, None),
     Check.LOST_AFTER_SACCADE: ("int", 1, None),
+    Check.MAX_SACCADE_OVERSHOOT_DEG: ("float", 0.0, None),
+    Check.MAX_SACCADE_DURATION_S: ("float", 0.0, None),
 }
 FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
 

@@ -112,6 +112,16 @@ class HeadLoop:
             eyes=tuple(s.name for s in self.slots),
             head=self.head,
         )
+        # laws that keep state between calls (the saccade plans) start every run afresh, so a
+        # run is the same whatever ran before it in this process
+        seen: set[int] = set()
+        for slot in self.slots:
+            for axis in slot.eye.laws.axes:
+                for law in (axis.pursuit, axis.saccade):
+                    reset = getattr(law, "reset", None)
+                    if reset is not None and id(law) not in seen:
+                        seen.add(id(law))
+                        reset()
         for sink in self.sinks:
             sink.on_start(info)
         step = self.step

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from oculomotor.automaton.chart import Mode
 from oculomotor.sim.config import Check, Expectation, Scenario
-from oculomotor.sim.result import SimResult
+from oculomotor.sim.result import LOST_CAUSES, SimResult
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,56 @@ class CheckResult:
             "value": self.value,
             "limit": self.limit,
         }
+
+
+SETTLE_WINDOW_RAD = math.radians(0.5)
+
+
+def saccade_table(result: SimResult) -> list[dict[str, Any]]:
+    """Every saccade of a run (each maximal stretch of ticks in the saccade mode), per eye:
+    onset time, amplitude (deg, pan and tilt combined), duration (s, onset to the end of the
+    saccade mode), peak speed (deg/s), overshoot (deg: how far the camera passed the target,
+    along the error at onset, from onset until 0.5 s after the end or the next saccade) and
+    settle time (s from onset until the error stays within 0.5 deg, over that stretch; None
+    when it never does)."""
+    rows = []
+    for name, tr in result.eyes.items():
+        sacc = tr.mode == Mode.SACCADE.value
+        edges = np.flatnonzero(np.diff(np.r_[0, sacc.astype(int), 0]))
+        starts, stops = edges[::2], edges[1::2]
+        n = len(tr.pan)
+        after = round(0.5 / result.period_s)
+        for i, (start, stop) in enumerate(zip(starts, stops, strict=True)):
+            end = min(stop, n - 1)
+            dp = np.degrees(tr.pan[end] - tr.pan[start])
+            dt_ = np.degrees(tr.tilt[end] - tr.tilt[start])
+            speed = np.degrees(
+                np.hypot(tr.pan_rate[start : end + 1], tr.tilt_rate[start : end + 1])
+            )
+            horizon = min(n, end + after, int(starts[i + 1]) if i + 1 < len(starts) else n)
+            e = np.column_stack([tr.err_pan[start:horizon], tr.err_tilt[start:horizon]])
+            e0 = e[0]
+            norm0 = float(np.hypot(*e0))
+            along = e @ (e0 / norm0) if norm0 > 0 else np.zeros(len(e))
+            outside = np.flatnonzero(np.hypot(e[:, 0], e[:, 1]) > SETTLE_WINDOW_RAD)
+            if outside.size == 0:
+                settle: float | None = 0.0
+            elif outside[-1] + 1 < len(e):
+                settle = float((outside[-1] + 1) * result.period_s)
+            else:
+                settle = None
+            rows.append(
+                {
+                    "eye": name,
+                    "onset_s": float(result.t[start]),
+                    "amplitude_deg": float(np.hypot(dp, dt_)),
+                    "duration_s": float((end - start) * result.period_s),
+                    "peak_speed_deg_s": float(np.max(speed)),
+                    "overshoot_deg": float(max(0.0, -np.degrees(np.min(along)))),
+                    "settle_s": settle,
+                }
+            )
+    return rows
 
 
 def direction_change_times(scenario: Scenario, result: SimResult, eye: str) -> np.ndarray:
@@ -67,19 +119,28 @@ def _value(check: Check, scenario: Scenario, result: SimResult, eye: str) -> Any
             if tr.target == "reacquire"
         ]
         return all(o in ("found", "end") for o in outs) and bool(sacc)
+    if check is Check.MAX_SACCADE_OVERSHOOT_DEG or check is Check.MAX_SACCADE_DURATION_S:
+        col = "overshoot_deg" if check is Check.MAX_SACCADE_OVERSHOOT_DEG else "duration_s"
+        vals = [r[col] for r in saccade_table(result) if r["eye"] == eye]
+        return round(max(vals), 4) if vals else 0.0
     if check is Check.LOST_AFTER_SACCADE:
         n = 0
         for tr in result.transitions_of(eye):
             if tr.target == "saccade":
                 n += 1
-            if tr.cause == "not_found":
+            if tr.cause in LOST_CAUSES:
                 return n
         return None
     raise AssertionError(f"unhandled check {check}")
 
 
 def _passed(check: Check, value: Any, limit: Any) -> bool:
-    if check is Check.MAX_SACCADES or check is Check.MAX_SACCADE_RATE_HZ:
+    if check in (
+        Check.MAX_SACCADES,
+        Check.MAX_SACCADE_RATE_HZ,
+        Check.MAX_SACCADE_OVERSHOOT_DEG,
+        Check.MAX_SACCADE_DURATION_S,
+    ):
         return bool(value <= limit)
     if check in (Check.MIN_SACCADES, Check.MIN_IN_WINDOW_FRACTION, Check.MIN_SACCADE_RATE_HZ):
         return bool(value >= limit)
@@ -138,4 +199,4 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
     }
 
 
-__all__ = ["CheckResult", "Expectation", "check_expectations", "summary"]
+__all__ = ["CheckResult", "Expectation", "check_expectations", "saccade_table", "summary"]

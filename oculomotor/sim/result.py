@@ -23,6 +23,10 @@ FLOAT_FIELDS = (
 )
 
 
+# The transition causes that mean the target is lost (the eye goes back to scanning).
+LOST_CAUSES = frozenset(("not_found", "unreachable"))
+
+
 @dataclass
 class EyeTrace:
     """Per-tick arrays of one eye, all of shape (n_ticks,), radians and rad/s.
@@ -84,7 +88,9 @@ class SimResult:
         return [tr for tr in self.transitions_of(eye) if tr.target == Mode.SACCADE.label]
 
     def lost(self, eye: str) -> bool:
-        return any(tr.cause == "not_found" for tr in self.transitions_of(eye))
+        """Whether ``eye`` lost its target: not found after a saccade, or a saccade refused
+        at onset because no landing was possible."""
+        return any(tr.cause in LOST_CAUSES for tr in self.transitions_of(eye))
 
     def in_window_fraction(self, eye: str) -> float:
         tr = self.eyes[eye]

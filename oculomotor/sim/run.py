@@ -147,6 +147,7 @@ def simulate(
             scan=scan,
             start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
             engine=ChartEngine(engine),
+            field_of_view_rad=plant.camera.field_of_view_rad,
         )
         if on_target:
             start, rates = _on_target_start(scene, head_eye)

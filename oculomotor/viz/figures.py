@@ -162,28 +162,10 @@ def plot_forward_backward(result: SimResult, mounts: dict[str, Any], path: str |
 
 
 def saccade_metrics(result: SimResult) -> list[dict[str, Any]]:
-    """Every saccade of a run: amplitude (deg, pan and tilt combined), duration (s, onset to
-    the end of the saccade mode) and peak speed (deg/s)."""
-    rows = []
-    for name, tr in result.eyes.items():
-        sacc = tr.mode == Mode.SACCADE.value
-        edges = np.flatnonzero(np.diff(np.r_[0, sacc.astype(int), 0]))
-        for start, stop in zip(edges[::2], edges[1::2], strict=True):
-            end = min(stop, len(tr.pan) - 1)
-            dp = np.degrees(tr.pan[end] - tr.pan[start])
-            dt_ = np.degrees(tr.tilt[end] - tr.tilt[start])
-            speed = np.degrees(
-                np.hypot(tr.pan_rate[start : end + 1], tr.tilt_rate[start : end + 1])
-            )
-            rows.append(
-                {
-                    "eye": name,
-                    "amplitude_deg": float(np.hypot(dp, dt_)),
-                    "duration_s": float((end - start) * result.period_s),
-                    "peak_speed_deg_s": float(np.max(speed)),
-                }
-            )
-    return rows
+    """Every saccade of a run (:func:`oculomotor.sim.metrics.saccade_table`)."""
+    from oculomotor.sim.metrics import saccade_table
+
+    return saccade_table(result)
 
 
 def plot_main_sequence(rows: list[dict[str, Any]], path: str | Path) -> Path:
