@@ -25,17 +25,31 @@ from oculomotor.sim.run import scenario_laws, simulate
 
 class TickTimer(BaseSink):
     """Wall time between consecutive ticks (the whole loop iteration: every eye's source,
-    step and unit, and the other sinks)."""
+    step and unit, and the other sinks). With ``laws`` (saccade laws that count their plans),
+    each interval is also marked by whether a saccade was planned in it (onset work)."""
 
-    def __init__(self) -> None:
+    def __init__(self, laws: tuple[Any, ...] = ()) -> None:
         self.intervals: list[float] = []
+        self.planned: list[bool] = []
+        self._laws = laws
         self._last: float | None = None
+        self._count = self._plans()
+
+    def _plans(self) -> int:
+        return sum(getattr(w, "plans_made", 0) + getattr(w, "unreachable", 0) for w in self._laws)
 
     def on_tick(self, tick: Tick) -> None:
         now = time.perf_counter()
+        count = self._plans()
         if self._last is not None:
             self.intervals.append(now - self._last)
+            self.planned.append(count != self._count)
+        self._count = count
         self._last = now
+
+    def frame_intervals(self) -> list[float]:
+        """The intervals in which no saccade was planned."""
+        return [t for t, p in zip(self.intervals, self.planned, strict=True) if not p]
 
 
 @dataclass
@@ -84,15 +98,17 @@ def run_bench(
     explicit = scenario_laws(scenario, "explicit", cache)
     online = scenario_laws(scenario, "online")
     recorded = explicit.replace_laws(lambda axis, kind, law: Recording(law))
-    timer = TickTimer()
+    timer = TickTimer(tuple(a.saccade for a in explicit.axes))
     simulate(scenario, laws=recorded, sinks=(timer,))
     ticks = timer.intervals
+    frame_ticks = timer.frame_intervals()
     throughput = {}
     for name, laws in (("explicit", explicit), ("online-highs", online)):
         t0 = time.perf_counter()
         result = simulate(scenario, laws=laws)
         throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
     head = _head_bench(head_scenario or default_head_scenario(), cache)
+    saccades = _saccade_bench(cache)
     rows: list[dict[str, Any]] = []
     peer = _peer_pursuit(online.pan) if peers else None
     pairs = zip(("pan", "tilt"), recorded.axes, explicit.axes, online.axes, strict=True)
@@ -122,6 +138,7 @@ def run_bench(
                     }
                 )
     t50, t99 = percentiles_us(ticks)
+    f50, f99 = percentiles_us(frame_ticks or ticks)
     ratios = []
     by_law: dict[str, dict[str, dict[str, Any]]] = {}
     for row in rows:
@@ -143,12 +160,95 @@ def run_bench(
         "scenario": scenario.name,
         "laws": rows,
         "ratios": ratios,
-        "tick": {"p50_us": round(t50, 1), "p99_us": round(t99, 1)},
+        "tick": {
+            "p50_us": round(t50, 1),
+            "p99_us": round(t99, 1),
+            "without_onset_p50_us": round(f50, 1),
+            "without_onset_p99_us": round(f99, 1),
+            "onset_ticks": len(ticks) - len(frame_ticks),
+        },
         **head,
+        **saccades,
         "sim_ticks_per_s": round(throughput["explicit"], 1),
         "sim_ticks_per_s_online": round(throughput["online-highs"], 1),
         "peer": "do-mpc" if peer is not None else "not installed (pip install -e '.[bench]')",
     }
+
+
+class _TimedSaccade:
+    """A saccade-law wrapper that times every call and tells calls that made a plan (the
+    onset work of :class:`~oculomotor.control.mintime.PlannedSaccadeLaw`) from the rest."""
+
+    def __init__(self, law: Law) -> None:
+        self.law = law
+        self.n_params = law.n_params
+        self.frame_s: list[float] = []
+        self.onset_s: list[float] = []
+        self.onset_params: list[np.ndarray] = []
+
+    def reset(self) -> None:
+        reset = getattr(self.law, "reset", None)
+        if reset is not None:
+            reset()
+
+    def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
+        before = getattr(self.law, "plans_made", 0) + getattr(self.law, "unreachable", 0)
+        t0 = time.perf_counter()
+        out = self.law(p)
+        dt = time.perf_counter() - t0
+        after = getattr(self.law, "plans_made", 0) + getattr(self.law, "unreachable", 0)
+        if after != before:
+            self.onset_s.append(dt)
+            self.onset_params.append(np.array(p, dtype=float))
+        else:
+            self.frame_s.append(dt)
+        return out
+
+
+def _saccade_bench(cache: DiskCache | None) -> dict[str, Any]:
+    """Saccades of every size (``scenarios/saccades/main-sequence.toml``, 3-70 deg): the
+    per-frame saccade call over the run, and the onset work (a plan) on its own, as it
+    happens in the run (each run starts its solvers afresh, so a horizon's first plan is a
+    cold start) and replayed on the warm solvers afterwards."""
+    from oculomotor.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "saccades" / "main-sequence.toml"
+    sc = load_scenario(path)
+    laws = scenario_laws(sc, "explicit", cache)
+    simulate(sc, laws=laws, stream=None)  # warm-up: kernels compiled, caches loaded
+    timed = laws.replace_laws(
+        lambda axis, kind, law: _TimedSaccade(law) if kind == "saccade" else law
+    )
+    simulate(sc, laws=timed, stream=None)
+    frame: list[float] = []
+    onset: list[float] = []
+    warm: list[float] = []
+    for a in timed.axes:
+        w = a.saccade
+        assert isinstance(w, _TimedSaccade)
+        frame += w.frame_s
+        onset += w.onset_s
+        planner = getattr(w.law, "planner", None)
+        for p in w.onset_params:
+            if planner is not None:
+                t0 = time.perf_counter()
+                planner.plan(p)
+                warm.append(time.perf_counter() - t0)
+    f50, f99 = percentiles_us(frame)
+    out: dict[str, Any] = {
+        "saccade_scenario": sc.name,
+        "saccade_frame": {"calls": len(frame), "p50_us": round(f50, 1), "p99_us": round(f99, 1)},
+    }
+    for key, vals in (("saccade_onset", onset), ("saccade_onset_warm", warm)):
+        if vals:
+            o50, o99 = percentiles_us(vals)
+            out[key] = {
+                "plans": len(vals),
+                "p50_ms": round(o50 / 1e3, 2),
+                "p99_ms": round(o99 / 1e3, 2),
+                "max_ms": round(max(vals) * 1e3, 2),
+            }
+    return out
 
 
 def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> dict[str, Any]:
@@ -158,16 +258,23 @@ def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> d
     only ever adds time)."""
     laws = scenario_laws(scenario, "explicit", cache)
     simulate(scenario, laws=laws)  # warm-up: compiled kernels and caches loaded
-    best_factor, p50, p99 = 0.0, math.inf, math.inf
+    best_factor, p50, p99, w50, w99 = 0.0, math.inf, math.inf, math.inf, math.inf
     for _ in range(runs):
-        timer = TickTimer()
+        timer = TickTimer(tuple(a.saccade for a in laws.axes))
         result = simulate(scenario, laws=laws, sinks=(timer,))
         best_factor = max(best_factor, result.sim_time_s / result.wall_time_s)
         q50, q99 = percentiles_us(timer.intervals)
-        p50, p99 = min(p50, q50), min(p99, q99)
+        r50, r99 = percentiles_us(timer.frame_intervals() or timer.intervals)
+        p50, p99, w50, w99 = min(p50, q50), min(p99, q99), min(w50, r50), min(w99, r99)
     return {
         "head_scenario": scenario.name,
-        "head_tick": {"eyes": len(scenario.eyes), "p50_us": round(p50, 1), "p99_us": round(p99, 1)},
+        "head_tick": {
+            "eyes": len(scenario.eyes),
+            "p50_us": round(p50, 1),
+            "p99_us": round(p99, 1),
+            "without_onset_p50_us": round(w50, 1),
+            "without_onset_p99_us": round(w99, 1),
+        },
         "head_realtime_factor": round(best_factor, 1),
     }
 
@@ -200,9 +307,12 @@ def format_bench(res: dict[str, Any]) -> str:
         lines.append(
             f"  {q['law']:<16}{label:<22}{'':>7}{q['p50_ratio']:>9.1f}x{q['p99_ratio']:>9.1f}x"
         )
+    t = res["tick"]
     lines.append(
         f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"
-        f" plant): p50 {res['tick']['p50_us']:.0f} us, p99 {res['tick']['p99_us']:.0f} us"
+        f" plant): p50 {t['p50_us']:.0f} us, p99 {t['p99_us']:.0f} us; without the "
+        f"{t['onset_ticks']} ticks that planned a saccade: p50 {t['without_onset_p50_us']:.0f}"
+        f" us, p99 {t['without_onset_p99_us']:.0f} us"
     )
     lines.append(
         f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s explicit,"
@@ -211,9 +321,25 @@ def format_bench(res: dict[str, Any]) -> str:
     h = res["head_tick"]
     lines.append(
         f"  head tick, {h['eyes']} eyes ({res['head_scenario']}, control only): p50 "
-        f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us; {res['head_realtime_factor']:.0f}x "
-        "real time"
+        f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
+        f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
     )
+    f = res.get("saccade_frame")
+    if f:
+        lines.append(
+            f"  saccade law per frame over {res['saccade_scenario']} (3-70 deg moves): "
+            f"{f['calls']} calls, p50 {f['p50_us']:.1f} us, p99 {f['p99_us']:.1f} us"
+        )
+    for key, label in (
+        ("saccade_onset", "as run (a horizon's first plan starts its solver cold)"),
+        ("saccade_onset_warm", "replayed on the warm solvers"),
+    ):
+        o = res.get(key)
+        if o:
+            lines.append(
+                f"  saccade onset (one minimum-time plan), {label}: {o['plans']} plans, "
+                f"p50 {o['p50_ms']:.2f} ms, p99 {o['p99_ms']:.2f} ms, max {o['max_ms']:.2f} ms"
+            )
     return "\n".join(lines)
 
 

@@ -36,8 +36,17 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
         assert {(law, "explicit"), (law, "online-highs")} <= pairs, law
     assert ("pursuit-pan", "do-mpc") in pairs
     assert {"p50_us", "p99_us"} <= set(out["tick"]) and out["tick"]["p99_us"] > 0
+    # ticks that planned a saccade (onset work) are reported apart
+    assert 0 < out["tick"]["without_onset_p99_us"] <= out["tick"]["p99_us"]
+    assert out["tick"]["onset_ticks"] >= 1
     assert out["sim_ticks_per_s"] > 0
     head = out["head_tick"]
     assert head["eyes"] == 2 and 0 < head["p50_us"] <= head["p99_us"]
     assert out["head_realtime_factor"] > 0 and out["head_scenario"] == "binocular-sinusoid"
     assert list(cache.glob("saccade_N1-*.npz"))  # the missing law was built and cached
+    # saccades of every size: the per-frame call, and the onset plans on their own
+    frame = out["saccade_frame"]
+    assert frame["calls"] > 100 and 0 < frame["p50_us"] <= frame["p99_us"]
+    for key in ("saccade_onset", "saccade_onset_warm"):
+        o = out[key]
+        assert o["plans"] >= 5 and 0 < o["p50_ms"] <= o["p99_ms"] <= o["max_ms"], key

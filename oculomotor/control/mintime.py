@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -50,7 +51,7 @@ INF = math.inf
 # (radians, rad/s, rad/s^2): float round-off of the same arithmetic, not a model mismatch.
 MATCH_TOL = 1e-7
 # Plans kept per law (the eyes and axes that share a law each hold one).
-KEPT_PLANS = 16
+KEPT_PLANS = 6
 
 
 def horizon_cap(model: TrackingModel) -> int:
@@ -75,18 +76,26 @@ class SaccadePlan:
     plan_time_s: float
     catch_up: bool = False  # lands on the target at the unit's rate, not in T_set
     next_index: list[int] = field(default_factory=lambda: [0], compare=False, repr=False)
+    # the states as tuples of floats: matched every frame, where numpy's per-call overhead
+    # would be most of the cost
+    rows: list[tuple[float, ...]] = field(default_factory=list, compare=False, repr=False)
 
-    def index_of(self, p: np.ndarray) -> int | None:
+    def __post_init__(self) -> None:
+        if not self.rows:
+            self.rows.extend(tuple(r) for r in self.x.tolist())
+
+    def index_of(self, p: Sequence[float]) -> int | None:
         """The step ``k`` (0..N) whose predicted state is ``p`` (the next expected first)."""
         k0 = self.next_index[0]
+        rows = self.rows
         for k in (k0, k0 - 1):
-            if 0 <= k <= self.horizon and _close(self.x[k], p):
+            if 0 <= k <= self.horizon and _close(rows[k], p):
                 return k
         return None
 
 
-def _close(a: np.ndarray, b: np.ndarray) -> bool:
-    return bool(np.all(np.abs(a - b) <= MATCH_TOL * (1.0 + np.abs(b))))
+def _close(a: Sequence[float], b: Sequence[float]) -> bool:
+    return all(abs(x - y) <= MATCH_TOL * (1.0 + abs(y)) for x, y in zip(a, b, strict=True))
 
 
 class _HorizonLP:
@@ -488,6 +497,8 @@ class PlannedSaccadeLaw:
         lo, hi = near.domain
         self._lo = np.asarray(lo, dtype=float)
         self._hi = np.asarray(hi, dtype=float)
+        self._lo_t = tuple(self._lo.tolist())
+        self._hi_t = tuple(self._hi.tolist())
         self._t_set = landing_set(planner.tuning)
         self._n_max = planner.tuning.n_max
         self._plans: list[SaccadePlan] = []
@@ -514,22 +525,22 @@ class PlannedSaccadeLaw:
         return self.plan_times_s[-1] if self.plan_times_s else 0.0
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        p = np.asarray(p, dtype=float)
+        q = p.tolist() if isinstance(p, np.ndarray) else [float(v) for v in p]
         # On a kept plan more than n_max frames from landing, the state is outside K_nmax
         # (its minimum time is the frames left): the plan answers, the near laws are not asked.
-        matched = self._match(p)
+        matched = self._match(q)
         if matched is not None:
             plan, k = matched
             left = plan.horizon - k
             if left > self._n_max and (not plan.catch_up or k + self._n_max <= self.planner.n_cap):
                 plan.next_index[0] = k + 1
                 return float(plan.u[k]), LawInfo(LawStatus.OPTIMAL, left, 0.0)
-        if bool(np.all(p >= self._lo)) and bool(np.all(p <= self._hi)):
+        if all(lo <= v <= hi for lo, v, hi in zip(self._lo_t, q, self._hi_t, strict=True)):
             u, info = self.near(p)
             status = info.status
             if status is LawStatus.OPTIMAL or status is LawStatus.LANDED:
                 return u, info
-        elif self._t_set.contains(p[:4]):
+        elif self._landed(q):
             return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
         if matched is not None:
             plan, k = matched
@@ -537,6 +548,7 @@ class PlannedSaccadeLaw:
                 return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
             plan.next_index[0] = k + 1
             return float(plan.u[k]), LawInfo(LawStatus.OPTIMAL, plan.horizon - k, 0.0)
+        p = np.asarray(p, dtype=float)
         new = self.planner.plan(p)
         if new is None:
             self.unreachable += 1
@@ -549,7 +561,15 @@ class PlannedSaccadeLaw:
         del self._plans[KEPT_PLANS:]
         return float(new.u[0]), LawInfo(LawStatus.OPTIMAL, new.horizon, 0.0)
 
-    def _match(self, p: np.ndarray) -> tuple[SaccadePlan, int] | None:
+    def _landed(self, q: Sequence[float]) -> bool:
+        tu = self.planner.tuning
+        return (
+            abs(q[1]) <= tu.landing_rate_rad_s
+            and abs(q[2]) <= tu.landing_window_rad
+            and abs(q[3]) <= tu.landing_error_rate_rad_s
+        )
+
+    def _match(self, p: Sequence[float]) -> tuple[SaccadePlan, int] | None:
         """The kept plan and step whose predicted state is ``p`` (a strict plan's last state
         is in ``T_set``, which the near laws answer: not matched)."""
         for plan in self._plans:
