@@ -85,3 +85,25 @@ def test_forward_components_and_main_sequence(tmp_path):
         (plot_main_sequence(rows, tmp_path / "m.png"), None),
     ):
         assert png_size(png)[0] == 990, size
+
+
+def test_the_main_sequence_of_the_saccade_scenarios(tmp_path, capsys, default_law_cache):
+    """`report scenarios/saccades`: a main-sequence PNG over every saccade of the folder,
+    beside (not over) the figure of the scenario that is itself called main-sequence."""
+    import shutil
+
+    folder = tmp_path / "s"
+    folder.mkdir()
+    for stem in ("main-sequence", "step-10deg", "step-40deg"):
+        shutil.copy(ROOT / "scenarios" / "saccades" / f"{stem}.toml", folder)
+    out = tmp_path / "report"
+    assert main(["report", str(folder), "--out", str(out), "--workers", "2",
+                 "--cache", str(default_law_cache)]) == 0  # fmt: skip
+    summary = (out / "README.md").read_text()
+    assert "Saccade main sequence over the 8 saccades" in summary
+    ms = next(p for p in out.glob("*main-sequence.png") if p.name != "main-sequence.png")
+    assert f"]({ms.name})" in summary
+    w, h = png_size(ms)
+    assert w > 600 and h > 200
+    # the scenario's own run figure is still its figure (the two lines of a run)
+    assert png_size(out / "main-sequence.png") == figure_size_px(1, False)

@@ -130,7 +130,12 @@ def run_report(
     from oculomotor.viz.figures import plot_main_sequence
 
     metrics = [m for r in rows for m in r.saccades]
-    main_sequence = plot_main_sequence(metrics, out / "main-sequence.png") if metrics else None
+    # a name no scenario's own figure takes (those are <scenario>.png)
+    taken = {f"{r.scenario}.png" for r in rows}
+    name = "main-sequence.png"
+    while name in taken:
+        name = "_" + name
+    main_sequence = plot_main_sequence(metrics, out / name) if metrics else None
     summary = out / "README.md"
     summary.write_text(markdown(rows, target, main_sequence))
     return rows, summary
