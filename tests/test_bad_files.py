@@ -296,6 +296,10 @@ MISSING = [
      "expected exactly one of 'max_accel_deg_s2', 'max_accel_steps_s2'", "got neither"),
 ]
 BAD_VALUE = [
+    ("behavior", "[reacquire]", "[estimator]\ncoast_frames = -1\n[reacquire]",
+     "estimator.coast_frames", "expected a value >= 0", "got int -1"),
+    ("behavior", "[reacquire]", "[estimator]\naccel_horizon_s = 0\n[reacquire]",
+     "estimator.accel_horizon_s", "expected a value > 0", "got int 0"),
     ("behavior", "fixations_deg = [[-60, 0], [0, 0], [60, 0]]", 'policy = "cover"\noverlap = 0.95',
      "scan.overlap", "expected a value in [0, 0.9]", "got float 0.95"),
     ("scenario", "duration_s = 2.0", "duration_s = 0", "scenario.duration_s",

@@ -382,3 +382,31 @@ def test_a_small_surprise_is_motion_not_a_jump():
     e.step(0, 0.0, state(), Observation(math.radians(1.0), 0.0))  # under the 1.5 deg threshold
     est = e.target_estimate()
     assert est is not None and est[0].rate_rad_s > 0.05  # the filter attributes it to motion
+
+
+def test_a_saccade_holds_the_acceleration_estimate_for_its_horizon_only():
+    from oculomotor.models.estimator import KalmanState
+
+    e, s, log = tracking_eye()
+    accel, rate = 1.0, 0.5  # rad/s^2, rad/s: the track of a pursuit
+    track = KalmanState(np.array([0.01, rate, accel]), np.diag([1e-8, 1e-4, 1e-2]))
+    e._kf = [track, track]
+    s.pursuit.status = LawStatus.INFEASIBLE
+    s.saccade.status, s.saccade.horizon = LawStatus.OPTIMAL, 20
+    e.step(0, 0.0, state(), None)  # no image: the track predicts one period, then pursuit fails
+    assert e.mode is Mode.SACCADE and log[-1].cause == "pursuit_failed"
+    leak = 1.0 / BEHAVIOR.pursuit.target_speed_time_constant_s
+    rate0 = rate + accel * TS
+    assert e._vbar[0] == pytest.approx(accel + leak * rate0)
+    held = math.ceil(BEHAVIOR.estimator.accel_horizon_s / TS - 1e-9)
+    vbars = []
+    for k in range(1, held + 3):
+        e.step(k, k * TS, state(), None)
+        vbars.append(e._vbar[0])
+    # held over the horizon's predictor steps (ticks 0 .. held-1; the switch ends the last) ...
+    assert all(v == pytest.approx(accel + leak * rate0) for v in vbars[: held - 2])
+    assert vbars[held - 2] != pytest.approx(vbars[0])
+    # ... then the target is predicted to coast: v_bar is the leak of the rate reached
+    predicted_rate = e._pred[0][1]
+    assert vbars[-1] == pytest.approx(leak * predicted_rate)
+    assert predicted_rate == pytest.approx(rate0 + accel * held * TS, rel=0.05)

@@ -25,9 +25,13 @@ class EstimatorTuning:
     # prediction's angle is within a third of the pursuit window): a dropped frame or a blink
     # is not a lost target. 0: the first frame without it ends pursuit.
     coast_frames: int = 3
+    # How long a saccade holds the acceleration estimate; after it the target is predicted to
+    # coast at the rate reached (inf: the paper's constant v_bar for the whole saccade).
+    accel_horizon_s: float = 0.2
 
     def __post_init__(self) -> None:
-        for key in ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var", "jump_rad"):
+        keys = ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var", "jump_rad")
+        for key in (*keys, "accel_horizon_s"):
             val = getattr(self, key)
             if not (isinstance(val, (int, float)) and val > 0):
                 raise ConfigError(f"expected a positive number, got {val!r}", key=key)

@@ -177,6 +177,7 @@ class Eye:
         # saccade / prediction state per axis: predicted target (angle, rate), v_bar
         self._pred: list[tuple[float, float]] = [(0.0, 0.0), (0.0, 0.0)]
         self._vbar = [0.0, 0.0]
+        self._accel_ticks = 0  # frames the saccade still holds the acceleration estimate
         self._saccade_ticks = 0
         self._saccade_planned = 0  # frames to landing planned at the saccade's onset
         self._reacquire_ticks = 0
@@ -524,6 +525,8 @@ class Eye:
             self._pred[i] = (kf.angle, kf.rate)
             accel = kf.accel if with_accel else 0.0
             self._vbar[i] = accel + self._predictors[i].leak * kf.rate
+        horizon = self.behavior.estimator.accel_horizon_s
+        self._accel_ticks = max(1, math.ceil(horizon / self.period_s - 1e-9)) if with_accel else 0
         return {}
 
     # ------------------------------------------------------------------ laws
@@ -607,6 +610,15 @@ class Eye:
                     u = self._hold(i, cam)
                 us[i] = u
                 self._pred[i] = self._predictors[i].step(*self._pred[i], self._vbar[i])
+            if mode is Mode.SACCADE and self._accel_ticks > 0:
+                # the acceleration estimate is held for accel_horizon_s; after it the target is
+                # predicted to coast at the rate reached (the saccade law plans again from
+                # there): a constant acceleration extrapolated over a long saccade turns a
+                # braking target into one that reverses and runs away
+                self._accel_ticks -= 1
+                if self._accel_ticks == 0:
+                    for i in range(2):
+                        self._vbar[i] = self._predictors[i].leak * self._pred[i][1]
             if mode is Mode.SACCADE:
                 if self._saccade_ticks == 0:
                     self._saccade_planned = max(hz)

@@ -64,6 +64,7 @@ quantities; an optional key left out takes the dataclass default::
     init_accel_std_deg_s2 = 57.0   # -> init_accel_var [rad^2/s^4] = rad(value)^2
     jump_deg = 1.5                 # farther than this from the prediction: the target jumped
     coast_frames = 3               # frames without the target pursuit rides out (integer >= 0)
+    accel_horizon_s = 0.2          # a saccade holds the acceleration estimate this long (> 0, inf)
 
     [reacquire]                    # optional
     frames = 3                     # integer >= 1

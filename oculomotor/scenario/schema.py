@@ -455,6 +455,7 @@ ESTIMATOR = Table(
         opt("init_accel_std_deg_s2", FLT, "init_accel_var", unit=STD_DEG, **POS),
         opt("jump_deg", FLT, "jump_rad", unit=DEG, **POS),
         opt("coast_frames", INT, "coast_frames", minimum=0),
+        opt("accel_horizon_s", FLT, "accel_horizon_s", allow_inf=True, **POS),
     )
 )
 SCAN = Table(
