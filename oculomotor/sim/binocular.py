@@ -1,0 +1,129 @@
+"""Binocular range: the target's position triangulated from two eyes' lines of sight.
+
+Each eye that sees the target gives a ray in the head frame: from its mount's position, along
+the direction of the target (its camera pose plus the image errors it measured, through
+``IK``), turned from the unit's frame into the head's by the mount's rest rotation. The target
+is the midpoint of the shortest segment between the two rays; the segment's length says how
+far the two lines of sight miss each other. :class:`RangeSink` does this for every tick on
+which two eyes see the target, and keeps the estimate beside the truth.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from oculomotor.models import kinematics as kin
+from oculomotor.models.head import Mount
+from oculomotor.sim.parts import BaseSink, RunInfo, Tick
+
+# Rays closer to parallel than this (sine of the angle between them) give no range.
+MIN_SINE = 1e-6
+
+
+class Ray(NamedTuple):
+    """A half-line in the head frame: ``origin + s * direction`` for ``s > 0`` (unit
+    ``direction``)."""
+
+    origin: tuple[float, float, float]
+    direction: tuple[float, float, float]
+
+
+class Triangulation(NamedTuple):
+    point: tuple[float, float, float]  # head frame, metres
+    range_m: float  # distance from the head's origin
+    miss_m: float  # length of the shortest segment between the two rays
+
+
+def to_head(mount: Mount, v: tuple[float, float, float]) -> tuple[float, float, float]:
+    """A unit-frame vector of ``mount``'s eye in the head frame (the inverse of
+    :meth:`Mount.to_unit`, whose rows are orthonormal)."""
+    r0, r1, r2 = mount._rows
+    x, y, z = v
+    return (
+        r0[0] * x + r1[0] * y + r2[0] * z,
+        r0[1] * x + r1[1] * y + r2[1] * z,
+        r0[2] * x + r1[2] * y + r2[2] * z,
+    )
+
+
+def sight_ray(
+    mount: Mount, pan_rad: float, tilt_rad: float, d_psi_rad: float, d_theta_rad: float
+) -> Ray:
+    """The line of sight to what the eye sees at image errors ``(d_psi, d_theta)`` with its
+    unit at ``(pan, tilt)``."""
+    az, el = kin.target_angles(d_psi_rad, d_theta_rad, pan_rad, tilt_rad)
+    ce = math.cos(el)
+    d = to_head(mount, (ce * math.cos(az), ce * math.sin(az), math.sin(el)))
+    return Ray(mount.position_m, d)
+
+
+def triangulate(a: Ray, b: Ray) -> Triangulation | None:
+    """The midpoint of the shortest segment between rays ``a`` and ``b``; None when they are
+    (nearly) parallel or the closest points lie behind an eye."""
+    p, u = np.asarray(a.origin, dtype=float), np.asarray(a.direction, dtype=float)
+    q, v = np.asarray(b.origin, dtype=float), np.asarray(b.direction, dtype=float)
+    w = p - q
+    uu, vv, uv = float(u @ u), float(v @ v), float(u @ v)
+    den = uu * vv - uv * uv
+    if den <= (MIN_SINE**2) * uu * vv:
+        return None
+    s = (uv * float(v @ w) - vv * float(u @ w)) / den
+    t = (uu * float(v @ w) - uv * float(u @ w)) / den
+    if s <= 0.0 or t <= 0.0:
+        return None
+    pa, pb = p + s * u, q + t * v
+    mid = 0.5 * (pa + pb)
+    return Triangulation(
+        (float(mid[0]), float(mid[1]), float(mid[2])),
+        float(np.linalg.norm(mid)),
+        float(np.linalg.norm(pa - pb)),
+    )
+
+
+class RangeSink(BaseSink):
+    """Per tick on which the first two eyes both see the target: the triangulated range and
+    the true range of the primary target (from the head's origin). ``ticks``, ``estimate_m``,
+    ``truth_m`` and ``miss_m`` are lists of equal length."""
+
+    def __init__(self) -> None:
+        self.ticks: list[int] = []
+        self.estimate_m: list[float] = []
+        self.truth_m: list[float] = []
+        self.miss_m: list[float] = []
+        self._mounts: tuple[Mount, ...] = ()
+
+    def on_start(self, info: RunInfo) -> None:
+        head = info.head
+        if head is None:
+            self._mounts = ()
+            return
+        self._mounts = tuple(e.mount for e in head.eyes)
+
+    def on_tick(self, tick: Tick) -> None:
+        if len(self._mounts) < 2 or len(tick.eyes) < 2 or not tick.scene.points:
+            return
+        rays = []
+        for mount, eye in zip(self._mounts[:2], tick.eyes[:2], strict=True):
+            obs = eye.observation
+            if obs is None:
+                return
+            pan, tilt = eye.state.pan.angle_rad, eye.state.tilt.angle_rad
+            rays.append(sight_ray(mount, pan, tilt, obs.d_psi_rad, obs.d_theta_rad))
+        tri = triangulate(rays[0], rays[1])
+        if tri is None:
+            return
+        x, y, z = tick.scene.points[0]
+        self.ticks.append(tick.tick)
+        self.estimate_m.append(tri.range_m)
+        self.truth_m.append(math.sqrt(x * x + y * y + z * z))
+        self.miss_m.append(tri.miss_m)
+
+    def rmse_m(self) -> float | None:
+        """Root-mean-square range error over the ticks with an estimate (None: none)."""
+        if not self.ticks:
+            return None
+        e = np.asarray(self.estimate_m) - np.asarray(self.truth_m)
+        return float(np.sqrt(np.mean(e * e)))
