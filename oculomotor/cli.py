@@ -251,6 +251,46 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_chart(args: argparse.Namespace) -> int:
+    """The eye statechart drawn from the chart class itself (python-statemachine's diagram
+    renderers): Mermaid text, Graphviz dot text, or SVG (which needs Graphviz's ``dot``)."""
+    from oculomotor.automaton.chart import EyeChart
+
+    text: str | bytes
+    if args.format == "mermaid":
+        from statemachine.contrib.diagram import MermaidGraphMachine
+
+        text = MermaidGraphMachine(EyeChart).get_mermaid()
+    else:
+        from statemachine.contrib.diagram import DotGraphMachine
+
+        graph = DotGraphMachine(EyeChart).get_graph()
+        if args.format == "dot":
+            text = graph.to_string()
+        else:
+            try:
+                text = graph.create_svg()
+            except (FileNotFoundError, OSError, AssertionError) as exc:
+                raise ConfigError(
+                    "--format svg needs Graphviz's dot program on PATH (e.g. apt install "
+                    f"graphviz); --format dot or mermaid need nothing more ({exc})",
+                    key="--format",
+                ) from None
+    data = text if isinstance(text, bytes) else text.encode()
+    if args.out is None:
+        sys.stdout.buffer.write(data)
+        sys.stdout.flush()
+        return 0
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise ConfigError(f"expected an existing folder for {str(out)!r}", key="--out")
+    partial = out.with_name(out.name + ".partial")
+    partial.write_bytes(data)
+    partial.replace(out)
+    print(f"chart written to {out}", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -310,6 +350,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     rp.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
     rp.set_defaults(func=cmd_report)
+    ch = sub.add_parser("chart", help="draw the eye statechart (mermaid, dot or svg)")
+    ch.add_argument("--format", choices=("mermaid", "dot", "svg"), default="mermaid")
+    ch.add_argument("--out", type=Path, default=None, help="write to FILE (default: stdout)")
+    ch.set_defaults(func=cmd_chart)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")
