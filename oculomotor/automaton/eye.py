@@ -80,8 +80,8 @@ class Command(NamedTuple):
     """What an eye asks of its unit for one period, and why.
 
     ``u_*``: the axis input (commanded rate for a velocity servo, acceleration for a double
-    integrator); ``horizon_*``: the saccade horizon per axis (-1 outside saccades or in the
-    fallback, 0 landed).
+    integrator); ``horizon_*``: the saccade's frames left to landing per axis (0 landed, -1
+    outside saccades or when no landing exists).
     """
 
     mode: Mode

@@ -32,8 +32,8 @@ class EyeTrace:
     """Per-tick arrays of one eye, all of shape (n_ticks,), radians and rad/s.
 
     ``err_*`` are the true global tracking errors (target angle minus camera angle) to the
-    primary target; ``mode`` holds :class:`Mode` values; ``horizon_*`` the saccade horizon per
-    axis (-1 outside saccades or in fallback, 0 landed).
+    primary target; ``mode`` holds :class:`Mode` values; ``horizon_*`` the saccade's frames left
+    to landing per axis (0 landed, -1 outside saccades).
     """
 
     pan: np.ndarray

@@ -155,7 +155,7 @@ class ParquetTraceSink(BaseSink):
     ``pan_rate_deg_s``, ``tilt_rate_deg_s``, ``target_pan_deg``, ``target_tilt_deg``,
     ``err_pan_deg``, ``err_tilt_deg``, ``u_pan``, ``u_tilt`` (the applied inputs: rad/s for a
     velocity servo, rad/s^2 for a double integrator), ``visible``, ``horizon_pan``,
-    ``horizon_tilt`` (-1 outside saccades or in the fallback, 0 landed).
+    ``horizon_tilt`` (the saccade's frames left to landing, 0 landed, -1 outside saccades).
     """
 
     COLUMNS = (
