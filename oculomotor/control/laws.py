@@ -360,6 +360,13 @@ def prebuild_parallel(
             leave=False,
             dynamic_ncols=True,
         )
+    # One BLAS thread per process: the processes already fill the cores, and numpy's threads
+    # on top of them oversubscribe (59.7 s -> 46.8 s for the default tuning on 2 cores).
+    # Spawned processes copy the environment when they start; a user's setting is kept.
+    single = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    added = [k for k in single if k not in os.environ]
+    for k in added:
+        os.environ[k] = "1"
     try:
         with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
             futures = [
@@ -371,6 +378,8 @@ def prebuild_parallel(
                 if bar is not None:
                     bar.update(1)
     finally:
+        for k in added:
+            os.environ.pop(k, None)
         if bar is not None:
             bar.close()
     if out is not None:
