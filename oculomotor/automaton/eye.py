@@ -230,7 +230,7 @@ class Eye:
                 f"'{self._mode.label}'; expected one of {[e.value for e in allowed]}"
             )
         if event in _STARTS_SACCADE:
-            numbers.update(self._start_saccade(with_accel=event is Event.PURSUIT_FAILED))
+            self._start_saccade(with_accel=event is Event.PURSUIT_FAILED)
             numbers.update(self._vbar_numbers())
         self._cause_numbers = numbers
         self._cause = event.value
@@ -332,7 +332,7 @@ class Eye:
         elif mode is Mode.SCAN:
             # Start with the target's expected area: the track keeps predicting (no image
             # during scan moves) and is searched while it still says where the target is
-            # (see _search_goal); then the policy's fixations.
+            # (see _next_scan_goal); then the policy's fixations.
             self._scan_goal = self._next_scan_goal()
             self._landed_goal = False
             self._dwell_ticks = 0
@@ -512,12 +512,13 @@ class Eye:
             raise SimulationError(f"eye '{self.name}': no target estimate in {self._mode.label}")
         return (cam[0], cam[1], kf.angle - cam[0], kf.rate - cam[1])
 
-    def _start_saccade(self, with_accel: bool) -> dict[str, object]:
+    def _start_saccade(self, with_accel: bool) -> None:
         """Set the ballistic prediction from the track: ``v_bar`` is the estimated input of
-        the target model, held for the whole saccade, as in the paper. The acceleration comes
-        from a pursuit's long track only (``with_accel``): a track of a frame or two, after a
-        detection or a reacquire, knows a position and roughly a rate, and an acceleration
-        differenced from it would send a long saccade far past the target."""
+        the target model, held for ``accel_horizon_s`` (then the target coasts, see
+        :meth:`_act`). The acceleration comes from a pursuit's long track only
+        (``with_accel``): a track of a frame or two, after a detection or a reacquire, knows a
+        position and roughly a rate, and an acceleration differenced from it would send a long
+        saccade far past the target."""
         for i in range(2):
             kf = self._kf[i]
             if kf is None:
@@ -527,7 +528,6 @@ class Eye:
             self._vbar[i] = accel + self._predictors[i].leak * kf.rate
         horizon = self.behavior.estimator.accel_horizon_s
         self._accel_ticks = max(1, math.ceil(horizon / self.period_s - 1e-9)) if with_accel else 0
-        return {}
 
     # ------------------------------------------------------------------ laws
     def _call(self, kind: int, i: int, p: tuple[float, ...]) -> tuple[float, LawInfo]:

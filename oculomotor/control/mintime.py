@@ -42,7 +42,6 @@ import numpy as np
 import scipy.sparse
 
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.saccade import landing_set
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.models.plant import AxisKind, TrackingModel
 
@@ -157,24 +156,6 @@ class _HorizonLP:
         self._first = np.array([0, 1, 2] if servo else [0, 1], dtype=np.int32)
         self._psi = ip.astype(np.int32)
         self._tight = False  # angle bounds other than the range's are set on the model
-        self.solved = False
-        self.rows_per_step = rps
-
-    def extend_basis(self, shorter: _HorizonLP) -> None:
-        """Take ``shorter``'s (horizon ``n < N``) last basis, extended to this horizon."""
-        S = highspy.HighsBasisStatus
-        b = shorter.h.getBasis()
-        if not b.valid:
-            return
-        n, N = shorter.N, self.N
-        cols = list(b.col_status) + [S.kLower, S.kBasic, S.kBasic] * (N - n)
-        rps = self.rows_per_step
-        rows = list(b.row_status) + ([S.kLower, S.kLower, S.kBasic][:rps]) * (N - n)
-        nb = highspy.HighsBasis()
-        nb.col_status = cols
-        nb.row_status = rows
-        nb.valid = True
-        self.h.setBasis(nb)
 
     def solve(
         self,
@@ -217,7 +198,6 @@ class _HorizonLP:
         if cost is not None:
             h.changeColsCost(self.N, self._psi, cost)
         h.run()
-        self.solved = True
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value, dtype=float) if ok else None
         if cost is not None:
@@ -323,11 +303,6 @@ class MinTimePlanner:
         lp = self._lps.get(N)
         if lp is None:
             lp = self._lps[N] = _HorizonLP(self, N)
-            # start its simplex from the nearest shorter horizon's basis, extended by the
-            # new steps (states basic, inputs at a bound): a cold start costs several times more
-            shorter = [k for k in self._lps if k < N and self._lps[k].solved]
-            if shorter:
-                lp.extend_basis(self._lps[max(shorter)])
         return lp
 
     def _state(self, p: np.ndarray) -> tuple[float, float]:
@@ -499,7 +474,6 @@ class PlannedSaccadeLaw:
         self._hi = np.asarray(hi, dtype=float)
         self._lo_t = tuple(self._lo.tolist())
         self._hi_t = tuple(self._hi.tolist())
-        self._t_set = landing_set(planner.tuning)
         self._n_max = planner.tuning.n_max
         self._plans: list[SaccadePlan] = []
         self.plans_made = 0
@@ -581,7 +555,7 @@ class PlannedSaccadeLaw:
     def horizon_at(self, p: np.ndarray) -> int | None:
         """The minimum number of frames to landing from ``p`` (0 landed, None unreachable)."""
         p = np.asarray(p, dtype=float)
-        if self._t_set.contains(p[:4]):
+        if self._landed(p.tolist()):
             return 0
         near = getattr(self.near, "horizon_at", None)
         if near is not None and bool(np.all(p >= self._lo)) and bool(np.all(p <= self._hi)):
