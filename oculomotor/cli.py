@@ -252,19 +252,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_chart(args: argparse.Namespace) -> int:
-    """The eye statechart drawn from the chart class itself (python-statemachine's diagram
-    renderers): Mermaid text, Graphviz dot text, or SVG (which needs Graphviz's ``dot``)."""
-    from oculomotor.automaton.chart import EyeChart
+    """The eye statechart, or with ``--head`` the head statechart (both eyes in parallel with
+    the coordination region), drawn from the chart class itself (python-statemachine's
+    diagram renderers): Mermaid text, Graphviz dot text, or SVG (which needs Graphviz's
+    ``dot``)."""
+    from oculomotor.automaton.chart import EyeChart, head_chart
 
+    chart: type = head_chart(("left", "right")) if args.head else EyeChart
     text: str | bytes
     if args.format == "mermaid":
         from statemachine.contrib.diagram import MermaidGraphMachine
 
-        text = MermaidGraphMachine(EyeChart).get_mermaid()
+        text = MermaidGraphMachine(chart).get_mermaid()
     else:
         from statemachine.contrib.diagram import DotGraphMachine
 
-        graph = DotGraphMachine(EyeChart).get_graph()
+        graph = DotGraphMachine(chart).get_graph()
         if args.format == "dot":
             text = graph.to_string()
         else:
@@ -350,8 +353,11 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     rp.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
     rp.set_defaults(func=cmd_report)
-    ch = sub.add_parser("chart", help="draw the eye statechart (mermaid, dot or svg)")
+    ch = sub.add_parser("chart", help="draw the eye or head statechart (mermaid, dot or svg)")
     ch.add_argument("--format", choices=("mermaid", "dot", "svg"), default="mermaid")
+    ch.add_argument(
+        "--head", action="store_true", help="the head chart: two eyes and the coordination"
+    )
     ch.add_argument("--out", type=Path, default=None, help="write to FILE (default: stdout)")
     ch.set_defaults(func=cmd_chart)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")

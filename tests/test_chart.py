@@ -50,3 +50,28 @@ def test_svg_without_graphviz_is_a_clear_error(tmp_path, capsys):
 def test_an_out_folder_that_does_not_exist_is_refused(tmp_path, capsys):
     assert main(["chart", "--out", str(tmp_path / "no" / "eye.mmd")]) == 2
     assert "key '--out'" in capsys.readouterr().err
+
+
+def test_head_chart_has_both_eyes_and_the_coordination(capsys):
+    assert main(["chart", "--head"]) == 0
+    text = capsys.readouterr().out
+    for eye in ("left", "right"):
+        for table_row in EyeChart.guard_table().values():
+            for ev, target in table_row:
+                assert (
+                    f"--> {eye}_{target.label} : {eye.capitalize()} {ev.value.replace('_', ' ')}"
+                    in text
+                )
+    assert "independent --> synchronous : Both tracking" in text
+    assert "synchronous --> independent : Both lost" in text
+    assert text.count("\n    --") + text.count("\n        --") >= 2  # parallel regions
+
+
+def test_head_chart_refuses_eye_names_that_collide():
+    from oculomotor.automaton.chart import head_chart
+    from oculomotor.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"head\.eyes"):
+        head_chart(("a-b", "a_b"))
+    with pytest.raises(ConfigError, match="coordination"):
+        head_chart(("coordination", "right"))

@@ -105,7 +105,11 @@ def into_saccade(e: Eye, s: Stubs) -> None:
 
 def test_guards_are_bound_to_the_charts_events():
     table = EyeChart.guard_table()
-    assert [ev for ev, _ in table[Mode.SCAN]] == [Event.DETECTED_TRACK, Event.DETECTED_FAR]
+    assert [ev for ev, _ in table[Mode.SCAN]] == [
+        Event.DETECTED_TRACK,
+        Event.DETECTED_FAR,
+        Event.CUED,
+    ]
     assert {ev for row in table.values() for ev, _ in row} == set(Event)
 
     class Extra(Eye):

@@ -9,8 +9,12 @@ returned :class:`Command`.
 The topology is the chart's (:meth:`~oculomotor.automaton.chart.EyeChart.guard_table`); the
 eye supplies one guard predicate per event, named ``_guard_<event>``, and refuses to be built
 if the two disagree. Guards are tried in the chart's order and the first that holds fires.
-A coordinator drives an eye through :meth:`Eye.send` (public events) and observes it through
-:attr:`Eye.mode`, :meth:`Eye.subscribe` and :meth:`Eye.target_estimate`.
+A coordinator drives an eye through :meth:`Eye.send` (public events), :meth:`Eye.cue` (a
+saccade now, event ``cued``) and :meth:`Eye.look_at` (a scanning eye's next fixation), steps it
+in two halves (:meth:`Eye.update`, then :meth:`Eye.act`, with :meth:`Eye.resume` after its own
+sends in between), may hold its saccade exits (``exit_hold``) and its scan dwell
+(``scan_gate``), and observes it through :attr:`Eye.mode`, :meth:`Eye.subscribe` and
+:meth:`Eye.target_estimate` (see :mod:`oculomotor.automaton.head`).
 """
 
 from __future__ import annotations
@@ -51,7 +55,8 @@ class ChartEngine(enum.Enum):
 
 AXES = ("pan", "tilt")
 _PURSUIT, _SACCADE = 0, 1
-_STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED, Event.SEEN_FAR))
+_STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED, Event.SEEN_FAR, Event.CUED))
+_ENDS_SACCADE = frozenset((Event.LANDED, Event.SACCADE_TIMEOUT))
 
 
 class AxisState(NamedTuple):
@@ -190,6 +195,17 @@ class Eye:
         self._landed_goal = False
         self._reacquired: tuple[float, float] | None = None
         self.saccade_count = 0
+        self.handovers: list[tuple[int, tuple[float, float], dict]] = []
+        # A coordinator's hooks: ``exit_hold(eye, event, numbers)`` is asked before a saccade
+        # ends (landed, timeout) and True keeps the eye in it (the coordinator lands eyes
+        # together); ``scan_gate(eye)`` is asked when a fixation's dwell ends and False keeps
+        # the eye on it (yoked scanning).
+        self.exit_hold: Callable[[Eye, Event, dict], bool] | None = None
+        self.scan_gate: Callable[[Eye], bool] | None = None
+        self._estimated = False
+        self._microsteps = 0
+        self._tick_state: EyeState | None = None
+        self._tick_obs: Observation | None = None
         self._memo: list[tuple[tuple[float, ...], tuple[float, LawInfo]] | None] = [None] * 4
 
     def _bind_guards(
@@ -230,7 +246,8 @@ class Eye:
                 f"'{self._mode.label}'; expected one of {[e.value for e in allowed]}"
             )
         if event in _STARTS_SACCADE:
-            self._start_saccade(with_accel=event is Event.PURSUIT_FAILED)
+            # the acceleration comes from a pursuit's long track only (see _start_saccade)
+            self._start_saccade(with_accel=self._mode is Mode.SMOOTH_PURSUIT)
             numbers.update(self._vbar_numbers())
         self._cause_numbers = numbers
         self._cause = event.value
@@ -250,6 +267,60 @@ class Eye:
             self._kf[i] = kf_init(self.kalman, angles[i] - Ts * rates[i], rates[i], 0.0)
             self._pred[i] = (angles[i], rates[i])
 
+    def cue(
+        self,
+        angles: tuple[float, float] | None = None,
+        rates: tuple[float, float] = (0.0, 0.0),
+        **numbers: object,
+    ) -> None:
+        """A coordinator sends the eye to a target now (event ``cued``: a saccade from scan,
+        pursuit or reacquire). ``angles`` and ``rates`` (unit frame) start a new track where
+        another eye says the target is (from scan they are needed); None keeps the eye's own
+        track (joining a synchronous saccade)."""
+        if angles is not None:
+            for i in range(2):
+                self._kf[i] = kf_init(self.kalman, angles[i], rates[i], 0.0)
+        self.send(Event.CUED, **numbers)
+
+    def can_look_at(self, angles: tuple[float, float]) -> bool:
+        """Whether ``angles`` (unit frame) are within the unit's ranges."""
+        return all(lo <= a <= hi for a, (lo, hi) in zip(angles, self._limits, strict=True))
+
+    def view_pose(self, angles: tuple[float, float]) -> tuple[float, float] | None:
+        """The pose nearest ``angles`` (unit frame) within the unit's ranges from which the
+        camera still sees them, inside the middle half of its view (so a detection is
+        likely); None when the unit cannot get them that near the image centre."""
+        lim = self._limits
+        pose = (
+            min(max(angles[0], lim[0][0]), lim[0][1]),
+            min(max(angles[1], lim[1][0]), lim[1][1]),
+        )
+        fov = self.field_of_view_rad
+        margin = (fov[0] / 4.0, fov[1] / 4.0) if fov is not None else (0.0, 0.0)
+        if abs(pose[0] - angles[0]) > margin[0] or abs(pose[1] - angles[1]) > margin[1]:
+            return None
+        return pose
+
+    def look_at(self, angles: tuple[float, float], **numbers: object) -> None:
+        """A coordinator sends a scanning eye to look at ``angles`` (unit frame) next: a scan
+        move there, then a dwell, in which the eye detects what it sees as on any fixation.
+        An eye already dwelling within the reacquire radius of ``angles`` stays. ``numbers``
+        are kept with the hand-over (:attr:`handovers`)."""
+        if self._mode is not Mode.SCAN:
+            raise SimulationError(
+                f"eye '{self.name}': look_at needs mode 'scan', not '{self._mode.label}'"
+            )
+        if not self.can_look_at(angles):
+            raise SimulationError(f"eye '{self.name}': {angles} is outside the unit's range")
+        g = self._scan_goal
+        r = self.behavior.reacquire_radius_rad
+        if self._landed_goal and abs(g[0] - angles[0]) <= r and abs(g[1] - angles[1]) <= r:
+            return
+        self._scan_goal = (float(angles[0]), float(angles[1]))
+        self._landed_goal = False
+        self._dwell_ticks = 0
+        self.handovers.append((self._tick, self._scan_goal, dict(numbers)))
+
     def target_estimate(self) -> tuple[TargetEstimate, TargetEstimate] | None:
         """The estimated target per axis (pan, tilt), or None when the eye has no track."""
         a, b = self._kf
@@ -262,39 +333,65 @@ class Eye:
 
     def step(self, tick: int, time_s: float, state: EyeState, obs: Observation | None) -> Command:
         """One camera frame: ``state`` of the unit now, ``obs`` what the camera found (None:
-        nothing). Returns the command for the next period."""
+        nothing). Returns the command for the next period. The same as :meth:`update` then
+        :meth:`act`, between which a coordinator may :meth:`send` or :meth:`cue`."""
+        self.update(tick, time_s, state, obs)
+        return self.act(state)
+
+    def update(self, tick: int, time_s: float, state: EyeState, obs: Observation | None) -> None:
+        """The first half of a frame: measurement, estimate, guards and transitions."""
         self._tick, self._time = tick, time_s
         self._memo[0] = self._memo[1] = self._memo[2] = self._memo[3] = None
-        mode = self._mode
-        if mode is Mode.SMOOTH_PURSUIT:
+        if self._mode is Mode.SMOOTH_PURSUIT:
             self._coasted = self._coasted + 1 if obs is None else 0
         # The frame goes into the estimate once, by the first mode of this tick that uses
         # images: not a saccade or a scan move (ballistic), but the reacquire a saccade lands
         # in this tick does take it.
-        estimated = False
-        if mode is Mode.SCAN and not self._landed_goal:
+        self._estimated = False
+        self._microsteps = 0
+        if self._mode is Mode.SCAN and not self._landed_goal:
             obs = None
-        for _ in range(MAX_MICROSTEPS):
+        self._tick_state, self._tick_obs = state, obs
+        self._run()
+
+    def resume(self) -> None:
+        """Run this frame's guards again after a coordinator's :meth:`send` (the new mode
+        may take more transitions on the same frame, e.g. a landing found at once)."""
+        self._run()
+
+    def _run(self) -> None:
+        state, obs = self._tick_state, self._tick_obs
+        if state is None:
+            raise SimulationError(f"eye '{self.name}': resume() before update()")
+        hold = self.exit_hold
+        while True:
             m = self._mode
             blind = m is Mode.SACCADE or (m is Mode.SCAN and not self._landed_goal)
-            if not blind and not estimated:
+            if not blind and not self._estimated:
                 self._estimate(state, obs)
-                estimated = True
+                self._estimated = True
             seen = None if blind else obs
             for event, guard in self._guards[m]:
                 numbers = guard(state, seen)
                 if numbers is not None:
+                    if hold is not None and event in _ENDS_SACCADE and hold(self, event, numbers):
+                        return  # a coordinator lands the eyes together
+                    self._microsteps += 1
+                    if self._microsteps > MAX_MICROSTEPS:
+                        raise SimulationError(
+                            f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick "
+                            f"{self._tick} (Zeno loop)"
+                        )
                     self.send(event, **numbers)
                     break
             else:
-                break
-        else:
-            raise SimulationError(
-                f"eye '{self.name}': more than {MAX_MICROSTEPS} transitions at tick {tick} "
-                "(Zeno loop)"
-            )
-        if not estimated:
+                return
+
+    def act(self, state: EyeState) -> Command:
+        """The second half of a frame: the current mode's law, the command it gives."""
+        if not self._estimated:
             self._estimate(state, None)
+            self._estimated = True
         return self._act(state)
 
     # ------------------------------------------------------------------ transitions
@@ -428,6 +525,9 @@ class Eye:
             "d_psi_deg": round(math.degrees(obs.d_psi_rad), 4),
             "d_theta_deg": round(math.degrees(obs.d_theta_rad), 4),
         }
+
+    def _guard_cued(self, state: EyeState, obs: Observation | None) -> dict | None:
+        return None  # a coordinator's event (see cue), never the eye's own
 
     def _guard_not_found(self, state: EyeState, obs: Observation | None) -> dict | None:
         if self._reacquire_ticks >= self.behavior.reacquire_frames:
@@ -645,7 +745,10 @@ class Eye:
                 self._landed_goal = True
             if self._landed_goal:
                 self._dwell_ticks += 1
-                if self._dwell_ticks * self.period_s >= self.scan.dwell_s:
+                gate = self.scan_gate
+                if self._dwell_ticks * self.period_s >= self.scan.dwell_s and (
+                    gate is None or gate(self)
+                ):
                     if self._kf[0] is None:
                         self._fix_index += 1
                     self._scan_goal = self._next_scan_goal()
