@@ -7,8 +7,10 @@ Typical use::
     result = oculomotor.simulate(sc)
 """
 
-from oculomotor.automaton.chart import Event, Mode, Transition
+from oculomotor.automaton.chart import Event, Mode, Region, Transition, head_chart
 from oculomotor.automaton.eye import AxisState, ChartEngine, Command, Eye, EyeState, Observation
+from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
+from oculomotor.automaton.head_scan import ChameleonScan, ConjugateScan, HeadView, YokedScan
 from oculomotor.automaton.scan import ScanPolicy
 from oculomotor.control.law import AxisLaws, UnitLaws
 from oculomotor.control.laws import Backend, build_laws
@@ -35,21 +37,27 @@ __all__ = [
     "AxisState",
     "Backend",
     "BaseSink",
+    "ChameleonScan",
     "ChartEngine",
     "Command",
     "ConfigError",
+    "ConjugateScan",
     "ControllerBuildError",
+    "CoordinationTuning",
     "Event",
     "Eye",
     "EyePose",
     "EyeSlot",
     "EyeState",
     "EyeTick",
+    "HeadCoordinator",
     "HeadLoop",
+    "HeadView",
     "IdealSource",
     "Mode",
     "Observation",
     "OculomotorError",
+    "Region",
     "RunInfo",
     "ScanPolicy",
     "Scene",
@@ -62,7 +70,9 @@ __all__ = [
     "Transition",
     "UnitLaws",
     "WallClock",
+    "YokedScan",
     "build_laws",
+    "head_chart",
     "ideal_sources",
     "scenario_laws",
     "simulate",

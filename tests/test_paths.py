@@ -159,7 +159,9 @@ def test_an_unset_search_path_is_said(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=rf"\${ENV_VAR} is not set") as info:
         resolve_reference("behaviors", "nope", scenario_in(tmp_path))
     assert info.value.key == "head.behavior"
-    assert f"shipped behaviors: chameleon, {BEHAVIOR}" in str(info.value)
+    assert f"shipped behaviors: chameleon, chameleon-head, {BEHAVIOR}, paper-chameleon" in str(
+        info.value
+    )
 
 
 def test_shipped_files_are_the_checkouts_and_all_load() -> None:

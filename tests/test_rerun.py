@@ -68,6 +68,15 @@ def test_recording_holds_the_run(tmp_path, scenario):
         np.testing.assert_allclose([by_tick[k] for k in range(n)], np.degrees(res.eyes[eye].pan))
         assert len(data[f"/world/{eye}/camera"]["tick"]) == n
     assert len(data["/world/targets"]["tick"]) == n
+    # the coordinator's region timeline: independent at the start, then its changes
+    changes = [t for t in res.transitions if t.eye == "head"]
+    if len(res.eyes) < 2:
+        assert "/head/coordination/mode" not in data
+        return
+    region = data["/head/coordination/mode"]
+    order = np.argsort(region["tick"], kind="stable")
+    got = [(region["tick"][i], region["StateChange:state"][i][0]) for i in order]
+    assert changes and got == [(0, "independent")] + [(t.tick, t.target) for t in changes]
 
 
 def test_cli_rrd_writes_the_file_only_for_a_complete_run(tmp_path, capsys, monkeypatch):

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
-from oculomotor.automaton.scan import ScanPolicy, UnitView, cover_centres
+from oculomotor.automaton.scan import UnitView, cover_centres
 from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 
@@ -111,10 +112,11 @@ class Behavior:
     pursuit: PursuitTuning
     saccade: SaccadeTuning
     estimator: EstimatorTuning
-    scan: ScanPolicy  # a FixationCycle from a file; any ScanPolicy from Python
+    scan: Any  # a ScanPolicy, or a head policy (for_head); any such object from Python
     reacquire_frames: int = 3
     reacquire_radius_rad: float = 0.05
     saccade_timeout_s: float = 3.0
+    coordination: Any = None  # CoordinationTuning (None: its defaults)
     source: str = ""
 
     def __post_init__(self) -> None:

@@ -20,7 +20,10 @@ from oculomotor.errors import ConfigError
 
 @runtime_checkable
 class ScanPolicy(Protocol):
-    dwell_s: float
+    @property
+    def dwell_s(self) -> float:
+        """Seconds each fixation is held."""
+        ...
 
     def fixation(self, eye: str, index: int) -> tuple[float, float]:
         """The ``index``-th fixation (``index >= 0``) of ``eye``: (pan_rad, tilt_rad)."""
@@ -44,7 +47,8 @@ def bind_policy(
     (``axes``: the unit's pan and tilt :class:`~oculomotor.control.law.AxisLaws`), else the
     policy itself."""
     bind = getattr(policy, "for_unit", None)
-    if bind is None:
+    head = getattr(policy, "for_head", None)
+    if bind is None and head is None:
         return policy
     if fov is None:
         raise ConfigError(
@@ -59,6 +63,13 @@ def bind_policy(
         float(fov[0]),
         float(fov[1]),
     )
+    if bind is None and head is not None:
+        # a head policy given to one eye alone: the eye is the whole head, at its centre
+        from oculomotor.automaton.head_scan import HeadView
+        from oculomotor.models.head import Mount
+
+        return head(HeadView((eye,), (Mount(),), (view,)))[eye]
+    assert bind is not None
     return bind(view)
 
 

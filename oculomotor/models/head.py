@@ -104,6 +104,16 @@ class Mount:
             r2[0] * x + r2[1] * y + r2[2] * z,
         )
 
+    def to_head(self, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        """A unit-frame vector in the head frame (the inverse of :meth:`to_unit`)."""
+        r0, r1, r2 = self._rows
+        x, y, z = v
+        return (
+            r0[0] * x + r1[0] * y + r2[0] * z,
+            r0[1] * x + r1[1] * y + r2[1] * z,
+            r0[2] * x + r1[2] * y + r2[2] * z,
+        )
+
     def sight(self, point: tuple[float, float, float]) -> tuple[float, float, float] | None:
         """The unit-frame direction (not normalised) from the eye to a head-frame point, or
         None when the point is at the eye."""
@@ -160,3 +170,30 @@ class Head:
             if e.name == name:
                 return e
         raise KeyError(f"no eye {name!r}; the head has {[e.name for e in self.eyes]}")
+
+
+def paper_robot(plant: EyePlant, baseline_m: float = 0.2) -> Head:
+    """The paper's robot: two units ``baseline_m`` apart on the head's Y axis (left at +Y),
+    both resting forward."""
+    half = 0.5 * float(baseline_m)
+    return Head(
+        (
+            HeadEye("left", plant, Mount((0.0, half, 0.0))),
+            HeadEye("right", plant, Mount((0.0, -half, 0.0))),
+        )
+    )
+
+
+def chameleon_head(
+    plant: EyePlant, spacing_m: float = 0.08, rest_deg: float = 80.0, forward_m: float = 0.02
+) -> Head:
+    """A chameleon head: two laterally placed eyes ``spacing_m`` apart, ``forward_m`` ahead
+    of the head's centre, resting ``rest_deg`` to the left and to the right of forward (a
+    little less than 90, so the two fields of pan overlap in front)."""
+    half, az = 0.5 * float(spacing_m), math.radians(float(rest_deg))
+    return Head(
+        (
+            HeadEye("left", plant, Mount((forward_m, half, 0.0), (az, 0.0))),
+            HeadEye("right", plant, Mount((forward_m, -half, 0.0), (-az, 0.0))),
+        )
+    )

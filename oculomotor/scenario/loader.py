@@ -78,6 +78,18 @@ quantities; an optional key left out takes the dataclass default::
     # policy = "cover" -> RangeCover: a grid over the unit's whole range spaced by the field
     # of view, so every direction the unit can point at is seen once a cycle
     overlap = 0.15                 # optional, fraction of a view shared with its neighbour
+    # head policies (two or more eyes; see oculomotor.automaton.head_scan), each with overlap:
+    # policy = "chameleon" -> ChameleonScan: each eye its own fixations, the other eye's
+    #   forward/backward component opposite with a probability
+    opposite_probability = 0.9     # optional, in [0, 1]
+    # policy = "human" -> ConjugateScan: both eyes on one fixation point, verging on it
+    distance_m = 2.0               # optional, > 0, from the head's centre
+    # policy = "owl" -> YokedScan: the same unit angles for every eye, moved as one
+
+    [coordination]                 # optional -> CoordinationTuning (heads of two eyes or more)
+    handover_range_m = 2.0         # where along one eye's line of sight the other is sent
+    handover_retry_s = 0.25        # how often a scanning eye is re-aimed at the tracked target
+    enabled = true                 # false: no hand-over, no synchronous saccades
 
 Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the file's path)::
 
@@ -150,6 +162,8 @@ from pathlib import Path
 from typing import Any
 
 from oculomotor.automaton.config import Behavior, EstimatorTuning, FixationCycle, RangeCover
+from oculomotor.automaton.head import CoordinationTuning
+from oculomotor.automaton.head_scan import HEAD_POLICIES
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, EyePlant
@@ -207,6 +221,42 @@ def load_behavior(path: PathLike) -> Behavior:
     return _behavior(str(path), _read(path))
 
 
+MAX_BASES = 8  # a chain of behaviour bases longer than this is a loop or a mistake
+
+
+def _with_base(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A behaviour file's tables over its base's (``[behavior] base = "..."``): every table
+    the file has replaces the base's table of that name, whole; the others come from the
+    base (itself checked as a file first, so its errors name it)."""
+    meta = data.get("behavior")
+    if not isinstance(meta, dict) or "base" not in meta:
+        return data
+    ref = meta["base"]
+    if not isinstance(ref, str) or not ref:
+        raise ConfigError(
+            f"expected the name or path of a behaviour, got {ref!r}",
+            file=file,
+            key="behavior.base",
+        )
+    try:
+        base_file = str(resolve_reference("behaviors", ref, file))
+    except ConfigError as exc:
+        raise ConfigError(exc.detail, file=file, key="behavior.base") from None
+    chain = (*chain, str(Path(file).resolve()))
+    if str(Path(base_file).resolve()) in chain or len(chain) > MAX_BASES:
+        raise ConfigError(
+            f"expected a chain of bases without loops, got {' -> '.join([*chain, base_file])}",
+            file=file,
+            key="behavior.base",
+        )
+    base_data = _read(base_file)
+    _behavior(base_file, base_data, chain)  # the base alone must be a valid behaviour
+    merged = dict(_with_base(base_file, base_data, chain))
+    merged.update(data)
+    merged["behavior"] = {k: v for k, v in meta.items() if k != "base"}
+    return merged
+
+
 def load_scenario(path: PathLike) -> Scenario:
     """A scenario file, with the plant and behaviour it names, -> :class:`Scenario`."""
     return _scenario(str(path), _read(path))
@@ -222,8 +272,11 @@ def check_file(path: PathLike) -> object:
             f"expected exactly one top-level table [plant], [behavior] or [scenario]; got {got}",
             file=str(path),
         )
-    build = {"plant": _plant, "behavior": _behavior, "scenario": _scenario}[kinds[0]]
-    return build(str(path), data)
+    if kinds[0] == "plant":
+        return _plant(str(path), data)
+    if kinds[0] == "behavior":
+        return _behavior(str(path), data)
+    return _scenario(str(path), data)
 
 
 # --- reading and locating errors -------------------------------------------------------------
@@ -318,14 +371,17 @@ def _tuning(file: str, sec: Section, cls: type[Any]) -> Any:
         return cls(**kw)
 
 
-def _behavior(file: str, data: dict[str, Any]) -> Behavior:
+def _behavior(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> Behavior:
+    # with a base, the file's tables are checked over the base's (itself checked first)
+    data = _with_base(file, data, chain)
     root = _root(file, "behavior", data)
     v = root.values
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
     saccade = _tuning(file, v["saccade"], SaccadeTuning)
     estimator = _tuning(file, v["estimator"], EstimatorTuning)
-    policy = RangeCover if v["scan"].values["policy"] == "cover" else FixationCycle
-    scan = _tuning(file, v["scan"], policy)
+    policies = {"cover": RangeCover, "fixations": FixationCycle, **HEAD_POLICIES}
+    scan = _tuning(file, v["scan"], policies[v["scan"].values["policy"]])
+    coordination = _tuning(file, v["coordination"], CoordinationTuning)
     extra = v["reacquire"].kwargs()
     timeout = v["saccade"].values["timeout_s"]
     if timeout is not OMIT:
@@ -337,6 +393,7 @@ def _behavior(file: str, data: dict[str, Any]) -> Behavior:
             saccade=saccade,
             estimator=estimator,
             scan=scan,
+            coordination=coordination,
             source=file,
             **extra,
         )

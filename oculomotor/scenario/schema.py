@@ -460,7 +460,12 @@ ESTIMATOR = Table(
 )
 SCAN = Table(
     (
-        opt("policy", STR, choices=("fixations", "cover"), default="fixations"),
+        opt(
+            "policy",
+            STR,
+            choices=("fixations", "cover", "chameleon", "human", "owl"),
+            default="fixations",
+        ),
         opt("dwell_s", FLT, "dwell_s", **NONNEG),
     ),
     variant=Variant(
@@ -477,12 +482,27 @@ SCAN = Table(
                 ),
             ),
             "cover": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
+            "chameleon": (
+                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
+                opt(
+                    "opposite_probability",
+                    FLT,
+                    "opposite_probability",
+                    minimum=0.0,
+                    maximum=1.0,
+                ),
+            ),
+            "human": (
+                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
+                opt("distance_m", FLT, "distance_m", **POS),
+            ),
+            "owl": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
         },
     ),
 )
 BEHAVIOR_FILE = Table(
     (
-        req("behavior", TAB, table=_meta()),
+        req("behavior", TAB, table=_meta(opt("base", STR))),
         req("pursuit", TAB, table=PURSUIT),
         req("saccade", TAB, table=SACCADE),
         opt("estimator", TAB, table=ESTIMATOR),
@@ -497,6 +517,17 @@ BEHAVIOR_FILE = Table(
             ),
         ),
         req("scan", TAB, table=SCAN),
+        opt(
+            "coordination",
+            TAB,
+            table=Table(
+                (
+                    opt("handover_range_m", FLT, "handover_range_m", **POS),
+                    opt("handover_retry_s", FLT, "handover_retry_s", **POS),
+                    opt("enabled", BOOL, "enabled"),
+                )
+            ),
+        ),
     )
 )
 
@@ -572,6 +603,15 @@ EXPECT_FIELDS: dict[Check, Field] = {
     Check.LOST_AFTER_SACCADE: opt("lost_after_saccade", INT, minimum=1),
     Check.MAX_SACCADE_OVERSHOOT_DEG: opt("max_saccade_overshoot_deg", FLT, **NONNEG),
     Check.MAX_SACCADE_DURATION_S: opt("max_saccade_duration_s", FLT, **NONNEG),
+    Check.MAX_TIME_TO_FIRST_DETECTION_S: opt("max_time_to_first_detection_s", FLT, **NONNEG),
+    Check.MIN_TIME_SYNCHRONOUS_S: opt("min_time_synchronous_s", FLT, **NONNEG),
+    Check.MAX_SCAN_CORRELATION: opt("max_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
+    Check.MIN_SCAN_CORRELATION: opt("min_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
+    Check.SYNCHRONOUS_SACCADES_TOGETHER: opt("synchronous_saccades_together", BOOL),
+    Check.MAX_RANGE_RMSE_M: opt("max_range_rmse_m", FLT, **NONNEG),
+    Check.FINAL_COORDINATION: opt(
+        "final_coordination", STR, choices=("independent", "synchronous")
+    ),
 }
 if set(EXPECT_FIELDS) != set(Check) or any(c.value != f.name for c, f in EXPECT_FIELDS.items()):
     raise RuntimeError("EXPECT_FIELDS must cover oculomotor.sim.config.Check exactly")

@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from oculomotor.automaton.chart import Mode
 from oculomotor.models import kinematics as kin
 from oculomotor.models.head import Mount
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
@@ -38,15 +39,8 @@ class Triangulation(NamedTuple):
 
 
 def to_head(mount: Mount, v: tuple[float, float, float]) -> tuple[float, float, float]:
-    """A unit-frame vector of ``mount``'s eye in the head frame (the inverse of
-    :meth:`Mount.to_unit`, whose rows are orthonormal)."""
-    r0, r1, r2 = mount._rows
-    x, y, z = v
-    return (
-        r0[0] * x + r1[0] * y + r2[0] * z,
-        r0[1] * x + r1[1] * y + r2[1] * z,
-        r0[2] * x + r1[2] * y + r2[2] * z,
-    )
+    """A unit-frame vector of ``mount``'s eye in the head frame (:meth:`Mount.to_head`)."""
+    return mount.to_head(v)
 
 
 def sight_ray(
@@ -84,7 +78,8 @@ def triangulate(a: Ray, b: Ray) -> Triangulation | None:
 
 
 class RangeSink(BaseSink):
-    """Per tick on which the first two eyes both see the target: the triangulated range and
+    """Per tick on which the first two eyes both fixate the target (both pursue it and see
+    it): the triangulated range and
     the true range of the primary target (from the head's origin). ``ticks``, ``estimate_m``,
     ``truth_m`` and ``miss_m`` are lists of equal length."""
 
@@ -108,7 +103,7 @@ class RangeSink(BaseSink):
         rays = []
         for mount, eye in zip(self._mounts[:2], tick.eyes[:2], strict=True):
             obs = eye.observation
-            if obs is None:
+            if obs is None or eye.command.mode is not Mode.SMOOTH_PURSUIT:
                 return
             pan, tilt = eye.state.pan.angle_rad, eye.state.tilt.angle_rad
             rays.append(sight_ray(mount, pan, tilt, obs.d_psi_rad, obs.d_theta_rad))

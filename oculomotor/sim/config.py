@@ -118,6 +118,27 @@ class Check(enum.Enum):
     LOST_AFTER_SACCADE = "lost_after_saccade"  # int k: target lost after the k-th saccade
     MAX_SACCADE_OVERSHOOT_DEG = "max_saccade_overshoot_deg"  # the camera past the target
     MAX_SACCADE_DURATION_S = "max_saccade_duration_s"
+    # head checks (two eyes or more; reported once, for eye "head")
+    MAX_TIME_TO_FIRST_DETECTION_S = "max_time_to_first_detection_s"
+    MIN_TIME_SYNCHRONOUS_S = "min_time_synchronous_s"
+    MAX_SCAN_CORRELATION = "max_scan_correlation"  # forward/backward components while both scan
+    MIN_SCAN_CORRELATION = "min_scan_correlation"
+    SYNCHRONOUS_SACCADES_TOGETHER = "synchronous_saccades_together"  # bool: lags 0
+    MAX_RANGE_RMSE_M = "max_range_rmse_m"
+    FINAL_COORDINATION = "final_coordination"
+
+
+HEAD_CHECKS = frozenset(
+    (
+        Check.MAX_TIME_TO_FIRST_DETECTION_S,
+        Check.MIN_TIME_SYNCHRONOUS_S,
+        Check.MAX_SCAN_CORRELATION,
+        Check.MIN_SCAN_CORRELATION,
+        Check.SYNCHRONOUS_SACCADES_TOGETHER,
+        Check.MAX_RANGE_RMSE_M,
+        Check.FINAL_COORDINATION,
+    )
+)
 
 
 # What each check's limit takes: (kind, minimum, maximum); kinds "int", "float", "bool", "mode".
@@ -134,8 +155,16 @@ _LIMITS: dict[Check, tuple[str, float | None, float | None]] = {
     Check.LOST_AFTER_SACCADE: ("int", 1, None),
     Check.MAX_SACCADE_OVERSHOOT_DEG: ("float", 0.0, None),
     Check.MAX_SACCADE_DURATION_S: ("float", 0.0, None),
+    Check.MAX_TIME_TO_FIRST_DETECTION_S: ("float", 0.0, None),
+    Check.MIN_TIME_SYNCHRONOUS_S: ("float", 0.0, None),
+    Check.MAX_SCAN_CORRELATION: ("float", -1.0, 1.0),
+    Check.MIN_SCAN_CORRELATION: ("float", -1.0, 1.0),
+    Check.SYNCHRONOUS_SACCADES_TOGETHER: ("bool", None, None),
+    Check.MAX_RANGE_RMSE_M: ("float", 0.0, None),
+    Check.FINAL_COORDINATION: ("region", None, None),
 }
 FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
+REGIONS = ("independent", "synchronous")
 
 
 @dataclass(frozen=True)
@@ -159,6 +188,9 @@ class Expectation:
         elif kind == "mode":
             if v not in FINAL_MODES:
                 raise ConfigError(f"expected one of {list(FINAL_MODES)}, got {v!r}", key=key)
+        elif kind == "region":
+            if v not in REGIONS:
+                raise ConfigError(f"expected one of {list(REGIONS)}, got {v!r}", key=key)
         elif kind == "int":
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < (lo or 0):
                 raise ConfigError(f"expected an integer >= {lo:g}, got {v!r}", key=key)
@@ -228,9 +260,16 @@ class Scenario:
             if not isinstance(spec, EyeSpec):
                 raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
         by_check = {e.check: e.limit for e in self.expectations}
+        heads = sorted(e.check.value for e in self.expectations if e.check in HEAD_CHECKS)
+        if heads and len(self.eyes) < 2:
+            raise ConfigError(
+                f"expected two eyes or more for the head checks {heads}, got {len(self.eyes)}",
+                key=f"expect.{heads[0]}",
+            )
         for low, high in (
             (Check.MIN_SACCADES, Check.MAX_SACCADES),
             (Check.MIN_SACCADE_RATE_HZ, Check.MAX_SACCADE_RATE_HZ),
+            (Check.MIN_SCAN_CORRELATION, Check.MAX_SCAN_CORRELATION),
         ):
             if low in by_check and high in by_check and by_check[low] > by_check[high]:
                 raise ConfigError(

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye
+from oculomotor.automaton.head import HeadCoordinator
+from oculomotor.errors import ConfigError
 from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import (
     Actuator,
@@ -59,14 +61,24 @@ class HeadLoop:
         scene: Scene,
         sinks: Sequence[Sink] = (),
         head: Head | None = None,
+        coordinator: HeadCoordinator | None = None,
     ):
         self.slots = tuple(slots)
         self.head = head
         self.scene = scene
         self.sinks = tuple(sinks)
+        self.coordinator = coordinator
         self._truth: list[tuple[float, float] | None] = [None] * len(self.slots)
         for slot in self.slots:
             slot.eye.subscribe(self._forward)
+        if coordinator is not None:
+            if tuple(e.name for e in coordinator.eyes) != tuple(s.name for s in self.slots):
+                raise ConfigError(
+                    "expected the coordinator's eyes to be the loop's, in the same order; got "
+                    f"{[e.name for e in coordinator.eyes]} for {[s.name for s in self.slots]}",
+                    key="coordinator",
+                )
+            coordinator.subscribe(self._forward)
 
     def _forward(self, transition: Transition) -> None:
         for sink in self.sinks:
@@ -90,6 +102,8 @@ class HeadLoop:
         return out
 
     def step(self, tick: int, time_s: float) -> Tick:
+        if self.coordinator is not None:
+            return self._step_head(tick, time_s)
         scene = self.scene.at(time_s)
         eyes = []
         for j, slot in enumerate(self.slots):
@@ -100,6 +114,28 @@ class HeadLoop:
             truth = self._truth_of(j, slot, scene.points)
             eyes.append(EyeTick(slot.eye.name, state, obs, command, applied, truth))
         out = Tick(tick, time_s, tuple(eyes), scene)
+        for sink in self.sinks:
+            sink.on_tick(out)
+        return out
+
+    def _step_head(self, tick: int, time_s: float) -> Tick:
+        """A coordinated frame: every eye observes, the coordinator steps them together (it
+        may start or end their saccades on the same tick), then every unit moves."""
+        coord = self.coordinator
+        assert coord is not None
+        scene = self.scene.at(time_s)
+        states = [slot.actuator.state() for slot in self.slots]
+        obs = [
+            slot.source.observe(scene, EyePose(slot.mount, st[0][0], st[1][0]))
+            for slot, st in zip(self.slots, states, strict=True)
+        ]
+        commands = coord.step(tick, time_s, states, obs)
+        eyes = []
+        for j, slot in enumerate(self.slots):
+            applied = slot.actuator.apply(commands[j])
+            truth = self._truth_of(j, slot, scene.points)
+            eyes.append(EyeTick(slot.eye.name, states[j], obs[j], commands[j], applied, truth))
+        out = Tick(tick, time_s, tuple(eyes), scene, int(coord.region))
         for sink in self.sinks:
             sink.on_tick(out)
         return out

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from oculomotor.automaton.chart import Mode
-from oculomotor.sim.config import Check, Expectation, Scenario
+from oculomotor.automaton.chart import Mode, Region
+from oculomotor.sim.config import HEAD_CHECKS, Check, Expectation, Scenario
 from oculomotor.sim.result import LOST_CAUSES, SimResult
 
 
@@ -151,9 +151,153 @@ def _passed(check: Check, value: Any, limit: Any) -> bool:
     raise AssertionError(f"unhandled check {check}")
 
 
+# ------------------------------------------------------------------ head metrics
+def forward_components(scenario: Scenario, result: SimResult) -> dict[str, np.ndarray]:
+    """Per eye and tick, the forward/backward component of its line of sight (head frame X
+    of the camera's direction: +1 straight ahead, -1 straight behind)."""
+    out = {}
+    for spec in scenario.eyes:
+        tr = result.eyes[spec.name]
+        rows = np.asarray(spec.mount._rows)  # head -> unit; its first column maps unit -> head X
+        ct = np.cos(tr.tilt)
+        g = np.stack([ct * np.cos(tr.pan), ct * np.sin(tr.pan), np.sin(tr.tilt)])
+        out[spec.name] = rows[:, 0] @ g
+    return out
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float | None:
+    if a.size < 3:
+        return None
+    sa, sb = float(np.std(a)), float(np.std(b))
+    if sa < 1e-12 or sb < 1e-12:
+        return None
+    return float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
+
+
+def _edges(mode: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Onset ticks (first tick in the saccade mode) and exit ticks (first tick after it)."""
+    s = (mode == Mode.SACCADE.value).astype(int)
+    d = np.diff(np.r_[0, s, 0])
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
+def sync_saccade_lags(result: SimResult) -> tuple[int, int]:
+    """The largest onset lag and the largest landing lag (ticks) between the first two eyes'
+    saccades that start while the coordinator is synchronous, read from the trace: for each
+    such saccade of either eye, the distance to the nearest saccade onset (landing) of the
+    other eye, counted only when the other eye was not scanning then (a scanning eye is being
+    sent back to the target, not tracking it). 0 and 0: every synchronous saccade is joint."""
+    names = list(result.eyes)[:2]
+    coord = result.coordination
+    if len(names) < 2 or coord is None or coord.size == 0:
+        return 0, 0
+    edges = {n: _edges(result.eyes[n].mode) for n in names}
+    on_lag = land_lag = 0
+    for a, b in (names, names[::-1]):
+        on_a, off_a = edges[a]
+        on_b, off_b = edges[b]
+        mode_b = result.eyes[b].mode
+        for k0, k1 in zip(on_a, off_a, strict=True):
+            if coord[k0] != 1 or mode_b[k0 - 1 if k0 > 0 else 0] == Mode.SCAN.value:
+                continue
+            on_lag = max(on_lag, int(np.min(np.abs(on_b - k0))) if on_b.size else len(coord))
+            land_lag = max(land_lag, int(np.min(np.abs(off_b - k1))) if off_b.size else len(coord))
+    return on_lag, land_lag
+
+
+def head_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any] | None:
+    """The head-level figures of a run of two eyes or more (None for one eye): time in each
+    coordination region, Pearson's correlation of the first two eyes' forward/backward
+    components over the ticks both scan, time to the first detection by any eye, the largest
+    synchronous onset and landing lags (:func:`sync_saccade_lags`), the fraction of ticks on
+    which both eyes see the target, and the binocular range error (RMS, metres)."""
+    names = list(result.eyes)
+    if len(names) < 2:
+        return None
+    coord = result.coordination if result.coordination is not None else np.array([], dtype=int)
+    Ts = result.period_s
+    fb = forward_components(scenario, result)
+    a, b = result.eyes[names[0]], result.eyes[names[1]]
+    both_scan = (a.mode == Mode.SCAN.value) & (b.mode == Mode.SCAN.value)
+    corr = _pearson(fb[names[0]][both_scan], fb[names[1]][both_scan])
+    first = [
+        tr.time_s
+        for tr in result.transitions
+        if tr.eye in result.eyes and tr.cause in ("detected_track", "detected_far")
+    ]
+    on_lag, land_lag = sync_saccade_lags(result)
+    rmse = None
+    if result.range_estimate_m is not None and result.range_estimate_m.size:
+        e = result.range_estimate_m - result.range_truth_m
+        rmse = float(np.sqrt(np.mean(e * e)))
+    return {
+        "time_in_coordination_s": {
+            "independent": round(float(np.sum(coord == 0) * Ts), 4),
+            "synchronous": round(float(np.sum(coord == 1) * Ts), 4),
+        },
+        "scan_forward_backward_correlation": None if corr is None else round(corr, 4),
+        "time_to_first_detection_s": None if not first else round(min(first), 4),
+        "sync_saccade_onset_max_lag_ticks": on_lag,
+        "sync_saccade_landing_max_lag_ticks": land_lag,
+        "binocular_overlap_fraction": round(float(np.mean(a.visible & b.visible)), 4),
+        "range_estimate_rmse_m": None if rmse is None else round(rmse, 5),
+        "final_coordination": Region(int(coord[-1])).label
+        if coord.size and coord[-1] >= 0
+        else None,
+    }
+
+
+def _head_value(check: Check, head: dict[str, Any]) -> Any:
+    if check is Check.MAX_TIME_TO_FIRST_DETECTION_S:
+        return head["time_to_first_detection_s"]
+    if check is Check.MIN_TIME_SYNCHRONOUS_S:
+        return head["time_in_coordination_s"]["synchronous"]
+    if check in (Check.MAX_SCAN_CORRELATION, Check.MIN_SCAN_CORRELATION):
+        return head["scan_forward_backward_correlation"]
+    if check is Check.SYNCHRONOUS_SACCADES_TOGETHER:
+        return (
+            head["sync_saccade_onset_max_lag_ticks"] == 0
+            and head["sync_saccade_landing_max_lag_ticks"] == 0
+        )
+    if check is Check.MAX_RANGE_RMSE_M:
+        return head["range_estimate_rmse_m"]
+    if check is Check.FINAL_COORDINATION:
+        return head["final_coordination"]
+    raise AssertionError(f"unhandled head check {check}")
+
+
+def _head_passed(check: Check, value: Any, limit: Any) -> bool:
+    if value is None:  # no detection, no scanning together, no range: not shown
+        return False
+    if check in (
+        Check.MAX_TIME_TO_FIRST_DETECTION_S,
+        Check.MAX_SCAN_CORRELATION,
+        Check.MAX_RANGE_RMSE_M,
+    ):
+        return bool(value <= limit)
+    if check in (Check.MIN_TIME_SYNCHRONOUS_S, Check.MIN_SCAN_CORRELATION):
+        return bool(value >= limit)
+    return bool(value == limit)
+
+
 def check_expectations(scenario: Scenario, result: SimResult) -> list[CheckResult]:
     out = []
+    head = None
     for exp in scenario.expectations:
+        if exp.check in HEAD_CHECKS:
+            if head is None:
+                head = head_metrics(scenario, result) or {}
+            value = _head_value(exp.check, head) if head else None
+            out.append(
+                CheckResult(
+                    exp.check.value,
+                    "head",
+                    _head_passed(exp.check, value, exp.limit),
+                    value,
+                    exp.limit,
+                )
+            )
+            continue
         for eye in result.eyes:
             value = _value(exp.check, scenario, result, eye)
             out.append(
@@ -183,6 +327,7 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
         "sim_time_s": round(result.sim_time_s, 4),
         "wall_time_s": round(result.wall_time_s, 4),
         "eyes": eyes,
+        "head": head_metrics(scenario, result),
         "expectations": [c.as_dict() for c in checks],
         "transitions": [
             {
@@ -199,4 +344,11 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
     }
 
 
-__all__ = ["CheckResult", "Expectation", "check_expectations", "saccade_table", "summary"]
+__all__ = [
+    "CheckResult",
+    "Expectation",
+    "check_expectations",
+    "head_metrics",
+    "saccade_table",
+    "summary",
+]

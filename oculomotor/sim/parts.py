@@ -205,6 +205,7 @@ class Tick(NamedTuple):
     time_s: float
     eyes: tuple[EyeTick, ...]
     scene: SceneAt
+    coordination: int = -1  # the head coordinator's Region value (-1: no coordinator)
 
 
 @dataclass(frozen=True)

@@ -75,6 +75,13 @@ class SimResult:
     eyes: dict[str, EyeTrace]
     transitions: list[Transition] = field(default_factory=list)
     wall_time_s: float = 0.0
+    # the head coordinator's region per tick (Region values; -1 throughout without one)
+    coordination: np.ndarray | None = None
+    # binocular range: the ticks on which both eyes fixate the target (both in smooth pursuit,
+    # both seeing it), the triangulated range and the true one (head centre, metres)
+    range_ticks: np.ndarray | None = None
+    range_estimate_m: np.ndarray | None = None
+    range_truth_m: np.ndarray | None = None
 
     @property
     def sim_time_s(self) -> float:

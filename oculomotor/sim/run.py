@@ -16,6 +16,8 @@ import numpy as np
 
 from oculomotor.automaton.chart import Mode
 from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState
+from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
+from oculomotor.automaton.head_scan import head_view
 from oculomotor.automaton.scan import ScanPolicy
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import UnitLaws
@@ -24,6 +26,7 @@ from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.head import HeadEye
 from oculomotor.progress import STDERR, Stream
+from oculomotor.sim.binocular import RangeSink
 from oculomotor.sim.config import CameraKind, Scenario, StartMode
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
@@ -131,6 +134,12 @@ def simulate(
     n = round(scenario.duration_s / Ts)
     defaults = ideal_sources(scenario)
     scene = Scene(scenario.targets)
+    policy = scenario.behavior.scan if scan is None else scan
+    per_eye: dict[str, ScanPolicy] = {}
+    if hasattr(policy, "for_head"):
+        axes = [(plant.pan, plant.tilt)] * len(head.eyes)
+        view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
+        per_eye = dict(policy.for_head(view, scenario.seed))
     slots = []
     for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
         eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
@@ -144,7 +153,7 @@ def simulate(
             spec.name,
             scenario.behavior,
             eye_laws,
-            scan=scan,
+            scan=per_eye.get(spec.name, scan),
             start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
             engine=ChartEngine(engine),
             field_of_view_rad=plant.camera.field_of_view_rad,
@@ -156,8 +165,19 @@ def simulate(
             start = EyeState(AxisState(spec.pan_rad, 0.0), AxisState(spec.tilt_rad, 0.0))
         source = (sources or {}).get(spec.name) or defaults[spec.name]
         slots.append(EyeSlot(eye, head_eye.mount, source, SimulatedUnit(plant, Ts, start)))
-    trace, log = TraceSink(), TransitionLog()
-    loop = HeadLoop(slots, scene, sinks=(trace, log, *sinks), head=head)
+    coordinator = None
+    if len(slots) >= 2:
+        coordinator = HeadCoordinator(
+            [s.eye for s in slots],
+            [s.mount for s in slots],
+            scenario.behavior.coordination or CoordinationTuning(),
+            yoked=bool(getattr(policy, "yoked", False)),
+            mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
+        )
+    trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
+    loop = HeadLoop(
+        slots, scene, sinks=(trace, log, ranges, *sinks), head=head, coordinator=coordinator
+    )
     loop.run(SimClock(Ts, n), name=scenario.name)
     return SimResult(
         scenario=scenario.name,
@@ -167,6 +187,10 @@ def simulate(
         eyes=trace.traces(),
         transitions=log.transitions,
         wall_time_s=time.perf_counter() - wall0,
+        coordination=trace.coordination,
+        range_ticks=np.asarray(ranges.ticks, dtype=int),
+        range_estimate_m=np.asarray(ranges.estimate_m, dtype=float),
+        range_truth_m=np.asarray(ranges.truth_m, dtype=float),
     )
 
 

@@ -15,7 +15,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from oculomotor.automaton.chart import Transition
+from oculomotor.automaton.chart import Region, Transition
 from oculomotor.models.kinematics import wrap_angle
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
 from oculomotor.sim.result import FLOAT_FIELDS, EyeTrace
@@ -34,16 +34,19 @@ class TraceSink(BaseSink):
 
     def __init__(self) -> None:
         self._t: list[float] = []
+        self._coord: list[int] = []
         self._rows: dict[str, list[tuple[Any, ...]]] = {}
         self._blocks: dict[str, list[np.ndarray]] = {}
 
     def on_start(self, info: RunInfo) -> None:
         self._t = []
+        self._coord = []
         self._rows = {name: [] for name in info.eyes}
         self._blocks = {name: [] for name in info.eyes}
 
     def on_tick(self, tick: Tick) -> None:
         self._t.append(tick.time_s)
+        self._coord.append(tick.coordination)
         rows = self._rows
         for e in tick.eyes:
             (pan, pan_rate), (tilt, tilt_rate) = e.state
@@ -75,6 +78,12 @@ class TraceSink(BaseSink):
     @property
     def t(self) -> np.ndarray:
         return np.array(self._t, dtype=float)
+
+    @property
+    def coordination(self) -> np.ndarray:
+        """The coordinator's region per tick (:class:`~oculomotor.automaton.chart.Region`
+        values; -1 without a coordinator)."""
+        return np.array(self._coord, dtype=np.int8)
 
     def traces(self) -> dict[str, EyeTrace]:
         out = {}
@@ -155,7 +164,9 @@ class ParquetTraceSink(BaseSink):
     ``pan_rate_deg_s``, ``tilt_rate_deg_s``, ``target_pan_deg``, ``target_tilt_deg``,
     ``err_pan_deg``, ``err_tilt_deg``, ``u_pan``, ``u_tilt`` (the applied inputs: rad/s for a
     velocity servo, rad/s^2 for a double integrator), ``visible``, ``horizon_pan``,
-    ``horizon_tilt`` (the saccade's frames left to landing, 0 landed, -1 outside saccades).
+    ``horizon_tilt`` (the saccade's frames left to landing, 0 landed, -1 outside saccades),
+    ``coordination`` (the head coordinator's region, ``independent`` / ``synchronous``; empty
+    without a coordinator).
     """
 
     COLUMNS = (
@@ -176,6 +187,7 @@ class ParquetTraceSink(BaseSink):
         "visible",
         "horizon_pan",
         "horizon_tilt",
+        "coordination",
     )
 
     def __init__(self, path: str | Path, rows_per_group: int = 4096) -> None:
@@ -191,6 +203,7 @@ class ParquetTraceSink(BaseSink):
 
         f64, i32 = pa.float64(), pa.int32()
         types = {"tick": pa.int64(), "eye": pa.string(), "mode": pa.string(), "visible": pa.bool_()}
+        types["coordination"] = pa.string()
         types |= {"horizon_pan": i32, "horizon_tilt": i32}
         self._schema = pa.schema([(c, types.get(c, f64)) for c in self.COLUMNS])
         self._writer = pq.ParquetWriter(self.partial, self._schema)
@@ -199,6 +212,7 @@ class ParquetTraceSink(BaseSink):
     def on_tick(self, tick: Tick) -> None:
         b = self._buf
         deg = math.degrees
+        region = Region(tick.coordination).label if tick.coordination >= 0 else ""
         for e in tick.eyes:
             (pan, pan_rate), (tilt, tilt_rate) = e.state
             tp, tt = e.truth
@@ -220,6 +234,7 @@ class ParquetTraceSink(BaseSink):
             b["visible"].append(e.observation is not None)
             b["horizon_pan"].append(c.horizon_pan)
             b["horizon_tilt"].append(c.horizon_tilt)
+            b["coordination"].append(region)
         if len(b["tick"]) >= self.rows_per_group:
             self._flush()
 

@@ -9,6 +9,9 @@
   change per transition, at its tick;
 * ``head/<eye>/transitions`` — every transition as a ``TextLog``: source, target, cause and
   numbers;
+* ``head/coordination/mode`` and ``head/coordination/transitions`` — the head coordinator's
+  region (``independent`` / ``synchronous``) as a state timeline, and its changes (heads of
+  two eyes or more);
 * ``head/<eye>/<axis>/{angle_deg,target_deg,error_deg,input}`` and
   ``head/<eye>/horizon/<axis>`` — scalar series, one row per tick;
 * ``world/...`` — the head's eyes (a camera frustum each, turned by its mount, pan and tilt),
@@ -30,7 +33,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
-from oculomotor.automaton.chart import Mode, Transition
+from oculomotor.automaton.chart import Mode, Region, Transition
+from oculomotor.automaton.head import HEAD
 from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
 
@@ -40,6 +44,8 @@ MODE_COLORS = {
     Mode.SACCADE: 0xEF5350FF,
     Mode.REACQUIRE: 0xFFB300FF,
 }
+REGION_COLORS = {Region.INDEPENDENT: 0x90A4AEFF, Region.SYNCHRONOUS: 0x7E57C2FF}
+COORDINATION = "coordination"  # head/coordination/mode: the coordinator's region
 AXES = ("pan", "tilt")
 _SERIES = ("angle_deg", "target_deg", "error_deg", "input")
 
@@ -83,11 +89,25 @@ class RerunSink(BaseSink):
                 ),
                 static=True,
             )
+        if len(info.eyes) >= 2:
+            self._states[COORDINATION] = []
+            self._texts[COORDINATION] = []
+            self.rec.log(
+                f"head/{COORDINATION}/mode",
+                rr.StateConfiguration(
+                    values=[r.label for r in Region],
+                    labels=[r.label for r in Region],
+                    colors=np.array([REGION_COLORS[r] for r in Region], dtype=np.uint32),
+                ),
+                static=True,
+            )
         if info.head is not None:
             self._log_rig(info.head)
 
     def on_transition(self, transition: Transition) -> None:
-        eye = transition.eye
+        eye = COORDINATION if transition.eye == HEAD else transition.eye
+        if eye == COORDINATION:
+            self._start_region(transition.tick, transition.time_s)
         numbers = ", ".join(f"{k}={v}" for k, v in transition.numbers.items())
         text = f"{transition.source} -> {transition.target} ({transition.cause}) {numbers}"
         self._change(eye, transition.tick, transition.time_s, transition.target)
@@ -145,7 +165,17 @@ class RerunSink(BaseSink):
             out[e.name] = row
         return out
 
+    def _start_region(self, tick: int, time_s: float) -> None:
+        """The coordination region a run starts in (a coordinator starts independent), logged
+        once, before the coordinator's first change or on the first tick."""
+        if COORDINATION in self._started or COORDINATION not in self._states:
+            return
+        self._started.add(COORDINATION)
+        self._change(COORDINATION, tick, time_s, Region.INDEPENDENT.label)
+
     def _append(self, tick: Tick) -> None:
+        if tick.coordination >= 0:
+            self._start_region(tick.tick, tick.time_s)
         for eye, row in self._rows(tick).items():
             if eye not in self._started:
                 self._started.add(eye)
@@ -164,6 +194,8 @@ class RerunSink(BaseSink):
         rec = self.rec
         rec.set_time("tick", sequence=tick.tick)
         rec.set_time("sim_time", duration=tick.time_s)
+        if tick.coordination >= 0:
+            self._start_region(tick.tick, tick.time_s)
         for eye, row in self._rows(tick).items():
             if eye not in self._started:
                 self._started.add(eye)

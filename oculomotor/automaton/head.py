@@ -1,0 +1,310 @@
+"""The head coordinator: two (or more) eyes in parallel with the coordination region
+``independent`` / ``synchronous`` (DESIGN section 6; :func:`~oculomotor.automaton.chart.head_chart`
+states the topology).
+
+Per frame (:meth:`HeadCoordinator.step`): every eye's :meth:`~oculomotor.automaton.eye.Eye.update`
+(measurement, estimate, its own guards), then the coordinator, then every eye's
+:meth:`~oculomotor.automaton.eye.Eye.act`. The coordinator:
+
+- *independent*: each eye scans with the head's scan policy and saccades on its own timing
+  (a yoked policy keeps the eyes' fixations in step). While one eye pursues the target and
+  another scans, the scanning eye is sent to it (:meth:`~oculomotor.automaton.eye.Eye.look_at`:
+  a scan move to where the tracking eye's line of sight puts the target, at the last
+  binocular range or ``handover_range_m``), re-aimed every ``handover_retry_s`` while it moves;
+  on its fixation the eye detects the target itself.
+- *independent -> synchronous* (``both_tracking``) when every eye pursues the target.
+- *synchronous*: saccades are joint. When any eye starts one (its pursuit failed, or it saw
+  the target elsewhere on reacquiring), every other eye that pursues or reacquires starts one
+  on the same tick (event ``cued``); no eye leaves a saccade until every eye in one may, so
+  they land on the same tick: the common horizon is the larger of the eyes' minimum
+  horizons, the faster eye waiting on its landing set (blind, on its prediction). An eye
+  that lost the target scans and is sent back to it as above.
+- *synchronous -> independent* (``both_lost``) when no eye has the target (all scan).
+
+The region changes only when no eye is in a saccade (``both_tracking`` needs every eye in
+pursuit, ``both_lost`` every eye scanning). Coordination changes reach the listeners as
+:class:`~oculomotor.automaton.chart.Transition` records with ``eye = "head"``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from oculomotor.automaton.chart import Event, HeadEvent, Mode, Region, Transition, head_chart
+from oculomotor.automaton.eye import Command, Eye, EyeState, Observation
+from oculomotor.automaton.head_scan import gaze
+from oculomotor.errors import ConfigError, SimulationError
+from oculomotor.models.head import Mount
+
+HEAD = "head"  # the ``eye`` of the coordinator's transition records
+
+
+@dataclass(frozen=True)
+class CoordinationTuning:
+    """How the head coordinates its eyes (``[coordination]`` in a behaviour file).
+
+    ``handover_range_m``: where along the tracking eye's line of sight another eye is sent
+    before any binocular range is known; ``handover_retry_s``: how often a scanning eye is
+    re-aimed at the target the other eye tracks; ``enabled``: False runs the eyes uncoupled
+    (no hand-over, no synchronous saccades; the scan policy still couples their fixations).
+    """
+
+    handover_range_m: float = 2.0
+    handover_retry_s: float = 0.25
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("handover_range_m", "handover_retry_s"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
+                raise ConfigError(
+                    f"expected a positive finite number, got {v!r}", key=f"coordination.{key}"
+                )
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(
+                f"expected true or false, got {self.enabled!r}", key="coordination.enabled"
+            )
+
+
+def _triangulate(
+    pa: tuple[float, ...], u: tuple[float, ...], pb: tuple[float, ...], v: tuple[float, ...]
+) -> float | None:
+    """Distance along ray ``(pa, u)`` of its closest point to ray ``(pb, v)`` (unit
+    directions), None when they are (nearly) parallel or meet behind an eye."""
+    w = [pa[i] - pb[i] for i in range(3)]
+    uv = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    den = 1.0 - uv * uv
+    if den <= 1e-12:
+        return None
+    uw = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+    vw = v[0] * w[0] + v[1] * w[1] + v[2] * w[2]
+    s = (uv * vw - uw) / den
+    t = (vw - uv * uw) / den
+    return s if s > 0 and t > 0 else None
+
+
+class HeadCoordinator:
+    """Steps a head's eyes frame by frame and coordinates them (see the module)."""
+
+    def __init__(
+        self,
+        eyes: Sequence[Eye],
+        mounts: Sequence[Mount],
+        tuning: CoordinationTuning = CoordinationTuning(),
+        *,
+        yoked: bool = False,
+        mirror_chart: bool = False,
+    ):
+        self.eyes = tuple(eyes)
+        self.mounts = tuple(mounts)
+        if len(self.eyes) != len(self.mounts):
+            raise ConfigError(
+                f"expected one mount per eye, got {len(self.mounts)} for {len(self.eyes)}",
+                key="mounts",
+            )
+        self.tuning = tuning
+        self.yoked = yoked
+        self.region = Region.INDEPENDENT
+        self.chart_class = head_chart(tuple(e.name for e in self.eyes))
+        table = self.chart_class.coordination_table()
+        self._guards = {
+            region: tuple((ev, getattr(self, f"_guard_{ev.value}"), tgt) for ev, tgt in row)
+            for region, row in table.items()
+        }
+        # mirror_chart: every eye and coordination transition is also sent to an instance of
+        # the head chart, which refuses any the chart does not have (tests, LIBRARY engine)
+        self.chart = self.chart_class() if mirror_chart else None
+        if self.chart is not None:
+            self.chart.set_configuration({e.name: e.mode for e in self.eyes}, self.region)
+        self._listeners: list[Callable[[Transition], None]] = []
+        self._tick = 0
+        self._time = 0.0
+        self._ready: dict[str, tuple[Event, dict]] = {}
+        self._releasing = False
+        self._started: list[str] = []
+        self._retry_at: dict[str, int] = {}
+        self._waiting: set[str] = set()
+        self._released: set[str] = set()
+        self.range_m: float | None = None  # the last binocular range (both eyes pursuing)
+        self._index = {e.name: i for i, e in enumerate(self.eyes)}
+        for eye in self.eyes:
+            eye.exit_hold = self._exit_hold
+            if yoked:
+                eye.scan_gate = self._scan_gate
+            eye.subscribe(self._on_eye)
+
+    # ------------------------------------------------------------------ public API
+    def subscribe(self, listener: Callable[[Transition], None]) -> None:
+        """Call ``listener`` with every coordination transition (``eye = "head"``)."""
+        self._listeners.append(listener)
+
+    def step(
+        self,
+        tick: int,
+        time_s: float,
+        states: Sequence[EyeState],
+        observations: Sequence[Observation | None],
+    ) -> list[Command]:
+        """One frame of every eye (in the head's order): their commands."""
+        self._tick, self._time = tick, time_s
+        self._ready.clear()
+        self._started.clear()
+        for eye, state, obs in zip(self.eyes, states, observations, strict=True):
+            eye.update(tick, time_s, state, obs)
+        if self.tuning.enabled:
+            if self.region is Region.SYNCHRONOUS:
+                self._join_onsets()
+                self._join_exits()
+            self._coordinate(states)
+        return [eye.act(state) for eye, state in zip(self.eyes, states, strict=True)]
+
+    # ------------------------------------------------------------------ eye hooks
+    def _on_eye(self, tr: Transition) -> None:
+        if tr.target == Mode.SACCADE.label:
+            self._started.append(tr.eye)
+        if self.chart is not None:
+            self.chart.send(self.chart.eye_event(tr.eye, Event(tr.cause)))
+
+    def _exit_hold(self, eye: Eye, event: Event, numbers: dict) -> bool:
+        if self._releasing or self.region is not Region.SYNCHRONOUS or not self.tuning.enabled:
+            return False
+        self._ready[eye.name] = (event, numbers)
+        return True
+
+    def _scan_gate(self, eye: Eye) -> bool:
+        """Yoked scanning: an eye moves on from a fixation once every scanning eye has
+        dwelt on its own (the last to finish releases the others, which follow next frame)."""
+        if eye.name in self._released:
+            self._released.discard(eye.name)
+            return True
+        scanning = [e for e in self.eyes if e.mode is Mode.SCAN]
+        if self.region is Region.SYNCHRONOUS or len(scanning) < len(self.eyes):
+            return True
+        self._waiting.add(eye.name)
+        if all(e.name in self._waiting for e in scanning):
+            self._released |= self._waiting - {eye.name}
+            self._waiting.clear()
+            return True
+        return False
+
+    # ------------------------------------------------------------------ synchronous
+    def _join_onsets(self) -> None:
+        """Every eye that pursues or reacquires starts a saccade on the tick another did."""
+        if not self._started:
+            return
+        first = self._started[0]
+        for eye in self.eyes:
+            if eye.mode in (Mode.SMOOTH_PURSUIT, Mode.REACQUIRE):
+                eye.cue(None, joins=first)
+                eye.resume()
+
+    def _join_exits(self) -> None:
+        in_saccade = [e for e in self.eyes if e.mode is Mode.SACCADE]
+        if not in_saccade:
+            return
+        ready = self._ready
+        timed_out = any(ev is Event.SACCADE_TIMEOUT for ev, _ in ready.values())
+        if not timed_out and not all(e.name in ready for e in in_saccade):
+            return
+        self._releasing = True
+        try:
+            for eye in in_saccade:
+                event, numbers = ready.get(eye.name, (Event.SACCADE_TIMEOUT, {}))
+                eye.send(event, **numbers, together=len(in_saccade))
+                eye.resume()
+        finally:
+            self._releasing = False
+
+    # ------------------------------------------------------------------ regions, hand-over
+    def _coordinate(self, states: Sequence[EyeState]) -> None:
+        if len(self.eyes) < 2:
+            return
+        for event, guard, target in self._guards[self.region]:
+            numbers = guard()
+            if numbers is not None:
+                self._change(event, target, numbers)
+                break
+        if self.region is Region.SYNCHRONOUS:
+            self._update_range(states)
+        self._hand_over(states)
+
+    def _guard_both_tracking(self) -> dict | None:
+        if all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes):
+            return {"eyes": len(self.eyes)}
+        return None
+
+    def _guard_both_lost(self) -> dict | None:
+        if all(e.mode is Mode.SCAN for e in self.eyes):
+            return {"eyes": len(self.eyes)}
+        return None
+
+    def _change(self, event: HeadEvent, target: Region, numbers: dict[str, Any]) -> None:
+        if any(e.mode is Mode.SACCADE for e in self.eyes):
+            raise SimulationError(
+                f"head: '{event.value}' in the middle of a saccade at tick {self._tick}"
+            )
+        source, self.region = self.region, target
+        if self.chart is not None:
+            self.chart.send(event.value)
+        record = Transition(
+            self._tick, self._time, HEAD, source.label, target.label, event.value, numbers
+        )
+        for listener in self._listeners:
+            listener(record)
+
+    def _ray(self, i: int, state: EyeState) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        est = self.eyes[i].target_estimate()
+        if est is None:
+            return None
+        d = self.mounts[i].to_head(gaze(est[0].angle_rad, est[1].angle_rad))
+        return self.mounts[i].position_m, d
+
+    def _update_range(self, states: Sequence[EyeState]) -> None:
+        if not all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes[:2]):
+            return
+        a, b = self._ray(0, states[0]), self._ray(1, states[1])
+        if a is None or b is None:
+            return
+        s = _triangulate(a[0], a[1], b[0], b[1])
+        if s is not None:
+            p = [a[0][k] + s * a[1][k] for k in range(3)]
+            self.range_m = math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
+
+    def _target_for(self, j: int, i: int, states: Sequence[EyeState]) -> tuple[float, float] | None:
+        """Where eye ``j`` should look to see the target eye ``i`` tracks (unit frame of
+        ``j``): along ``i``'s line of sight, at the last binocular range (else the tuning's)."""
+        ray = self._ray(i, states[i])
+        if ray is None:
+            return None
+        origin, d = ray
+        r = self.range_m if self.range_m is not None else self.tuning.handover_range_m
+        # the point at range r from the head centre along the ray (solve |o + s d| = r)
+        od = sum(origin[k] * d[k] for k in range(3))
+        oo = sum(origin[k] ** 2 for k in range(3))
+        disc = od * od - (oo - r * r)
+        s = -od + math.sqrt(disc) if disc > 0 else r
+        point = tuple(origin[k] + s * d[k] for k in range(3))
+        v = self.mounts[j].sight(point)  # type: ignore[arg-type]
+        if v is None:
+            return None
+        pan = math.atan2(v[1], v[0])
+        tilt = math.atan2(v[2], math.hypot(v[0], v[1]))
+        return pan, tilt
+
+    def _hand_over(self, states: Sequence[EyeState]) -> None:
+        tracking = [i for i, e in enumerate(self.eyes) if e.mode is Mode.SMOOTH_PURSUIT]
+        if not tracking:
+            return
+        i = tracking[0]
+        every = max(1, round(self.tuning.handover_retry_s / self.eyes[i].period_s))
+        for j, eye in enumerate(self.eyes):
+            if eye.mode is not Mode.SCAN or self._retry_at.get(eye.name, -1) > self._tick:
+                continue
+            self._retry_at[eye.name] = self._tick + every
+            goal = self._target_for(j, i, states)
+            pose = None if goal is None else eye.view_pose(goal)
+            if pose is not None:
+                eye.look_at(pose, handover_from=self.eyes[i].name)
