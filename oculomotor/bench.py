@@ -156,6 +156,7 @@ def run_bench(
                         "p99_ratio": round(o_["p99_us"] / ex["p99_us"], 1),
                     }
                 )
+    vision = _vision_bench(scenario, cache)
     return {
         "scenario": scenario.name,
         "laws": rows,
@@ -169,6 +170,7 @@ def run_bench(
         },
         **head,
         **saccades,
+        **vision,
         "sim_ticks_per_s": round(throughput["explicit"], 1),
         "sim_ticks_per_s_online": round(throughput["online-highs"], 1),
         "peer": "do-mpc" if peer is not None else "not installed (pip install -e '.[bench]')",
@@ -279,6 +281,48 @@ def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> d
     }
 
 
+def _vision_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 3) -> dict[str, Any]:
+    """The detector alone (frames/s at 640x480 and 1024x768, rendering excluded), and the
+    wall time of a paper scenario run on rendered frames against its ideal twin (best of
+    ``runs`` each, warm laws)."""
+    import dataclasses
+
+    from oculomotor.sim.config import CameraKind
+    from oculomotor.vision.detect import bench_detection
+
+    det = bench_detection(frames=300)
+    laws = scenario_laws(scenario, "explicit", cache)
+    ideal = dataclasses.replace(
+        scenario, camera=dataclasses.replace(scenario.camera, kind=CameraKind.IDEAL)
+    )
+    rendered = dataclasses.replace(
+        scenario, camera=dataclasses.replace(scenario.camera, kind=CameraKind.RENDERED)
+    )
+    simulate(ideal, laws=laws)  # warm-up
+    walls = {}
+    frames = 0
+    for name, sc in (("ideal", ideal), ("rendered", rendered)):
+        best = math.inf
+        for _ in range(runs):
+            res = simulate(sc, laws=laws)
+            best = min(best, res.wall_time_s)
+            frames = sum(sum(v.values()) for v in res.frames_processed.values())
+        walls[name] = best
+    return {
+        "detection": {
+            size: {"frames_per_s": round(v["frames_per_s"], 1), "rms_px": round(v["rms_px"], 4)}
+            for size, v in det.items()
+        },
+        "rendered_run": {
+            "scenario": scenario.name,
+            "ideal_wall_s": round(walls["ideal"], 3),
+            "rendered_wall_s": round(walls["rendered"], 3),
+            "ratio": round(walls["rendered"] / walls["ideal"], 2),
+            "frames_processed": frames,
+        },
+    }
+
+
 def _peer_pursuit(axis_laws: AxisLaws) -> Callable[[np.ndarray], Any] | None:
     """do-mpc's robust multi-stage MPC of the same pursuit problem, if installed."""
     try:
@@ -324,6 +368,22 @@ def format_bench(res: dict[str, Any]) -> str:
         f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
         f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
     )
+    d = res.get("detection")
+    if d:
+        lines.append(
+            "  target detection (OpenCV, render excluded): "
+            + ", ".join(
+                f"{k} {v['frames_per_s']:.0f} frames/s ({v['rms_px']:.3f} px RMS)"
+                for k, v in d.items()
+            )
+        )
+    r = res.get("rendered_run")
+    if r:
+        lines.append(
+            f"  {r['scenario']} on rendered frames: {r['rendered_wall_s']:.2f} s wall against "
+            f"{r['ideal_wall_s']:.2f} s ideal ({r['ratio']:.2f}x; {r['frames_processed']} frames "
+            "rendered and searched)"
+        )
     f = res.get("saccade_frame")
     if f:
         lines.append(

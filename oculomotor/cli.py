@@ -39,10 +39,10 @@ def _table(summary: dict, checks: list) -> str:
             f"{'yes' if e['lost'] else 'no':>6}  {modes}"
         )
     if checks:
-        lines.append(f"  {'expectation':<36}{'eye':<8}{'value':>10}{'limit':>10}  result")
+        lines.append(f"  {'expectation':<36}{'eye':<8}{'value':>15}{'limit':>15}  result")
         for c in checks:
             lines.append(
-                f"  {c.check:<36}{c.eye:<8}{c.value!s:>10}{c.limit!s:>10}  "
+                f"  {c.check:<36}{c.eye:<8}{c.value!s:>15}{c.limit!s:>15}  "
                 f"{'ok' if c.passed else 'FAILED'}"
             )
     lines.append("PASSED" if summary["passed"] else "FAILED")
@@ -251,6 +251,64 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_detect(args: argparse.Namespace) -> int:
+    """The target detector on a video file or a live device, one line (or JSON object) per
+    frame, through the camera model of a plant file: check a camera sees the target before a
+    hardware run."""
+    from oculomotor.models.kinematics import Pinhole
+    from oculomotor.scenario import load_plant, resolve_reference
+    from oculomotor.vision import Detector, open_source
+
+    if args.max_frames is not None and args.max_frames < 1:
+        raise ConfigError(
+            f"expected a positive number of frames, got {args.max_frames}", key="--max-frames"
+        )
+    plant = load_plant(resolve_reference("plants", args.camera, Path.cwd() / "detect"))
+    cam = plant.camera
+    detector = None
+    n = 0
+    with open_source(args.source) as source:
+        while args.max_frames is None or n < args.max_frames:
+            frame = source.read()
+            if frame is None:
+                break
+            h, w = frame.shape[:2]
+            if detector is None:
+                if (w, h) != (cam.width_px, cam.height_px):
+                    print(
+                        f"note: frames are {w}x{h}, the plant's camera {cam.width_px}x"
+                        f"{cam.height_px}: its {math.degrees(cam.fov_h_rad):.1f} deg field of "
+                        "view is kept across the frame's width",
+                        file=sys.stderr,
+                    )
+                detector = Detector(Pinhole(w, h, cam.fov_h_rad))
+            det = detector.detect(frame)
+            row: dict[str, Any] = {"frame": n, "found": det is not None}
+            if det is not None:
+                row |= {
+                    "u_px": round(det.u_px, 3),
+                    "v_px": round(det.v_px, 3),
+                    "confidence": round(det.confidence, 3),
+                    "d_psi_deg": round(math.degrees(det.d_psi_rad), 4),
+                    "d_theta_deg": round(math.degrees(det.d_theta_rad), 4),
+                }
+            if args.json:
+                print(json.dumps(row), flush=True)
+            elif det is None:
+                print(f"frame {n:6d}  not found", flush=True)
+            else:
+                print(
+                    f"frame {n:6d}  u {row['u_px']:9.3f} px  v {row['v_px']:9.3f} px  "
+                    f"confidence {row['confidence']:.3f}  d_psi {row['d_psi_deg']:+8.3f} deg  "
+                    f"d_theta {row['d_theta_deg']:+8.3f} deg",
+                    flush=True,
+                )
+            n += 1
+    if n == 0:
+        raise ConfigError(f"expected frames from {args.source!r}, got none", key="SOURCE")
+    return 0
+
+
 def cmd_chart(args: argparse.Namespace) -> int:
     """The eye statechart, or with ``--head`` the head statechart (both eyes in parallel with
     the coordination region), drawn from the chart class itself (python-statemachine's
@@ -353,6 +411,12 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     rp.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
     rp.set_defaults(func=cmd_report)
+    dt = sub.add_parser("detect", help="run the target detector on a video file or a camera")
+    dt.add_argument("source", help="a video file, a device index (0, 1, ...) or /dev/videoN")
+    dt.add_argument("--camera", default="ptu-d46-17.5", help="plant file whose camera model to use")
+    dt.add_argument("--json", action="store_true", help="one JSON object per frame")
+    dt.add_argument("--max-frames", type=int, default=None, help="stop after N frames")
+    dt.set_defaults(func=cmd_detect)
     ch = sub.add_parser("chart", help="draw the eye or head statechart (mermaid, dot or svg)")
     ch.add_argument("--format", choices=("mermaid", "dot", "svg"), default="mermaid")
     ch.add_argument(

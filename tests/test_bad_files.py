@@ -216,7 +216,7 @@ def test_syntax_error_gives_line_and_column(tree: Path, which: str) -> None:
 
 UNKNOWN = [
     ("plant", 'name = "PTU-D46-17.5"', 'namee = "x"', "plant.namee", "'name'"),
-    ("plant", "fov_h_deg = 50.0", "fov_deg = 50.0", "camera.fov_deg", "'fov_h_deg'"),
+    ("plant", "focal_length_mm = 6.0", "focal_mm = 6.0", "camera.focal_mm", "'focal_length_mm'"),
     ("plant", "max_speed_steps_s = 2902           #", "max_sped_steps_s = 2902 #",
      "axes.pan.max_sped_steps_s", "'max_speed_steps_s'"),
     ("plant", "[axes.tilt]", "[axes.tlit]", "axes.tlit", "'tilt'"),
@@ -257,8 +257,8 @@ WRONG_TYPE = [
      "expected a number", "got bool true"),
     ("behavior", "horizon = 2", "horizon = 2.0", "pursuit.horizon", "expected an integer",
      "got float 2.0"),
-    ("plant", "width_px = 640", 'width_px = "640"', "camera.width_px", "expected an integer",
-     "got str '640'"),
+    ("plant", "width_px = 1024", 'width_px = "1024"', "camera.width_px", "expected an integer",
+     "got str '1024'"),
     ("scenario", 'name = "right"', "name = 2", "head.eyes[1].name", "expected a string",
      "got int 2"),
     ("scenario", "lost = false", "lost = 0", "expect.lost", "expected true or false", "got int 0"),
@@ -322,8 +322,8 @@ BAD_VALUE = [
      "expect.min_in_window_fraction", "expected a value in [0, 1]", "got float 1.5"),
     ("behavior", "window_deg = 3.0", "window_deg = inf", "pursuit.window_deg",
      "expected a finite number", "got float inf"),
-    ("plant", "fov_h_deg = 50.0", "fov_h_deg = -50.0", "camera.fov_h_deg", "expected a value in",
-     "got float -50.0"),
+    ("plant", "focal_length_mm = 6.0", "focal_length_mm = -6.0", "camera.focal_length_mm",
+     "expected a value", "got float -6.0"),
     ("scenario", "seed = 7", "seed = -1", "scenario.seed", "expected a value >= 0", "got int -1"),
     ("scenario", "min_saccades = 1", "min_saccades = 5", "expect.min_saccades",
      "expected min_saccades <= max_saccades (= 4)", "got 5"),
@@ -439,7 +439,7 @@ def test_resolve_reference(tree: Path) -> None:
 
 
 def test_error_in_a_referenced_file_names_that_file(tree: Path) -> None:
-    edit(tree, "plant", "width_px = 640", "width_px = 0")
+    edit(tree, "plant", "width_px = 1024", "width_px = 0")
     with pytest.raises(ConfigError) as info:
         load_scenario(tree / FILES["scenario"][0])
     assert info.value.file == str(tree / "plants" / "ptu.toml")

@@ -50,3 +50,9 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
     for key in ("saccade_onset", "saccade_onset_warm"):
         o = out[key]
         assert o["plans"] >= 5 and 0 < o["p50_ms"] <= o["p99_ms"] <= o["max_ms"], key
+    # vision: the detector alone at two frame sizes, and a rendered run beside its ideal twin
+    for size in ("640x480", "1024x768"):
+        d = out["detection"][size]
+        assert d["frames_per_s"] > 0 and d["rms_px"] < 0.25, size
+    r = out["rendered_run"]
+    assert r["frames_processed"] > 100 and r["ideal_wall_s"] > 0 and r["ratio"] > 0

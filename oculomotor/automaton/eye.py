@@ -196,6 +196,9 @@ class Eye:
         self._reacquired: tuple[float, float] | None = None
         self.saccade_count = 0
         self.handovers: list[tuple[int, tuple[float, float], dict]] = []
+        self.frames_processed: dict[str, int] = {m.label: 0 for m in Mode}
+        self.frame: Observation | None = None
+        self._tick_frame: Callable[[], Observation | None] | None = None
         # A coordinator's hooks: ``exit_hold(eye, event, numbers)`` is asked before a saccade
         # ends (landed, timeout) and True keeps the eye in it (the coordinator lands eyes
         # together); ``scan_gate(eye)`` is asked when a fixation's dwell ends and False keeps
@@ -338,8 +341,19 @@ class Eye:
         self.update(tick, time_s, state, obs)
         return self.act(state)
 
-    def update(self, tick: int, time_s: float, state: EyeState, obs: Observation | None) -> None:
-        """The first half of a frame: measurement, estimate, guards and transitions."""
+    def update(
+        self,
+        tick: int,
+        time_s: float,
+        state: EyeState,
+        obs: Observation | Callable[[], Observation | None] | None,
+    ) -> None:
+        """The first half of a frame: measurement, estimate, guards and transitions.
+
+        ``obs`` may be a function giving the frame's observation: it is called only if the
+        eye takes the frame in (not in a saccade, not during a scan move), once, so a source
+        that processes images processes none while the eye is ballistic.
+        :attr:`frames_processed` counts the frames taken in, per mode."""
         self._tick, self._time = tick, time_s
         self._memo[0] = self._memo[1] = self._memo[2] = self._memo[3] = None
         if self._mode is Mode.SMOOTH_PURSUIT:
@@ -349,8 +363,14 @@ class Eye:
         # in this tick does take it.
         self._estimated = False
         self._microsteps = 0
+        self.frame = None  # the frame's observation, if taken in
         if self._mode is Mode.SCAN and not self._landed_goal:
             obs = None
+        if callable(obs):
+            self._tick_frame = obs
+            obs = None
+        else:
+            self._tick_frame = None
         self._tick_state, self._tick_obs = state, obs
         self._run()
 
@@ -368,6 +388,11 @@ class Eye:
             m = self._mode
             blind = m is Mode.SACCADE or (m is Mode.SCAN and not self._landed_goal)
             if not blind and not self._estimated:
+                if self._tick_frame is not None:  # the frame is processed now, and only now
+                    obs = self._tick_obs = self._tick_frame()
+                    self._tick_frame = None
+                self.frames_processed[m.label] += 1
+                self.frame = obs
                 self._estimate(state, obs)
                 self._estimated = True
             seen = None if blind else obs

@@ -146,7 +146,7 @@ class HeadCoordinator:
         tick: int,
         time_s: float,
         states: Sequence[EyeState],
-        observations: Sequence[Observation | None],
+        observations: Sequence[Observation | Callable[[], Observation | None] | None],
     ) -> list[Command]:
         """One frame of every eye (in the head's order): their commands."""
         self._tick, self._time = tick, time_s

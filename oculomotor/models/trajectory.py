@@ -404,11 +404,13 @@ class Target:
     ----------
     azimuth, elevation : angle profiles (azimuth positive left, elevation positive up).
     range_m : distance from the head centre, > 0.
+    radius_m : the target's radius (a disc facing the viewer, as rendered frames draw it).
     """
 
     azimuth: Profile
     elevation: Profile
     range_m: float
+    radius_m: float = 0.05
 
     def __post_init__(self) -> None:
         for key in ("azimuth", "elevation"):
@@ -417,6 +419,11 @@ class Target:
                 raise ConfigError(f"expected {key} to be a Profile, got {prof!r}", key=key)
         if _number(self, "range_m") <= 0.0:
             raise ConfigError(f"expected range_m > 0, got {self.range_m}", key="range_m")
+        if not 0.0 < _number(self, "radius_m") < self.range_m:
+            raise ConfigError(
+                f"expected 0 < radius_m < range_m ({self.range_m:g}), got {self.radius_m:g}",
+                key="radius_m",
+            )
 
     def angles(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Azimuth and elevation at times ``t : (n,)``; each ``(n,)``."""

@@ -14,11 +14,13 @@ Plant file (-> :class:`~oculomotor.models.head.EyePlant`)::
     name = "PTU-D46-17.5"          # required
     description = "..."            # optional
 
-    [camera]                       # required, every key required
+    [camera]                       # required
     frame_rate_hz = 30.0
     width_px = 640
     height_px = 480
-    fov_h_deg = 50.0
+    fov_h_deg = 50.0               # or the lens and the sensor (both):
+    # focal_length_mm = 6.0        #   fov_h = 2 atan(sensor_width / (2 focal_length))
+    # sensor_width_mm = 4.8
 
     [axes.pan]                     # [axes.pan] and [axes.tilt] both required, same keys
     kind = "velocity_servo"        # or "double_integrator"
@@ -98,6 +100,10 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     description = "..."            # optional
     duration_s = 10.0              # required, > 0
     seed = 1                       # required integer >= 0
+    # base = "../paper/sinusoid-0.10hz.toml"  # optional: a twin of that file (a path relative
+    #   to this one): its tables, each table given here replacing the base's whole, and the
+    #   [scenario] keys given here replacing the base's one by one (the same for
+    #   [behavior] base = "paper" in a behaviour file, found like head.behavior)
 
     [head]                         # required
     plant = "ptu-d46-17.5"         # bare name or relative path (see resolve_reference)
@@ -111,12 +117,19 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     tilt_deg = 0.0
 
     [camera]                       # optional
-    kind = "ideal"                 # or "rendered"
-    noise_deg = 0.0                # >= 0
+    kind = "ideal"                 # or "rendered": frames drawn and searched (oculomotor.vision)
+    noise_deg = 0.0                # >= 0, ideal only: Gaussian noise on the image errors
+    background = "texture"         # rendered: "uniform", "gradient", "texture" or "clutter"
+    background_level = 170.0       # mean grey; level -+ contrast/2 within [80, 255]
+    background_contrast = 60.0
+    sensor_noise = 2.0             # grey levels, in [0, 64]
+    distractors = 0                # lighter discs, dark squares and rings around the head
+    min_confidence = 0.5           # the detector's, in [0, 1]
 
     [[targets]]                    # at least one
     name = "dot"                   # optional
     range_m = 2.0                  # required, > 0
+    radius_m = 0.05                # optional, the disc rendered frames draw, < range_m
     [targets.azimuth]              # required
     kind = "sinusoid"
     center_deg = 0.0
@@ -153,6 +166,7 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import tomllib
@@ -224,36 +238,52 @@ def load_behavior(path: PathLike) -> Behavior:
 MAX_BASES = 8  # a chain of behaviour bases longer than this is a loop or a mistake
 
 
-def _with_base(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> dict[str, Any]:
-    """A behaviour file's tables over its base's (``[behavior] base = "..."``): every table
-    the file has replaces the base's table of that name, whole; the others come from the
-    base (itself checked as a file first, so its errors name it)."""
-    meta = data.get("behavior")
+def _with_base(
+    file: str, data: dict[str, Any], kind: str, chain: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """A behaviour or scenario file's tables over its base's (``[behavior] base = "..."``,
+    ``[scenario] base = "..."``): every table the file has replaces the base's table of that
+    name, whole, except the ``[behavior]`` / ``[scenario]`` table itself, whose keys replace
+    the base's one by one (a twin keeps the base's duration and seed unless it says); the
+    other tables come from the base (itself checked as a file first, so its errors name it)."""
+    meta = data.get(kind)
     if not isinstance(meta, dict) or "base" not in meta:
         return data
+    key = f"{kind}.base"
     ref = meta["base"]
     if not isinstance(ref, str) or not ref:
-        raise ConfigError(
-            f"expected the name or path of a behaviour, got {ref!r}",
-            file=file,
-            key="behavior.base",
-        )
-    try:
-        base_file = str(resolve_reference("behaviors", ref, file))
-    except ConfigError as exc:
-        raise ConfigError(exc.detail, file=file, key="behavior.base") from None
+        raise ConfigError(f"expected the name or path of a {kind}, got {ref!r}", file=file, key=key)
+    if kind == "scenario":
+        # a scenario's base is a path, relative to the file's folder (a twin beside its base)
+        found = Path(file).absolute().parent / ref
+        if not found.is_file():
+            raise ConfigError(
+                f"expected the path of a scenario file (relative to this file's folder), got "
+                f"{ref!r}: {found} does not exist",
+                file=file,
+                key=key,
+            )
+        base_file = str(found)
+    else:
+        try:
+            base_file = str(resolve_reference(f"{kind}s", ref, file))
+        except ConfigError as exc:
+            raise ConfigError(exc.detail, file=file, key=key) from None
     chain = (*chain, str(Path(file).resolve()))
     if str(Path(base_file).resolve()) in chain or len(chain) > MAX_BASES:
         raise ConfigError(
             f"expected a chain of bases without loops, got {' -> '.join([*chain, base_file])}",
             file=file,
-            key="behavior.base",
+            key=key,
         )
     base_data = _read(base_file)
-    _behavior(base_file, base_data, chain)  # the base alone must be a valid behaviour
-    merged = dict(_with_base(base_file, base_data, chain))
+    # the base alone must be a valid file of its kind
+    (_behavior if kind == "behavior" else _scenario)(base_file, base_data, chain)
+    merged = dict(_with_base(base_file, base_data, kind, chain))
+    got = merged.get(kind)
+    base_meta: dict[str, Any] = got if isinstance(got, dict) else {}
     merged.update(data)
-    merged["behavior"] = {k: v for k, v in meta.items() if k != "base"}
+    merged[kind] = {**base_meta, **{k: v for k, v in meta.items() if k != "base"}}
     return merged
 
 
@@ -354,8 +384,20 @@ def _axis(file: str, sec: Section) -> AxisPlant:
 def _plant(file: str, data: dict[str, Any]) -> EyePlant:
     root = _root(file, "plant", data)
     cam, axes = root.values["camera"], root.values["axes"]
+    kw = cam.kwargs()
+    focal, sensor = kw.pop("focal_length_mm", None), kw.pop("sensor_width_mm", None)
+    if (focal is None) != (sensor is None):
+        missing = "sensor_width_mm" if sensor is None else "focal_length_mm"
+        raise ConfigError(
+            "expected focal_length_mm and sensor_width_mm together (the field of view is "
+            f"2 atan(sensor_width / (2 focal_length))), got no {missing}",
+            file=file,
+            key=f"camera.{missing}",
+        )
+    if focal is not None:
+        kw["fov_h_rad"] = 2.0 * math.atan(sensor / (2.0 * focal))
     with _located(file, cam):
-        camera = CameraSpec(**cam.kwargs())
+        camera = CameraSpec(**kw)
     pan, tilt = _axis(file, axes.values["pan"]), _axis(file, axes.values["tilt"])
     with _located(file, root):
         return EyePlant(
@@ -373,7 +415,7 @@ def _tuning(file: str, sec: Section, cls: type[Any]) -> Any:
 
 def _behavior(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> Behavior:
     # with a base, the file's tables are checked over the base's (itself checked first)
-    data = _with_base(file, data, chain)
+    data = _with_base(file, data, "behavior", chain)
     root = _root(file, "behavior", data)
     v = root.values
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
@@ -421,7 +463,8 @@ def _expectations(file: str, sec: Section) -> tuple[Expectation, ...]:
         return tuple(Expectation(check=Check(n), limit=sec.values[n]) for n in sec.present)
 
 
-def _scenario(file: str, data: dict[str, Any]) -> Scenario:
+def _scenario(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> Scenario:
+    data = _with_base(file, data, "scenario", chain)
     root = _root(file, "scenario", data)
     meta, head, v = root.values["scenario"], root.values["head"], root.values
     plant = load_plant(resolve_reference("plants", head.values["plant"], file))
@@ -436,7 +479,16 @@ def _scenario(file: str, data: dict[str, Any]) -> Scenario:
     for sec in v["targets"]:
         profiles = {k: _profile(file, sec.values[k]) for k in ("azimuth", "elevation")}
         with _located(file, sec):
-            targets.append(Target(range_m=sec.values["range_m"], **profiles))
+            radius = sec.values["radius_m"]
+            size: dict[str, float] = {} if radius is OMIT else {"radius_m": radius}
+            targets.append(
+                Target(
+                    profiles["azimuth"],
+                    profiles["elevation"],
+                    range_m=sec.values["range_m"],
+                    **size,
+                )
+            )
     with _located(file, root):
         return Scenario(
             name=meta.values["name"],

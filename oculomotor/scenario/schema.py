@@ -405,8 +405,12 @@ CAMERA = Table(
         req("frame_rate_hz", FLT, "frame_rate_hz", **POS),
         req("width_px", INT, "width_px", minimum=1),
         req("height_px", INT, "height_px", minimum=1),
-        req("fov_h_deg", FLT, "fov_h_rad", unit=DEG, maximum=177.0, **POS),
-    )
+        opt("fov_h_deg", FLT, "fov_h_rad", unit=DEG, maximum=177.0, **POS),
+        # or the lens and the sensor: fov_h = 2 atan(sensor_width / (2 focal_length))
+        opt("focal_length_mm", FLT, "focal_length_mm", **POS),
+        opt("sensor_width_mm", FLT, "sensor_width_mm", **POS),
+    ),
+    exactly_one=(("fov_h_deg", "focal_length_mm"),),
 )
 PLANT_FILE = Table(
     (
@@ -573,6 +577,7 @@ TARGET = Table(
     (
         opt("name", STR, default=""),
         req("range_m", FLT, "range_m", **POS),
+        opt("radius_m", FLT, "radius_m", **POS),
         req("azimuth", TAB, "azimuth", table=PROFILE),
         opt(
             "elevation", TAB, "elevation", table=PROFILE, default={"kind": "still", "value_deg": 0}
@@ -618,7 +623,11 @@ if set(EXPECT_FIELDS) != set(Check) or any(c.value != f.name for c, f in EXPECT_
 SCENARIO_FILE = Table(
     (
         req(
-            "scenario", TAB, table=_meta(req("duration_s", FLT, **POS), req("seed", INT, minimum=0))
+            "scenario",
+            TAB,
+            table=_meta(
+                req("duration_s", FLT, **POS), req("seed", INT, minimum=0), opt("base", STR)
+            ),
         ),
         req(
             "head",
@@ -638,6 +647,24 @@ SCENARIO_FILE = Table(
                 (
                     opt("kind", STR, "kind", choices=("ideal", "rendered")),
                     opt("noise_deg", FLT, "noise_rad", unit=DEG, **NONNEG),
+                    # rendered frames (kind = "rendered")
+                    opt(
+                        "background",
+                        STR,
+                        "background",
+                        choices=("uniform", "gradient", "texture", "clutter"),
+                    ),
+                    opt("background_level", FLT, "background_level", minimum=0.0, maximum=255.0),
+                    opt(
+                        "background_contrast",
+                        FLT,
+                        "background_contrast",
+                        minimum=0.0,
+                        maximum=255.0,
+                    ),
+                    opt("sensor_noise", FLT, "sensor_noise", minimum=0.0, maximum=64.0),
+                    opt("distractors", INT, "distractors", minimum=0),
+                    opt("min_confidence", FLT, "min_confidence", minimum=0.0, maximum=1.0),
                 )
             ),
         ),

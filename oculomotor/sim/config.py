@@ -89,10 +89,19 @@ class CameraKind(enum.Enum):
 
 @dataclass(frozen=True)
 class CameraMode:
-    """How the eyes measure: ``kind`` of source, and Gaussian image noise (rad, per axis)."""
+    """How the eyes measure: ``kind`` of source; for ``ideal``, Gaussian noise on the image
+    errors (rad, per axis); for ``rendered``, the frames' background (kind, mean grey level,
+    contrast), the sensor noise (grey levels), the number of distractors placed around the
+    head and the detector's minimum confidence (:mod:`oculomotor.vision`)."""
 
     kind: CameraKind = CameraKind.IDEAL
     noise_rad: float = 0.0
+    background: str = "texture"
+    background_level: float = 170.0
+    background_contrast: float = 60.0
+    sensor_noise: float = 2.0
+    distractors: int = 0
+    min_confidence: float = 0.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.kind, CameraKind):
@@ -101,6 +110,22 @@ class CameraMode:
                 key="camera.kind",
             )
         _number(self.noise_rad, "camera.noise_deg", minimum=0.0, scale=math.degrees)
+        _number(self.sensor_noise, "camera.sensor_noise", minimum=0.0, maximum=64.0)
+        _number(self.min_confidence, "camera.min_confidence", minimum=0.0, maximum=1.0)
+        d = self.distractors
+        if isinstance(d, bool) or not isinstance(d, int | np.integer) or d < 0:
+            raise ConfigError(f"expected an integer >= 0, got {d!r}", key="camera.distractors")
+        from oculomotor.vision.render import Background
+
+        try:
+            Background(self.background, self.background_level, self.background_contrast)
+        except ConfigError as exc:
+            key = {
+                "camera.background.kind": "camera.background",
+                "camera.background.level": "camera.background_level",
+                "camera.background.contrast": "camera.background_contrast",
+            }.get(exc.key or "", "camera.background_level")
+            raise ConfigError(exc.detail, key=key) from None
 
 
 class Check(enum.Enum):

@@ -9,12 +9,14 @@ to sources and to record the truth, which no eye sees.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from oculomotor.automaton.chart import Transition
-from oculomotor.automaton.eye import Eye
+from oculomotor.automaton.eye import Eye, EyeState
 from oculomotor.automaton.head import HeadCoordinator
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import Head, Mount
@@ -26,6 +28,7 @@ from oculomotor.sim.parts import (
     MeasurementSource,
     RunInfo,
     Scene,
+    SceneAt,
     Sink,
     Tick,
     unit_angles,
@@ -101,6 +104,15 @@ class HeadLoop:
         self._truth[j] = out
         return out
 
+    @staticmethod
+    def _observe(slot: EyeSlot, scene: SceneAt, state: EyeState) -> Any:
+        """The source's observation now, or, for a source that processes images (``lazy``),
+        a function the eye calls only if it takes the frame in."""
+        pose = EyePose(slot.mount, state[0][0], state[1][0])
+        if getattr(slot.source, "lazy", False):
+            return functools.partial(slot.source.observe, scene, pose)
+        return slot.source.observe(scene, pose)
+
     def step(self, tick: int, time_s: float) -> Tick:
         if self.coordinator is not None:
             return self._step_head(tick, time_s)
@@ -108,8 +120,10 @@ class HeadLoop:
         eyes = []
         for j, slot in enumerate(self.slots):
             state = slot.actuator.state()
-            obs = slot.source.observe(scene, EyePose(slot.mount, state[0][0], state[1][0]))
+            obs = self._observe(slot, scene, state)
             command = slot.eye.step(tick, time_s, state, obs)
+            if callable(obs):
+                obs = slot.eye.frame
             applied = slot.actuator.apply(command)
             truth = self._truth_of(j, slot, scene.points)
             eyes.append(EyeTick(slot.eye.name, state, obs, command, applied, truth))
@@ -125,11 +139,11 @@ class HeadLoop:
         assert coord is not None
         scene = self.scene.at(time_s)
         states = [slot.actuator.state() for slot in self.slots]
-        obs = [
-            slot.source.observe(scene, EyePose(slot.mount, st[0][0], st[1][0]))
-            for slot, st in zip(self.slots, states, strict=True)
-        ]
+        obs = [self._observe(slot, scene, st) for slot, st in zip(self.slots, states, strict=True)]
         commands = coord.step(tick, time_s, states, obs)
+        obs = [
+            slot.eye.frame if callable(o) else o for slot, o in zip(self.slots, obs, strict=True)
+        ]
         eyes = []
         for j, slot in enumerate(self.slots):
             applied = slot.actuator.apply(commands[j])

@@ -319,6 +319,7 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
             "time_in_mode_s": {k: round(v, 4) for k, v in result.time_in_mode_s(eye).items()},
             "final_mode": result.final_mode(eye),
             "transitions": len(result.transitions_of(eye)),
+            "frames_processed": dict(result.frames_processed.get(eye, {})),
         }
     return {
         "scenario": scenario.name,

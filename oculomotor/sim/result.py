@@ -82,6 +82,9 @@ class SimResult:
     range_ticks: np.ndarray | None = None
     range_estimate_m: np.ndarray | None = None
     range_truth_m: np.ndarray | None = None
+    # frames each eye took in, per mode (a rendered source renders and searches exactly
+    # these; none in a saccade)
+    frames_processed: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
     def sim_time_s(self) -> float:

@@ -38,8 +38,10 @@ from oculomotor.sim.parts import (
     Sink,
     unit_angles,
 )
+from oculomotor.sim.rendered import RenderedSource, place_distractors
 from oculomotor.sim.result import SimResult
 from oculomotor.sim.sinks import TraceSink, TransitionLog
+from oculomotor.vision.render import Background
 
 _RATE_DT_S = 1e-4  # half-width of the central difference that gives a target's start rate
 
@@ -66,6 +68,29 @@ def ideal_sources(
     pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
     rng = scenario.rng() if rng is None else rng
     return {e.name: IdealSource(pinhole, scenario.camera.noise_rad, rng) for e in scenario.eyes}
+
+
+def rendered_sources(
+    scenario: Scenario, rng: np.random.Generator | None = None
+) -> dict[str, RenderedSource]:
+    """Rendered frames and the detector for every eye (``[camera] kind = "rendered"``): the
+    scenario's background, sensor noise and distractors (placed from the scenario's seed),
+    each target drawn at its ``radius_m``."""
+    cam = scenario.plant.camera
+    pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
+    m = scenario.camera
+    rng = scenario.rng() if rng is None else rng
+    background = Background(
+        m.background, m.background_level, m.background_contrast, seed=scenario.seed
+    )
+    distractors = place_distractors(m.distractors, rng)
+    radii = [t.radius_m for t in scenario.targets]
+    return {
+        e.name: RenderedSource(
+            pinhole, radii, background, m.sensor_noise, rng, distractors, m.min_confidence
+        )
+        for e in scenario.eyes
+    }
 
 
 def _on_target_start(scene: Scene, head_eye: HeadEye) -> tuple[EyeState, tuple[float, float]]:
@@ -114,12 +139,6 @@ def simulate(
             f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
             key="scenario",
         )
-    if scenario.camera.kind is not CameraKind.IDEAL and not sources:
-        raise ConfigError(
-            f"camera kind '{scenario.camera.kind.value}' is not available yet; use 'ideal'",
-            file=scenario.source or None,
-            key="camera.kind",
-        )
     names = [e.name for e in scenario.eyes]
     for what, given in (("laws", laws), ("sources", sources)):
         if isinstance(given, Mapping):
@@ -132,7 +151,10 @@ def simulate(
     plant = scenario.plant
     Ts = plant.camera.period_s
     n = round(scenario.duration_s / Ts)
-    defaults = ideal_sources(scenario)
+    if scenario.camera.kind is CameraKind.RENDERED:
+        defaults: Mapping[str, MeasurementSource] = rendered_sources(scenario)
+    else:
+        defaults = ideal_sources(scenario)
     scene = Scene(scenario.targets)
     policy = scenario.behavior.scan if scan is None else scan
     per_eye: dict[str, ScanPolicy] = {}
@@ -188,6 +210,7 @@ def simulate(
         transitions=log.transitions,
         wall_time_s=time.perf_counter() - wall0,
         coordination=trace.coordination,
+        frames_processed={s.name: dict(s.eye.frames_processed) for s in slots},
         range_ticks=np.asarray(ranges.ticks, dtype=int),
         range_estimate_m=np.asarray(ranges.estimate_m, dtype=float),
         range_truth_m=np.asarray(ranges.truth_m, dtype=float),
