@@ -180,3 +180,14 @@ def test_scenario_base_is_checked(tmp_path):
     loop.write_text('[scenario]\nname = "loop"\nbase = "loop.toml"\n')
     with pytest.raises(ConfigError, match="without loops"):
         oculomotor.load_scenario(loop)
+
+
+def test_a_target_radius_must_clear_the_eyes(tmp_path):
+    text = (ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml").read_text()
+    f = tmp_path / "big.toml"
+    f.write_text(text.replace("range_m = 2.0", "range_m = 2.0\nradius_m = 1.995"))
+    with pytest.raises(ConfigError, match=r"targets\[0\]\.radius_m"):
+        oculomotor.load_scenario(f)
+    f.write_text(text.replace("range_m = 2.0", "range_m = 2.0\nradius_m = -0.1"))
+    with pytest.raises(ConfigError, match=r"targets\[0\]\.radius_m"):
+        oculomotor.load_scenario(f)

@@ -419,11 +419,8 @@ class Target:
                 raise ConfigError(f"expected {key} to be a Profile, got {prof!r}", key=key)
         if _number(self, "range_m") <= 0.0:
             raise ConfigError(f"expected range_m > 0, got {self.range_m}", key="range_m")
-        if not 0.0 < _number(self, "radius_m") < self.range_m:
-            raise ConfigError(
-                f"expected 0 < radius_m < range_m ({self.range_m:g}), got {self.radius_m:g}",
-                key="radius_m",
-            )
+        if _number(self, "radius_m") <= 0.0:
+            raise ConfigError(f"expected radius_m > 0, got {self.radius_m}", key="radius_m")
 
     def angles(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Azimuth and elevation at times ``t : (n,)``; each ``(n,)``."""

@@ -273,6 +273,12 @@ class Scenario:
                     f"{MIN_CLEARANCE_M:g} m clear of it), got {target.range_m:g}",
                     key=f"targets[{i}].range_m",
                 )
+            if target.radius_m >= target.range_m - reach:
+                raise ConfigError(
+                    f"expected a radius below the target's clearance from the farthest eye "
+                    f"({target.range_m - reach:g} m), got {target.radius_m:g}",
+                    key=f"targets[{i}].radius_m",
+                )
             for axis in ("azimuth", "elevation"):
                 f = getattr(getattr(target, axis), "frequency_hz", None)
                 if f is not None and f > nyquist:
