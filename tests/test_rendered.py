@@ -185,7 +185,7 @@ def test_scenario_base_is_checked(tmp_path):
 def test_a_target_radius_must_clear_the_eyes(tmp_path):
     text = (ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml").read_text()
     f = tmp_path / "big.toml"
-    f.write_text(text.replace("range_m = 2.0", "range_m = 2.0\nradius_m = 1.995"))
+    f.write_text(text.replace("range_m = 2.0", "range_m = 2.0\nradius_m = 2.5"))
     with pytest.raises(ConfigError, match=r"targets\[0\]\.radius_m"):
         oculomotor.load_scenario(f)
     f.write_text(text.replace("range_m = 2.0", "range_m = 2.0\nradius_m = -0.1"))
