@@ -38,6 +38,8 @@ from oculomotor.automaton.eye import Command, Eye, EyeState, Observation
 from oculomotor.automaton.head_scan import gaze
 from oculomotor.errors import ConfigError, SimulationError
 from oculomotor.models.head import Mount
+from oculomotor.sim.binocular import Ray, triangulate
+from oculomotor.sim.parts import unit_angles
 
 HEAD = "head"  # the ``eye`` of the coordinator's transition records
 
@@ -67,23 +69,6 @@ class CoordinationTuning:
             raise ConfigError(
                 f"expected true or false, got {self.enabled!r}", key="coordination.enabled"
             )
-
-
-def _triangulate(
-    pa: tuple[float, ...], u: tuple[float, ...], pb: tuple[float, ...], v: tuple[float, ...]
-) -> float | None:
-    """Distance along ray ``(pa, u)`` of its closest point to ray ``(pb, v)`` (unit
-    directions), None when they are (nearly) parallel or meet behind an eye."""
-    w = [pa[i] - pb[i] for i in range(3)]
-    uv = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
-    den = 1.0 - uv * uv
-    if den <= 1e-12:
-        return None
-    uw = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
-    vw = v[0] * w[0] + v[1] * w[1] + v[2] * w[2]
-    s = (uv * vw - uw) / den
-    t = (vw - uv * uw) / den
-    return s if s > 0 and t > 0 else None
 
 
 class HeadCoordinator:
@@ -255,12 +240,13 @@ class HeadCoordinator:
         for listener in self._listeners:
             listener(record)
 
-    def _ray(self, i: int, state: EyeState) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    def _ray(self, i: int, state: EyeState) -> Ray | None:
+        """Eye ``i``'s line of sight to the target it estimates (head frame)."""
         est = self.eyes[i].target_estimate()
         if est is None:
             return None
         d = self.mounts[i].to_head(gaze(est[0].angle_rad, est[1].angle_rad))
-        return self.mounts[i].position_m, d
+        return Ray(self.mounts[i].position_m, d)
 
     def _update_range(self, states: Sequence[EyeState]) -> None:
         if not all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes[:2]):
@@ -268,10 +254,9 @@ class HeadCoordinator:
         a, b = self._ray(0, states[0]), self._ray(1, states[1])
         if a is None or b is None:
             return
-        s = _triangulate(a[0], a[1], b[0], b[1])
-        if s is not None:
-            p = [a[0][k] + s * a[1][k] for k in range(3)]
-            self.range_m = math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
+        tri = triangulate(a, b)
+        if tri is not None:
+            self.range_m = tri.range_m
 
     def _target_for(self, j: int, i: int, states: Sequence[EyeState]) -> tuple[float, float] | None:
         """Where eye ``j`` should look to see the target eye ``i`` tracks (unit frame of
@@ -286,13 +271,8 @@ class HeadCoordinator:
         oo = sum(origin[k] ** 2 for k in range(3))
         disc = od * od - (oo - r * r)
         s = -od + math.sqrt(disc) if disc > 0 else r
-        point = tuple(origin[k] + s * d[k] for k in range(3))
-        v = self.mounts[j].sight(point)  # type: ignore[arg-type]
-        if v is None:
-            return None
-        pan = math.atan2(v[1], v[0])
-        tilt = math.atan2(v[2], math.hypot(v[0], v[1]))
-        return pan, tilt
+        point = (origin[0] + s * d[0], origin[1] + s * d[1], origin[2] + s * d[2])
+        return unit_angles(self.mounts[j], point)
 
     def _hand_over(self, states: Sequence[EyeState]) -> None:
         tracking = [i for i, e in enumerate(self.eyes) if e.mode is Mode.SMOOTH_PURSUIT]
