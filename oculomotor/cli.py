@@ -309,6 +309,65 @@ def cmd_detect(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from oculomotor.research.sweep import parse_param, plan_sweep, run_sweep
+
+    params = [parse_param(text) for text in args.param]
+    out = args.out
+    if out is None:
+        out = Path(f"{Path(args.scenario).stem}-sweep.parquet")
+    plan = plan_sweep(
+        args.scenario,
+        params,
+        args.repeat,
+        backend=args.backend,
+        cache=args.cache,
+        unique_seeds=args.unique_seeds,
+    )
+    combos = len(plan.runs) // plan.repeat
+    print(
+        f"sweep of {Path(args.scenario).name}: {combos} combination(s) x {plan.repeat} "
+        f"repeat(s) = {len(plan.runs)} runs, {len(plan.tunings)} distinct tuning(s) of the laws",
+        file=sys.stderr,
+    )
+    report = run_sweep(
+        plan, out, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local
+    )
+    summary = {
+        "out": str(report.out),
+        "planned": report.planned,
+        "skipped (already done)": report.skipped,
+        "ran": report.ran,
+        "failed [expect]": report.failed,
+        "errors": report.errors,
+        "wall time (s)": round(report.wall_time_s, 2),
+        "runs/s": round(report.runs_per_s, 3) if report.ran else None,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k:<24}{v}")
+    return 0 if report.errors == 0 else 1
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from oculomotor.research import studies
+
+    kw = {"workers": args.workers, "dask_local": args.dask_local, "scheduler": args.scheduler}
+    if args.study == "search":
+        res = studies.search_study(args.out, directions=args.directions, **kw)
+    else:
+        res = studies.acceleration_study(args.out, **kw)
+    print(res.markdown)
+    print(
+        f"\nfigure {res.figure}, rows {res.parquet} ({res.report.ran} runs in "
+        f"{res.report.wall_time_s:.1f} s, {res.report.skipped} already done)",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def cmd_chart(args: argparse.Namespace) -> int:
     """The eye statechart, or with ``--head`` the head statechart (both eyes in parallel with
     the coordination region), drawn from the chart class itself (python-statemachine's
@@ -424,6 +483,55 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ch.add_argument("--out", type=Path, default=None, help="write to FILE (default: stdout)")
     ch.set_defaults(func=cmd_chart)
+    sw = sub.add_parser(
+        "sweep", help="run a scenario over the Cartesian product of parameter values (Parquet)"
+    )
+    sw.add_argument("scenario", type=Path)
+    sw.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="a dotted key of the scenario file (targets[0].azimuth.frequency_hz), or of its "
+        "behavior./plant. file (behavior.pursuit.v_max_deg_s2), and its values; repeatable",
+    )
+    sw.add_argument("--repeat", type=int, default=1, help="runs per combination (seeds derived)")
+    sw.add_argument(
+        "--unique-seeds",
+        action="store_true",
+        help="a different seed for every run (default: the same seeds across combinations)",
+    )
+    sw.add_argument(
+        "--out", type=Path, default=None, help="Parquet file (default: NAME-sweep.parquet)"
+    )
+    sw.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sw.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
+    sw.add_argument(
+        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N"
+    )
+    sw.add_argument(
+        "--backend",
+        choices=("explicit", "online", "auto"),
+        default="auto",
+        help="laws: explicit (built once per tuning), online, or auto (online for a tuning "
+        "with few ticks to run, where building would cost more than it saves)",
+    )
+    sw.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    sw.set_defaults(func=cmd_sweep)
+    st = sub.add_parser("study", help="a behaviour study: a sweep, a table and a PNG")
+    st.add_argument(
+        "study",
+        choices=("search", "acceleration"),
+        help="search: chameleon vs human vs owl scanning; acceleration: the largest "
+        "acceleration tracked vs v_max and the unit's acceleration bound",
+    )
+    st.add_argument("--out", type=Path, required=True, help="folder for the table, PNG, rows")
+    st.add_argument("--directions", type=int, default=12, help="search: random target directions")
+    st.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    st.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
+    st.add_argument("--dask-local", type=int, default=None, metavar="N", help="Dask LocalCluster")
+    st.set_defaults(func=cmd_study)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")

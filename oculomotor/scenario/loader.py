@@ -170,7 +170,7 @@ import math
 import os
 import re
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -193,6 +193,7 @@ from oculomotor.models.trajectory import (
     Still,
     Target,
 )
+from oculomotor.scenario.overrides import Override, apply_overrides, parse_overrides
 from oculomotor.scenario.paths import resolve_reference
 from oculomotor.scenario.schema import (
     FILE_KINDS,
@@ -287,9 +288,15 @@ def _with_base(
     return merged
 
 
-def load_scenario(path: PathLike) -> Scenario:
-    """A scenario file, with the plant and behaviour it names, -> :class:`Scenario`."""
-    return _scenario(str(path), _read(path))
+def load_scenario(
+    path: PathLike, overrides: Mapping[str, Any] | Iterable[tuple[str, Any]] | None = None
+) -> Scenario:
+    """A scenario file, with the plant and behaviour it names, -> :class:`Scenario`.
+
+    ``overrides``: values set over the files before they are checked, keyed by dotted paths
+    (``targets[0].azimuth.frequency_hz``, ``behavior.pursuit.v_max_deg_s2``,
+    ``plant.axes.pan.max_accel_steps_s2``; see :mod:`oculomotor.scenario.overrides`)."""
+    return _scenario(str(path), _read(path), overrides=tuple(parse_overrides(overrides)))
 
 
 def check_file(path: PathLike) -> object:
@@ -413,9 +420,14 @@ def _tuning(file: str, sec: Section, cls: type[Any]) -> Any:
         return cls(**kw)
 
 
-def _behavior(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> Behavior:
+def _behavior(
+    file: str,
+    data: dict[str, Any],
+    chain: tuple[str, ...] = (),
+    overrides: tuple[Override, ...] = (),
+) -> Behavior:
     # with a base, the file's tables are checked over the base's (itself checked first)
-    data = _with_base(file, data, "behavior", chain)
+    data = apply_overrides(_with_base(file, data, "behavior", chain), overrides, file, "behavior")
     root = _root(file, "behavior", data)
     v = root.values
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
@@ -463,12 +475,19 @@ def _expectations(file: str, sec: Section) -> tuple[Expectation, ...]:
         return tuple(Expectation(check=Check(n), limit=sec.values[n]) for n in sec.present)
 
 
-def _scenario(file: str, data: dict[str, Any], chain: tuple[str, ...] = ()) -> Scenario:
-    data = _with_base(file, data, "scenario", chain)
+def _scenario(
+    file: str,
+    data: dict[str, Any],
+    chain: tuple[str, ...] = (),
+    overrides: tuple[Override, ...] = (),
+) -> Scenario:
+    data = apply_overrides(_with_base(file, data, "scenario", chain), overrides, file, "scenario")
     root = _root(file, "scenario", data)
     meta, head, v = root.values["scenario"], root.values["head"], root.values
-    plant = load_plant(resolve_reference("plants", head.values["plant"], file))
-    behavior = load_behavior(resolve_reference("behaviors", head.values["behavior"], file))
+    plant_file = str(resolve_reference("plants", head.values["plant"], file))
+    plant = _plant(plant_file, apply_overrides(_read(plant_file), overrides, plant_file, "plant"))
+    behavior_file = str(resolve_reference("behaviors", head.values["behavior"], file))
+    behavior = _behavior(behavior_file, _read(behavior_file), overrides=overrides)
     eyes = _eyes(file, head)
     cam = v["camera"].kwargs()
     if "kind" in cam:

@@ -1,0 +1,343 @@
+"""The two behaviour studies (``oculomotor study search|acceleration --out DIR``): each is a
+sweep of a scenario in ``scenarios/studies/`` (:mod:`oculomotor.research.sweep`), a table
+aggregated from its rows, and a PNG. Both are plain sweeps: the README gives the equivalent
+``oculomotor sweep`` command, and the Parquet table is in ``DIR`` for other questions.
+
+(a) **search**: chameleon vs human vs owl scanning on one random-target search task
+(``search-random.toml``): per policy, time to detection (median and mean over the random
+directions, and how many were found), visual-field coverage per second and binocular overlap.
+
+(b) **acceleration**: the largest constant acceleration tracked without losing the target
+(``accel-track.toml``), against the pursuit law's ``v_max`` and the unit's acceleration bound:
+"by pursuit alone" (no saccade, the target never leaves the window) and "not lost" (saccades
+allowed, the eye never goes back to scanning).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from oculomotor.errors import ConfigError
+from oculomotor.progress import STDERR, Stream, resolve
+from oculomotor.research.sweep import Param, SweepReport, plan_sweep, run_sweep
+from oculomotor.scenario.paths import shipped_dir
+
+__all__ = [
+    "ACCELERATIONS_DEG_S2",
+    "POLICIES",
+    "StudyResult",
+    "acceleration_study",
+    "random_directions",
+    "search_study",
+]
+
+POLICIES = ("paper-chameleon", "paper-human", "paper-owl")
+ACCELERATIONS_DEG_S2 = (20, 40, 50, 60, 70, 80, 90, 120, 160, 200, 250, 300, 400)
+V_MAX_DEG_S2 = (10.0, 20.0, 30.0, 45.0)
+UNIT_ACCEL_STEPS_S2 = (2000, 3889, 5833)  # ~103, 200, 300 deg/s^2 at 185.1428 arcsec/step
+# accel-track.toml: the target starts at -140 deg and accelerates until it moves at 100 deg/s,
+# or until it has travelled 260 deg (so it stays inside the unit's +-158.9 deg), whichever
+# comes first; the run ends then.
+END_SPEED_DEG_S = 100.0
+TRAVEL_DEG = 260.0
+BASE_DURATION_S = 0.2
+
+
+def run_duration_s(accel_deg_s2: float) -> float:
+    """How long accel-track.toml runs at this acceleration (see the constants)."""
+    v_end = min(END_SPEED_DEG_S, math.sqrt(2.0 * accel_deg_s2 * TRAVEL_DEG))
+    return round(BASE_DURATION_S + v_end / accel_deg_s2, 4)
+
+
+@dataclass
+class StudyResult:
+    table: list[dict[str, Any]]  # the aggregated rows
+    markdown: str
+    figure: Path
+    parquet: Path
+    report: SweepReport
+
+
+def _scenario(name: str) -> Path:
+    """A study's scenario file, shipped with the package (``scenarios/studies/``)."""
+    return Path(str(shipped_dir("scenarios") / "studies" / name))
+
+
+def random_directions(n: int, seed: int = 2026, lo: float = -150.0, hi: float = 150.0) -> list:
+    """``n`` azimuths (deg, 0.1 deg apart at most) drawn uniformly in ``[lo, hi]``."""
+    rng = np.random.default_rng(seed)
+    return [round(float(a), 1) for a in rng.uniform(lo, hi, n)]
+
+
+def _markdown(rows: Sequence[dict[str, Any]], cols: Sequence[tuple[str, str]]) -> str:
+    head = "| " + " | ".join(title for _, title in cols) + " |"
+    rule = "|" + "|".join("---" for _ in cols) + "|"
+    lines = [head, rule]
+    for r in rows:
+        cells = []
+        for key, _ in cols:
+            v = r.get(key)
+            cells.append("-" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _out_dir(out: str | os.PathLike[str]) -> Path:
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"expected a folder, got the file {str(path)!r}", key="--out")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _rows(parquet: Path) -> list[dict[str, Any]]:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(parquet).to_pylist()
+
+
+def _stat(values: Sequence[float | None], fn: Any) -> float | None:
+    got = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    return float(fn(got)) if got else None
+
+
+# ---------------------------------------------------------------- (a) search
+def search_study(
+    out: str | os.PathLike[str],
+    *,
+    directions: int = 12,
+    repeat: int = 1,
+    workers: int | None = None,
+    dask_local: int | None = None,
+    scheduler: str | None = None,
+    stream: Stream = STDERR,
+) -> StudyResult:
+    """Study (a) (see the module): ``directions`` random target azimuths x the three
+    policies x ``repeat`` noise seeds."""
+    folder = _out_dir(out)
+    params = [
+        Param("head.behavior", POLICIES),
+        Param("targets[0].azimuth.center_deg", tuple(random_directions(directions))),
+    ]
+    plan = plan_sweep(_scenario("search-random.toml"), params, repeat, backend="explicit")
+    parquet = folder / "search.parquet"
+    report = run_sweep(
+        plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
+    )
+    rows = _rows(parquet)
+    table = []
+    for policy in POLICIES:
+        mine = [r for r in rows if r["head.behavior"] == policy and r["status"] != "error"]
+        lat = [r.get("research.detection_latency_s") for r in mine]
+        found = sum(v is not None for v in lat)
+        table.append(
+            {
+                "policy": policy.removeprefix("paper-"),
+                "runs": len(mine),
+                "found": found,
+                "latency_median_s": _stat(lat, np.median),
+                "latency_mean_s": _stat(lat, np.mean),
+                "latency_max_s": _stat(lat, np.max),
+                "coverage_per_s": _stat(
+                    [r.get("research.coverage_per_s_union") for r in mine], np.mean
+                ),
+                "coverage_cumulative": _stat(
+                    [r.get("research.coverage_cumulative_union") for r in mine], np.mean
+                ),
+                "overlap_scan": _stat(
+                    [r.get("research.binocular_overlap_scan_mean") for r in mine], np.mean
+                ),
+                "scan_correlation": _stat(
+                    [r.get("head.scan_forward_backward_correlation") for r in mine], np.mean
+                ),
+                "_latencies": [v for v in lat if v is not None],
+            }
+        )
+    md = _markdown(
+        table,
+        [
+            ("policy", "policy"),
+            ("runs", "runs"),
+            ("found", "found"),
+            ("latency_median_s", "median time to detection (s)"),
+            ("latency_mean_s", "mean (s)"),
+            ("latency_max_s", "max (s)"),
+            ("coverage_per_s", "field covered per s"),
+            ("coverage_cumulative", "covered in the run"),
+            ("overlap_scan", "binocular overlap (scanning)"),
+            ("scan_correlation", "forward/backward correlation"),
+        ],
+    )
+    figure = folder / "search.png"
+    _plot_search(table, figure)
+    _write(folder / "search.md", md, stream)
+    return StudyResult(
+        [{k: v for k, v in r.items() if not k.startswith("_")} for r in table],
+        md,
+        figure,
+        parquet,
+        report,
+    )
+
+
+def _plot_search(table: Sequence[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))
+    names = [r["policy"] for r in table]
+    x = np.arange(len(names))
+    ax = axes[0]
+    for i, r in enumerate(table):
+        lat = r["_latencies"]
+        ax.scatter(np.full(len(lat), i) + np.linspace(-0.15, 0.15, len(lat)), lat, s=14, alpha=0.7)
+        if r["latency_median_s"] is not None:
+            ax.plot([i - 0.25, i + 0.25], [r["latency_median_s"]] * 2, color="k", lw=2)
+    ax.set_xticks(x, names)
+    ax.set_ylabel("time to detection (s)")
+    ax.set_title("detection (median: bar)")
+    for ax, key, title in (
+        (axes[1], "coverage_per_s", "field of regard covered per second"),
+        (axes[2], "overlap_scan", "binocular overlap while scanning"),
+    ):
+        vals = [r[key] if r[key] is not None else 0.0 for r in table]
+        ax.bar(x, vals, color=["tab:green", "tab:blue", "tab:orange"][: len(vals)])
+        ax.set_xticks(x, names)
+        ax.set_ylim(0, 1 if key == "overlap_scan" else max([*vals, 0.01]) * 1.25)
+        ax.set_title(title)
+    fig.suptitle("Scanning models on one search task (random target directions)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------- (b) acceleration
+def acceleration_study(
+    out: str | os.PathLike[str],
+    *,
+    accelerations: Sequence[float] = ACCELERATIONS_DEG_S2,
+    v_max: Sequence[float] = V_MAX_DEG_S2,
+    unit_accel_steps_s2: Sequence[int] = UNIT_ACCEL_STEPS_S2,
+    workers: int | None = None,
+    dask_local: int | None = None,
+    scheduler: str | None = None,
+    stream: Stream = STDERR,
+) -> StudyResult:
+    """Study (b) (see the module)."""
+    folder = _out_dir(out)
+    linked = tuple((float(a), run_duration_s(float(a))) for a in accelerations)
+    params = [
+        Param("behavior.pursuit.v_max_deg_s2", tuple(float(v) for v in v_max)),
+        Param("plant.axes.pan.max_accel_steps_s2", tuple(int(u) for u in unit_accel_steps_s2)),
+        Param("targets[0].azimuth.acceleration_deg_s2+scenario.duration_s", linked),
+    ]
+    plan = plan_sweep(_scenario("accel-track.toml"), params, 1, backend="auto")
+    parquet = folder / "acceleration.parquet"
+    report = run_sweep(
+        plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
+    )
+    rows = _rows(parquet)
+    step_deg = 185.1428 / 3600.0
+    table = []
+    for vm in v_max:
+        for ua in unit_accel_steps_s2:
+            mine = [
+                r
+                for r in rows
+                if r["behavior.pursuit.v_max_deg_s2"] == float(vm)
+                and r["plant.axes.pan.max_accel_steps_s2"] == int(ua)
+            ]
+            errors = [r for r in mine if r["status"] == "error"]
+            ok = sorted(
+                (r for r in mine if r["status"] != "error"),
+                key=lambda r: r["targets[0].azimuth.acceleration_deg_s2"],
+            )
+            pursuit = [
+                r["targets[0].azimuth.acceleration_deg_s2"]
+                for r in ok
+                if r["eyes.left.saccades"] == 0 and r["eyes.left.in_window_fraction"] >= 1.0
+            ]
+            kept = [
+                r["targets[0].azimuth.acceleration_deg_s2"] for r in ok if not r["eyes.left.lost"]
+            ]
+            table.append(
+                {
+                    "v_max_deg_s2": float(vm),
+                    "unit_accel_deg_s2": round(ua * step_deg, 1),
+                    "laws": "built" if ok else ("cannot be built" if errors else "-"),
+                    "pursuit_alone_max_deg_s2": _largest_prefix(ok, pursuit),
+                    "not_lost_max_deg_s2": _largest_prefix(ok, kept),
+                }
+            )
+    md = _markdown(
+        table,
+        [
+            ("v_max_deg_s2", "pursuit v_max (deg/s^2)"),
+            ("unit_accel_deg_s2", "unit acceleration bound (deg/s^2)"),
+            ("laws", "laws"),
+            ("pursuit_alone_max_deg_s2", "largest tracked by pursuit alone (deg/s^2)"),
+            ("not_lost_max_deg_s2", "largest tracked without losing it (deg/s^2)"),
+        ],
+    )
+    figure = folder / "acceleration.png"
+    _plot_acceleration(table, figure)
+    _write(folder / "acceleration.md", md, stream)
+    return StudyResult(table, md, figure, parquet, report)
+
+
+def _largest_prefix(ok: Sequence[dict[str, Any]], passed: Sequence[float]) -> float | None:
+    """The largest acceleration below which every tested one passed (a failure at a lower
+    acceleration caps the answer there, whatever passed above it)."""
+    best = None
+    good = set(passed)
+    for r in ok:
+        a = r["targets[0].azimuth.acceleration_deg_s2"]
+        if a not in good:
+            break
+        best = a
+    return best
+
+
+def _plot_acceleration(table: Sequence[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    units = sorted({r["unit_accel_deg_s2"] for r in table})
+    for ax, key, title in (
+        (axes[0], "pursuit_alone_max_deg_s2", "by pursuit alone"),
+        (axes[1], "not_lost_max_deg_s2", "without losing it (saccades allowed)"),
+    ):
+        for u in units:
+            mine = [r for r in table if r["unit_accel_deg_s2"] == u]
+            xs = [r["v_max_deg_s2"] for r in mine]
+            ys = [np.nan if r[key] is None else r[key] for r in mine]
+            ax.plot(xs, ys, marker="o", label=f"unit {u:g} deg/s²")
+        ax.set_xlabel("pursuit law's v_max (deg/s²)")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("largest constant acceleration tracked (deg/s²)")
+    axes[0].legend(fontsize=8)
+    axes[1].legend(fontsize=8)
+    fig.suptitle("Largest constant target acceleration tracked (no point: laws cannot be built)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _write(path: Path, text: str, stream: Stream) -> None:
+    path.write_text(text + "\n")
+    out = resolve(stream)
+    if out is not None:
+        print(f"table written to {path}", file=out)
