@@ -97,6 +97,10 @@ class EyeModel:
     def __init__(self, eye: SpiedEye, stub, log: list):
         self.eye, self.stub, self.log = eye, stub, log
         self.seen = 0
+        # a coordinator holds a landing until every eye in a saccade has landed, and the held
+        # landing stays ready even if the held eye's law no longer says landed on a later
+        # frame: whether the law said so on some frame of the current saccade
+        self.landed_in_saccade = False
 
     def draw(self, view: str, pursuit_ok: bool, sacc: LawStatus) -> None:
         self.view, self.pursuit_ok, self.sacc = view, pursuit_ok, sacc
@@ -106,9 +110,12 @@ class EyeModel:
         self.n_log = len(self.log)
         self.n_uses = len(self.eye.image_uses)
 
-    def check(self, tick: int, external: set[str] = frozenset()) -> list:  # type: ignore[assignment]
+    def check(
+        self, tick: int, external: set[str] = frozenset(), held_landings: bool = False
+    ) -> list:  # type: ignore[assignment]
         new = self.log[self.n_log :]
         mode = self.before
+        held = held_landings and self.landed_in_saccade
         for tr in new:
             assert tr.tick == tick
             assert tr.source == mode, f"{tr} does not leave the mode the eye was in ({mode})"
@@ -124,15 +131,20 @@ class EyeModel:
                 # else search: only after reacquire_frames frames without finding it
                 assert tr.numbers["ticks"] >= BEHAVIOR.reacquire_frames
             if tr.cause == "landed":
-                assert self.sacc is LawStatus.LANDED
+                assert self.sacc is LawStatus.LANDED or held, (tr, self.sacc)
             if tr.cause == "unreachable":
                 assert self.sacc is LawStatus.INFEASIBLE
             if tr.cause == "pursuit_failed":
                 assert not self.pursuit_ok or self.view == "none"
             if tr.cause in ("detected_track", "detected_far", "seen_far"):
                 assert self.view != "none", "a detection needs the target in the image"
+            if tr.target == SACCADE:
+                held = False  # a new saccade: its own landing has not been seen yet
             mode = tr.target
         assert self.eye.mode.label == mode
+        self.landed_in_saccade = (
+            mode == SACCADE and (held or self.sacc is LawStatus.LANDED)
+        )
         # no measurement is used during a saccade (nor while a scan move is under way)
         for _tick, m, moving in self.eye.image_uses[self.n_uses :]:
             assert m != SACCADE, "an image was used in a saccade"
@@ -192,7 +204,7 @@ class HeadChartMachine(RuleBasedStateMachine):
         n_head = len(self.head_log)
         state = _state()
         head.step(self.tick, self.tick * TS, [state, state], [OBS[lv], OBS[rv]])
-        news = [m.check(self.tick, external={"cued"}) for m in self.models]
+        news = [m.check(self.tick, external={"cued"}, held_landings=True) for m in self.models]
         after = [e.mode.label for e in head.eyes]
         changes = self.head_log[n_head:]
         # the coordination region: the reference model's rule

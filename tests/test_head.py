@@ -26,7 +26,7 @@ from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.head import Mount, chameleon_head, paper_robot
 from oculomotor.models.trajectory import Still, Target
-from oculomotor.sim.metrics import head_metrics, sync_saccade_lags
+from oculomotor.sim.metrics import check_expectations, head_metrics, sync_saccade_lags
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAD = ROOT / "scenarios" / "head"
@@ -340,3 +340,19 @@ def test_behaviour_base_is_checked(tmp_path):
     b = oculomotor.load_behavior(h)
     paper = oculomotor.load_behavior(ROOT / "behaviors" / "paper.toml")
     assert isinstance(b.scan, YokedScan) and b.pursuit == paper.pursuit and b.name == "ok"
+
+
+@pytest.mark.parametrize("right_eye_m", [[0.0, -0.3, 0.0], [0.2, -0.1, 0.1], [0.0, -0.6, 0.0]])
+def test_eyes_that_land_a_frame_apart_still_land_together(right_eye_m):
+    """Two eyes mounted asymmetrically see the target at slightly different angles, so their
+    synchronous saccades' landing tests pass on different frames. A held landing stays ready
+    until the release: when it did not (ready only on the frame its own test passed), two
+    eyes landing a frame apart took turns being ready, stayed blind in their saccades until
+    the timeout, and lost the Fig. 4 target (all three mounts below; found on emulated units)."""
+    path = ROOT / "scenarios" / "head" / "binocular-sinusoid.toml"
+    sc = oculomotor.load_scenario(path, {"head.eyes[1].position_m": right_eye_m})
+    res = oculomotor.simulate(sc, stream=None)
+    failed = [c for c in check_expectations(sc, res) if not c.passed]
+    assert not failed, failed
+    # every synchronous saccade still starts and lands on the same tick in both eyes
+    assert sync_saccade_lags(res) == (0, 0)

@@ -135,7 +135,13 @@ class HeadCoordinator:
     ) -> list[Command]:
         """One frame of every eye (in the head's order): their commands."""
         self._tick, self._time = tick, time_s
-        self._ready.clear()
+        # a landing the coordinator holds stays ready until the release, even if the held
+        # eye's own landing test no longer holds on a later frame (it keeps moving while it
+        # waits): otherwise two eyes that land a frame apart could take turns being ready and
+        # never be ready together
+        for eye in self.eyes:
+            if eye.mode is not Mode.SACCADE:
+                self._ready.pop(eye.name, None)
         self._started.clear()
         for eye, state, obs in zip(self.eyes, states, observations, strict=True):
             eye.update(tick, time_s, state, obs)
@@ -156,7 +162,8 @@ class HeadCoordinator:
     def _exit_hold(self, eye: Eye, event: Event, numbers: dict) -> bool:
         if self._releasing or self.region is not Region.SYNCHRONOUS or not self.tuning.enabled:
             return False
-        self._ready[eye.name] = (event, numbers)
+        if eye.name not in self._ready or event is Event.SACCADE_TIMEOUT:
+            self._ready[eye.name] = (event, numbers)
         return True
 
     def _scan_gate(self, eye: Eye) -> bool:
@@ -197,7 +204,7 @@ class HeadCoordinator:
         self._releasing = True
         try:
             for eye in in_saccade:
-                event, numbers = ready.get(eye.name, (Event.SACCADE_TIMEOUT, {}))
+                event, numbers = ready.pop(eye.name, (Event.SACCADE_TIMEOUT, {}))
                 eye.send(event, **numbers, together=len(in_saccade))
                 eye.resume()
         finally:
