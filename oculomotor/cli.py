@@ -368,6 +368,46 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_hw(args: argparse.Namespace) -> int:
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.hw.realtime import parse_assignments, run_hw
+    from oculomotor.scenario import load_scenario
+    from oculomotor.sim.metrics import check_expectations
+
+    scenario = load_scenario(args.scenario)
+    eyes = [e.name for e in scenario.eyes]
+    ptus = parse_assignments(args.ptu, "--ptu", eyes)
+    cameras = parse_assignments(args.camera, "--camera", eyes)
+    with _recorder(args, scenario) as recorder:
+        run = run_hw(
+            scenario,
+            ptus,
+            cameras,
+            baud=args.baud,
+            cache=DiskCache(args.cache),
+            duration_s=args.duration,
+            sinks=[] if recorder is None else [recorder],
+        )
+    summ = run.summary
+    if args.json:
+        print(json.dumps(summ, default=_json_default))
+    else:
+        print(_table(summ, run.checks or check_expectations(scenario, run.result)[:0]))
+        hw = summ["hardware"]
+        print(
+            f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
+            f"{hw['dropped_frames']} dropped, longest "
+            f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}"
+        )
+        for name, st in hw["units"].items():
+            print(
+                f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
+                f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
+                f"{st['timeouts']} timeouts, {st['faults']} faults"
+            )
+    return 0 if summ["passed"] else 1
+
+
 def cmd_chart(args: argparse.Namespace) -> int:
     """The eye statechart, or with ``--head`` the head statechart (both eyes in parallel with
     the coordination region), drawn from the chart class itself (python-statemachine's
@@ -532,6 +572,36 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
     st.add_argument("--dask-local", type=int, default=None, metavar="N", help="Dask LocalCluster")
     st.set_defaults(func=cmd_study)
+    hw = sub.add_parser(
+        "hw", help="run a scenario in real time on PTU-D46 units (or emulated ones)"
+    )
+    hw.add_argument("scenario", type=Path)
+    hw.add_argument(
+        "--ptu",
+        required=True,
+        metavar="EYE=PORT[,EYE=PORT]",
+        help="each eye's unit: a serial device (/dev/ttyUSB0), any pyserial URL, or 'emulate' "
+        "(an emulated unit on a pseudo-terminal)",
+    )
+    hw.add_argument(
+        "--camera",
+        default=None,
+        metavar="EYE=SOURCE[,...]",
+        help="an eye's camera: device index, /dev/videoN or a video file (default: the "
+        "scenario's simulated target, measured ideally: hardware in the loop)",
+    )
+    hw.add_argument("--baud", type=int, default=9600, help="serial rate (default 9600)")
+    hw.add_argument(
+        "--duration", type=float, default=None, help="seconds (default: the scenario's)"
+    )
+    hw.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    hw.add_argument("--json", action="store_true", help="print one JSON object")
+    hw.add_argument("--rrd", type=Path, default=None, help="write a rerun recording (.rrd)")
+    hw.add_argument("--spawn", action="store_true", help="show the run in a rerun viewer")
+    hw.set_defaults(func=cmd_hw)
+    from oculomotor.hw.cli import add_emulate_parser
+
+    add_emulate_parser(sub)
     b = sub.add_parser("bench", help="law latencies per backend, control tick, throughput")
     b.add_argument("scenario", type=Path, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")

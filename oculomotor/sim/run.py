@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,12 +25,13 @@ from oculomotor.control.law import UnitLaws
 from oculomotor.control.laws import Backend, build_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
-from oculomotor.models.head import HeadEye
+from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
 from oculomotor.sim.binocular import RangeSink
 from oculomotor.sim.config import CameraKind, Scenario, StartMode
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
+    Actuator,
     IdealSource,
     MeasurementSource,
     Scene,
@@ -112,6 +114,140 @@ def _on_target_start(scene: Scene, head_eye: HeadEye) -> tuple[EyeState, tuple[f
     return state, rates
 
 
+@dataclass
+class Rig:
+    """A scenario's loop parts, built (:func:`build_rig`): the eyes with their sources and
+    units, the scene, the head and its coordinator (None for one eye)."""
+
+    scenario: Scenario
+    slots: list[EyeSlot]
+    scene: Scene
+    head: Head
+    coordinator: HeadCoordinator | None
+    period_s: float
+    n_ticks: int
+
+    def loop(self, sinks: Sequence[Sink]) -> HeadLoop:
+        return HeadLoop(
+            self.slots, self.scene, sinks=sinks, head=self.head, coordinator=self.coordinator
+        )
+
+
+def start_states(scenario: Scenario) -> dict[str, tuple[EyeState, tuple[float, float] | None]]:
+    """Each eye's unit state at t = 0 and, for an eye that starts on its target, the target's
+    unit-frame rates then (None for an eye that starts scanning)."""
+    head = scenario.build_head()
+    scene = Scene(scenario.targets)
+    out: dict[str, tuple[EyeState, tuple[float, float] | None]] = {}
+    for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
+        if spec.start is StartMode.ON_TARGET:
+            out[spec.name] = _on_target_start(scene, head_eye)
+        else:
+            state = EyeState(AxisState(spec.pan_rad, 0.0), AxisState(spec.tilt_rad, 0.0))
+            out[spec.name] = (state, None)
+    return out
+
+
+def build_rig(
+    scenario: Scenario,
+    laws: UnitLaws | Mapping[str, UnitLaws] | None = None,
+    *,
+    backend: Backend | str = Backend.EXPLICIT,
+    cache: DiskCache | None = None,
+    sources: Mapping[str, MeasurementSource] | None = None,
+    actuators: Mapping[str, Actuator] | None = None,
+    scan: ScanPolicy | None = None,
+    engine: ChartEngine | str = ChartEngine.TABLE,
+    stream: Stream = STDERR,
+) -> Rig:
+    """The parts :func:`simulate` runs, for any loop: ``actuators`` (per eye name) replace the
+    simulated units (a real-time runner passes serial units), ``sources`` the measurement
+    sources; the rest as :func:`simulate` says."""
+    if not isinstance(scenario, Scenario):
+        raise ConfigError(
+            f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
+            key="scenario",
+        )
+    names = [e.name for e in scenario.eyes]
+    for what, given in (("laws", laws), ("sources", sources), ("actuators", actuators)):
+        if isinstance(given, Mapping):
+            unknown = sorted(set(given) - set(names))
+            if unknown:
+                raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
+    if laws is None:
+        laws = scenario_laws(scenario, backend, cache, stream)
+    head = scenario.build_head()
+    plant = scenario.plant
+    Ts = plant.camera.period_s
+    n = round(scenario.duration_s / Ts)
+    if scenario.camera.kind is CameraKind.RENDERED:
+        defaults: Mapping[str, MeasurementSource] = rendered_sources(scenario)
+    else:
+        defaults = ideal_sources(scenario)
+    scene = Scene(scenario.targets)
+    policy = scenario.behavior.scan if scan is None else scan
+    per_eye: dict[str, ScanPolicy] = {}
+    if hasattr(policy, "for_head"):
+        axes = [(plant.pan, plant.tilt)] * len(head.eyes)
+        view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
+        per_eye = dict(policy.for_head(view, scenario.seed))
+    starts = start_states(scenario)
+    slots = []
+    for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
+        eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
+        if isinstance(eye_laws, Mapping) or not isinstance(eye_laws, UnitLaws):
+            raise ConfigError(
+                f"expected UnitLaws for eye '{spec.name}', got {type(eye_laws).__name__}",
+                key="laws",
+            )
+        on_target = spec.start is StartMode.ON_TARGET
+        eye = Eye(
+            spec.name,
+            scenario.behavior,
+            eye_laws,
+            scan=per_eye.get(spec.name, scan),
+            start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
+            engine=ChartEngine(engine),
+            field_of_view_rad=plant.camera.field_of_view_rad,
+        )
+        start, rates = starts[spec.name]
+        if rates is not None:
+            eye.start_on_target((start.pan.angle_rad, start.tilt.angle_rad), rates)
+        source = (sources or {}).get(spec.name) or defaults[spec.name]
+        unit = (actuators or {}).get(spec.name) or SimulatedUnit(plant, Ts, start)
+        slots.append(EyeSlot(eye, head_eye.mount, source, unit))
+    coordinator = None
+    if len(slots) >= 2:
+        coordinator = HeadCoordinator(
+            [s.eye for s in slots],
+            [s.mount for s in slots],
+            scenario.behavior.coordination or CoordinationTuning(),
+            yoked=bool(getattr(policy, "yoked", False)),
+            mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
+        )
+    return Rig(scenario, slots, scene, head, coordinator, Ts, n)
+
+
+def result_of(
+    rig: Rig, trace: TraceSink, log: TransitionLog, ranges: RangeSink, wall_time_s: float
+) -> SimResult:
+    """The result of a rig's run (complete or stopped early) from its recording sinks."""
+    return SimResult(
+        scenario=rig.scenario.name,
+        period_s=rig.period_s,
+        window_rad=rig.scenario.behavior.pursuit.window_rad,
+        t=trace.t,
+        eyes=trace.traces(),
+        transitions=log.transitions,
+        wall_time_s=wall_time_s,
+        coordination=trace.coordination,
+        frames_processed={s.name: dict(s.eye.frames_processed) for s in rig.slots},
+        range_ticks=np.asarray(ranges.ticks, dtype=int),
+        range_estimate_m=np.asarray(ranges.estimate_m, dtype=float),
+        range_truth_m=np.asarray(ranges.truth_m, dtype=float),
+    )
+
+
 def simulate(
     scenario: Scenario,
     laws: UnitLaws | Mapping[str, UnitLaws] | None = None,
@@ -134,87 +270,19 @@ def simulate(
     eyes take their charts' transitions (:class:`~oculomotor.automaton.eye.ChartEngine`).
     """
     wall0 = time.perf_counter()
-    if not isinstance(scenario, Scenario):
-        raise ConfigError(
-            f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
-            key="scenario",
-        )
-    names = [e.name for e in scenario.eyes]
-    for what, given in (("laws", laws), ("sources", sources)):
-        if isinstance(given, Mapping):
-            unknown = sorted(set(given) - set(names))
-            if unknown:
-                raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
-    if laws is None:
-        laws = scenario_laws(scenario, backend, cache, stream)
-    head = scenario.build_head()
-    plant = scenario.plant
-    Ts = plant.camera.period_s
-    n = round(scenario.duration_s / Ts)
-    if scenario.camera.kind is CameraKind.RENDERED:
-        defaults: Mapping[str, MeasurementSource] = rendered_sources(scenario)
-    else:
-        defaults = ideal_sources(scenario)
-    scene = Scene(scenario.targets)
-    policy = scenario.behavior.scan if scan is None else scan
-    per_eye: dict[str, ScanPolicy] = {}
-    if hasattr(policy, "for_head"):
-        axes = [(plant.pan, plant.tilt)] * len(head.eyes)
-        view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
-        per_eye = dict(policy.for_head(view, scenario.seed))
-    slots = []
-    for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
-        eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
-        if isinstance(eye_laws, Mapping) or not isinstance(eye_laws, UnitLaws):
-            raise ConfigError(
-                f"expected UnitLaws for eye '{spec.name}', got {type(eye_laws).__name__}",
-                key="laws",
-            )
-        on_target = spec.start is StartMode.ON_TARGET
-        eye = Eye(
-            spec.name,
-            scenario.behavior,
-            eye_laws,
-            scan=per_eye.get(spec.name, scan),
-            start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
-            engine=ChartEngine(engine),
-            field_of_view_rad=plant.camera.field_of_view_rad,
-        )
-        if on_target:
-            start, rates = _on_target_start(scene, head_eye)
-            eye.start_on_target((start.pan.angle_rad, start.tilt.angle_rad), rates)
-        else:
-            start = EyeState(AxisState(spec.pan_rad, 0.0), AxisState(spec.tilt_rad, 0.0))
-        source = (sources or {}).get(spec.name) or defaults[spec.name]
-        slots.append(EyeSlot(eye, head_eye.mount, source, SimulatedUnit(plant, Ts, start)))
-    coordinator = None
-    if len(slots) >= 2:
-        coordinator = HeadCoordinator(
-            [s.eye for s in slots],
-            [s.mount for s in slots],
-            scenario.behavior.coordination or CoordinationTuning(),
-            yoked=bool(getattr(policy, "yoked", False)),
-            mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
-        )
+    rig = build_rig(
+        scenario,
+        laws,
+        backend=backend,
+        cache=cache,
+        sources=sources,
+        scan=scan,
+        engine=engine,
+        stream=stream,
+    )
     trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
-    loop = HeadLoop(
-        slots, scene, sinks=(trace, log, ranges, *sinks), head=head, coordinator=coordinator
-    )
-    loop.run(SimClock(Ts, n), name=scenario.name)
-    return SimResult(
-        scenario=scenario.name,
-        period_s=Ts,
-        window_rad=scenario.behavior.pursuit.window_rad,
-        t=trace.t,
-        eyes=trace.traces(),
-        transitions=log.transitions,
-        wall_time_s=time.perf_counter() - wall0,
-        coordination=trace.coordination,
-        frames_processed={s.name: dict(s.eye.frames_processed) for s in slots},
-        range_ticks=np.asarray(ranges.ticks, dtype=int),
-        range_estimate_m=np.asarray(ranges.estimate_m, dtype=float),
-        range_truth_m=np.asarray(ranges.truth_m, dtype=float),
-    )
+    rig.loop((trace, log, ranges, *sinks)).run(SimClock(rig.period_s, rig.n_ticks), scenario.name)
+    return result_of(rig, trace, log, ranges, time.perf_counter() - wall0)
 
 
 def realtime_factor(result: SimResult) -> float:

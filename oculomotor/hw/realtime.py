@@ -1,0 +1,603 @@
+"""``oculomotor hw``: a scenario's statecharts and laws in real time on PTU-D46 units.
+
+The loop is the simulator's (:func:`oculomotor.sim.run.build_rig`): the same eyes, laws,
+coordinator and sinks, with three parts swapped: a :class:`~oculomotor.hw.unit.PtuUnit` per
+eye (a driver on a serial port, a pseudo-terminal or the in-process emulator) instead of the
+simulated unit, a :class:`~oculomotor.sim.parts.WallClock` at the camera's frame rate instead
+of simulated time, and, for an eye given a camera, a :class:`CameraSource` (frames from a
+device or a video file, the project's detector) instead of the ideal measurement of the
+simulated scene. An eye without a camera is hardware-in-the-loop: the target is simulated,
+the unit is real, and the unit's state is the driver's prediction from its commands.
+
+Safety: before the loop each unit slews to the eye's start pose; after it, whatever ended
+it (the last frame, Ctrl-C, a unit's fault, an error in the loop), every unit is halted and
+its port closed. A fault on one unit stops the run (a head with one eye frozen is not the
+scenario any more), but its worker thread never stalls the other unit's commands.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import signal
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from oculomotor.automaton.eye import Observation
+from oculomotor.errors import ConfigError, OculomotorError
+from oculomotor.hw.d46 import Axis
+from oculomotor.hw.driver import PtuDriver, PtuError
+from oculomotor.hw.unit import PtuUnit
+from oculomotor.models import kinematics as kin
+from oculomotor.progress import STDERR, Stream, resolve
+from oculomotor.sim.parts import EyePose, SceneAt, Sink
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "EMULATE",
+    "CameraSource",
+    "HardwareError",
+    "HwRun",
+    "parse_assignments",
+    "run_hw",
+]
+
+EMULATE = "emulate"  # --ptu left=emulate: an emulated unit on a pseudo-terminal
+SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
+SLEW_TOLERANCE_STEPS = 2.0
+
+
+class HardwareError(OculomotorError):
+    """A unit failed during a real-time run (the run stopped; every unit was halted)."""
+
+
+def parse_assignments(text: str | None, option: str, eyes: list[str]) -> dict[str, str]:
+    """``"left=/dev/ttyUSB0,right=/dev/ttyUSB1"`` -> ``{eye: value}``, checked against the
+    scenario's eye names (error names ``option``)."""
+    if text is None:
+        return {}
+    out: dict[str, str] = {}
+    for part in text.split(","):
+        name, eq, value = part.partition("=")
+        name, value = name.strip(), value.strip()
+        if not eq or not name or not value:
+            raise ConfigError(f"expected EYE=VALUE[,EYE=VALUE], got {text!r}", key=option)
+        if name not in eyes:
+            raise ConfigError(f"expected an eye of the scenario {eyes}, got {name!r}", key=option)
+        if name in out:
+            raise ConfigError(f"expected each eye once, got {name!r} twice", key=option)
+        out[name] = value
+    return out
+
+
+class CameraSource:
+    """Observations from a real camera or a video file: each tick reads the newest frame and
+    runs the detector (a camera keeps producing frames whether the eye looks or not, so the
+    frame is read every tick, never queued)."""
+
+    def __init__(self, frames: Any, pinhole: kin.Pinhole, min_confidence: float = 0.5):
+        from oculomotor.vision.detect import Detector
+
+        self.frames = frames
+        self.detector = Detector(pinhole, min_confidence=min_confidence)
+        self.read = 0
+        self.found = 0
+        self.ended = False
+
+    def observe(self, scene: SceneAt, pose: EyePose) -> Observation | None:
+        frame = None if self.ended else self.frames.read()
+        if frame is None:
+            self.ended = True
+            return None
+        self.read += 1
+        det = self.detector.detect(frame)
+        if det is None:
+            return None
+        self.found += 1
+        return Observation(det.d_psi_rad, det.d_theta_rad)
+
+    def close(self) -> None:
+        self.frames.close()
+
+
+class ModelFollowingUnit:
+    """A unit that moves as the plant file says, from one frame to the next.
+
+    The laws were built for the plant's axis model (for the PTU, a first-order lag from the
+    commanded rate to the camera rate); the unit's own speed loop ramps to a commanded speed
+    at its acceleration. Each frame this actuator turns the law's input ``u`` into the rate the
+    plant model would reach at the end of the frame (:class:`~oculomotor.models.plant.AxisSim`,
+    the simulator's own step, from the unit's predicted state) and commands that rate: the
+    unit, ramping at the plant's acceleration bound (raised for the command's wire time, see
+    :func:`unit_settings`), gets there within the frame, so at every frame the laws see the
+    rate their model predicts, and an angle within a few tenths of a degree of it at the
+    largest rate changes. ``apply`` returns the law's input as the model clipped it.
+    """
+
+    def __init__(self, unit: PtuUnit, plant: Any, period_s: float):
+        from oculomotor.models.plant import AxisSim
+
+        self.unit = unit
+        self._pan = AxisSim(plant.pan, period_s)
+        self._tilt = AxisSim(plant.tilt, period_s)
+
+    def state(self) -> Any:
+        return self.unit.state()
+
+    def apply(self, command: Any) -> tuple[float, float]:
+        st = self.unit.state()
+        _, pan_rate, u_pan = self._pan.step(st.pan.angle_rad, st.pan.rate_rad_s, command.u_pan)
+        _, tilt_rate, u_tilt = self._tilt.step(
+            st.tilt.angle_rad, st.tilt.rate_rad_s, command.u_tilt
+        )
+        self.unit.apply(command._replace(u_pan=pan_rate, u_tilt=tilt_rate))
+        return u_pan, u_tilt
+
+    @property
+    def healthy(self) -> bool:
+        return self.unit.healthy
+
+    @property
+    def fault(self) -> Any:
+        return self.unit.fault
+
+
+@dataclass
+class HwRun:
+    """What a real-time run did: the result (arrays over the ticks it ran), its checks and
+    summary (as ``oculomotor run`` prints), how it ended, and each unit's link figures."""
+
+    result: Any
+    checks: list[Any]
+    summary: dict[str, Any]
+    ended: str  # "completed", "interrupted" or "fault: ..."
+    units: dict[str, dict[str, Any]] = field(default_factory=dict)
+    late_ticks: int = 0
+    max_tick_s: float = 0.0
+
+
+def _slew(
+    units: Mapping[str, PtuUnit],
+    poses: Mapping[str, tuple[float, float]],
+    period_s: float,
+    timeout_s: float,
+) -> None:
+    """Bring every unit to its start pose (velocity commands, a proportional law on the
+    predicted position), then stop them there."""
+    from oculomotor.automaton.chart import Mode
+    from oculomotor.automaton.eye import Command
+
+    deadline = time.monotonic() + timeout_s
+    step = {
+        n: max(u.driver.resolution(a).to_rad(1) for a in u.driver.info) for n, u in units.items()
+    }
+    while True:
+        done = True
+        for name, unit in units.items():
+            if not unit.healthy:
+                raise HardwareError(f"unit '{name}' failed while slewing: {unit.fault}")
+            st = unit.state()
+            ep = poses[name][0] - st.pan.angle_rad
+            et = poses[name][1] - st.tilt.angle_rad
+            near = max(abs(ep), abs(et)) <= SLEW_TOLERANCE_STEPS * step[name]
+            slow = max(abs(st.pan.rate_rad_s), abs(st.tilt.rate_rad_s)) < 5 * step[name]
+            if near and slow:
+                unit.apply(Command(Mode.SCAN, 0.0, 0.0, -1, -1))
+                continue
+            done = False
+            unit.apply(Command(Mode.SCAN, SLEW_GAIN_PER_S * ep, SLEW_GAIN_PER_S * et, -1, -1))
+        if done:
+            return
+        if time.monotonic() > deadline:
+            raise HardwareError(f"the units did not reach their start poses within {timeout_s:g} s")
+        time.sleep(period_s)
+
+
+@dataclass(frozen=True)
+class _RunUp:
+    """Where a unit waits before the run, and the rates it ramps to so that it passes the
+    start pose at the start rates at t = 0 (an eye that starts on a moving target)."""
+
+    pre_pose: tuple[float, float]
+    rates: tuple[float, float]
+    ramp_s: float
+
+
+def _flying_starts(units: Mapping[str, PtuUnit], starts: Mapping[str, Any]) -> dict[str, _RunUp]:
+    out = {}
+    for name, (state, rates) in starts.items():
+        unit = units[name]
+        pose = (state.pan.angle_rad, state.tilt.angle_rad)
+        if rates is None or not any(rates):
+            out[name] = _RunUp(pose, (0.0, 0.0), 0.0)
+            continue
+        pre, ramp = [], 0.0
+        for axis, angle, rate in zip((Axis.PAN, Axis.TILT), pose, rates, strict=True):
+            info = unit.driver.info[axis]
+            accel = info.resolution.to_rad(info.accel)  # rad/s^2, as the unit was set
+            # ramping from rest at accel to rate covers rate^2 / (2 accel)
+            pre.append(angle - math.copysign(rate * rate / (2.0 * accel), rate))
+            ramp = max(ramp, abs(rate) / accel)
+        out[name] = _RunUp((pre[0], pre[1]), (rates[0], rates[1]), ramp)
+    return out
+
+
+def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp]) -> None:
+    """Start each unit's ramp so that every unit reaches its start rates together, when this
+    returns (the run's t = 0). Each axis ramps for rate / accel; the longest sets the wait."""
+    from oculomotor.automaton.chart import Mode
+    from oculomotor.automaton.eye import Command
+
+    longest = max((r.ramp_s for r in ramps.values()), default=0.0)
+    if longest <= 0:
+        return
+    t0 = time.monotonic()
+    pending = sorted(ramps.items(), key=lambda kv: -kv[1].ramp_s)
+    for name, r in pending:
+        if r.ramp_s <= 0:
+            continue
+        wait = t0 + (longest - r.ramp_s) - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        units[name].apply(Command(Mode.SMOOTH_PURSUIT, r.rates[0], r.rates[1], -1, -1))
+    wait = t0 + longest - time.monotonic()
+    if wait > 0:
+        time.sleep(wait)
+
+
+@dataclass
+class EmulatorProcess:
+    """An emulated unit served by its own ``oculomotor emulate-ptu`` process (its own
+    interpreter: the emulator's timing does not share a GIL with the loop it emulates for)."""
+
+    process: Any
+    device_path: str
+    final: dict[str, Any] | None = None
+
+    @classmethod
+    def start(cls, baud: int, timeout_s: float = 30.0) -> EmulatorProcess:
+        import subprocess
+        import sys
+
+        code = "import sys; from oculomotor.cli import main; sys.exit(main(sys.argv[1:]))"
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, "emulate-ptu", "--baud", str(baud)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        import selectors
+
+        sel = selectors.DefaultSelector()
+        assert proc.stdout is not None
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        if not sel.select(timeout_s):
+            proc.kill()
+            raise HardwareError(f"the emulator did not start within {timeout_s:g} s")
+        line = proc.stdout.readline().strip()
+        if not line.startswith("/dev/"):
+            proc.kill()
+            err = proc.stderr.read() if proc.stderr else ""
+            raise HardwareError(f"the emulator did not print its device path: {line!r} {err}")
+        return cls(proc, line)
+
+    def stop(self, timeout_s: float = 10.0) -> dict[str, Any] | None:
+        """Stop the emulator; its last line is the unit's final state (JSON)."""
+        import json
+        import subprocess
+
+        self.process.terminate()
+        try:
+            out, _ = self.process.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            out, _ = self.process.communicate()
+        lines = [ln for ln in (out or "").splitlines() if ln.startswith("{")]
+        self.final = json.loads(lines[-1]) if lines else None
+        return self.final
+
+
+@contextlib.contextmanager
+def _emulators(
+    ptus: Mapping[str, str], baud: int, finals: dict[str, Any]
+) -> Iterator[dict[str, str]]:
+    """An emulator process for every eye given ``emulate``; their final states go to
+    ``finals`` when they stop."""
+    procs: dict[str, EmulatorProcess] = {}
+    urls = dict(ptus)
+    try:
+        for name, url in ptus.items():
+            if url == EMULATE:
+                procs[name] = EmulatorProcess.start(baud)
+                urls[name] = procs[name].device_path
+        yield urls
+    finally:
+        for name, proc in procs.items():
+            with contextlib.suppress(Exception):
+                finals[name] = proc.stop()
+
+
+def command_latency_s(baud: float, chars: int = 16) -> float:
+    """When a frame's velocity command takes effect on the unit, after the frame: the wire
+    time of ``chars`` characters of 10 bits (``PS-2902 `` is 8; a full pair
+    ``PS-2902 TS-2902 `` 16, and the tilt speed is the later of the two)."""
+    return chars * 10.0 / baud
+
+
+def unit_settings(plant: Any, period_s: float | None = None, baud: float = 9600) -> dict:
+    """The speed and acceleration a unit is set to before a run (in its steps), so that it
+    moves as the plant file the laws were built for says: ``{"accel_steps_s2": {...},
+    "upper_speed_steps_s": {...}}``. A continuous axis (no resolution) sets nothing.
+
+    With ``period_s``, the acceleration is raised by ``Ts / (Ts - latency)``
+    (:func:`command_latency_s`): a frame's command reaches the unit that late, and the
+    rate change the plant model makes in a whole frame must then be made in what is left of
+    it (the speed bound stays the plant's)."""
+    accel: dict[Axis, int] = {}
+    speed: dict[Axis, int] = {}
+    factor = 1.0
+    if period_s is not None:
+        latency = command_latency_s(baud)
+        if latency >= 0.75 * period_s:
+            raise ConfigError(
+                f"expected a serial line fast enough for {1 / period_s:g} Hz frames: a velocity "
+                f"command takes {latency * 1e3:.1f} ms at {baud:g} baud",
+                key="--baud",
+            )
+        factor = period_s / (period_s - latency)
+    for axis, ax in ((Axis.PAN, plant.pan), (Axis.TILT, plant.tilt)):
+        if ax.resolution_rad > 0:
+            accel[axis] = max(1, round(factor * ax.max_accel_rad_s2 / ax.resolution_rad))
+            speed[axis] = max(1, round(ax.max_rate_rad_s / ax.resolution_rad))
+    return {"accel_steps_s2": accel, "upper_speed_steps_s": speed}
+
+
+def _open_units(urls: Mapping[str, str], baud: int, plant: Any) -> dict[str, PtuUnit]:
+    units: dict[str, PtuUnit] = {}
+    settings = unit_settings(plant, plant.camera.period_s, baud)
+    try:
+        for name, url in urls.items():
+            try:
+                driver = PtuDriver(
+                    url,
+                    baudrate=baud,
+                    mode="velocity",
+                    name=name,
+                    accel_steps_s2=settings["accel_steps_s2"],
+                    upper_speed_steps_s=settings["upper_speed_steps_s"],
+                )
+            except (PtuError, OSError, ValueError) as exc:
+                raise ConfigError(
+                    f"cannot open the unit of eye '{name}' at {url!r}: {exc}", key="--ptu"
+                ) from exc
+            units[name] = PtuUnit(driver)
+    except BaseException:
+        for unit in units.values():
+            with contextlib.suppress(Exception):
+                unit.close()
+        raise
+    return units
+
+
+class _TerminatedError(Exception):
+    pass
+
+
+class FrameClock:
+    """Real time for real units: tick ``k`` at ``t0 + k * period`` on the monotonic clock.
+
+    Unlike :class:`~oculomotor.sim.parts.WallClock`, a frame that is already past when the
+    loop gets to it is dropped, not run late: ticks run back to back would tell the laws a
+    period went by while the units moved for a few milliseconds. ``dropped`` counts them, and
+    the tick numbers (and times ``k * period``) skip with the frames, so every tick's time is
+    the wall time it ran at."""
+
+    def __init__(self, period_s: float, n_ticks: int):
+        self.period_s = period_s
+        self.n_ticks = n_ticks
+        self.dropped = 0
+        self.late = 0
+
+    def __iter__(self) -> Iterator[tuple[int, float]]:
+        t0 = time.monotonic()
+        k = 0
+        while k < self.n_ticks:
+            now = time.monotonic()
+            due = t0 + k * self.period_s
+            if now > due + self.period_s:
+                skip = int((now - due) // self.period_s)
+                self.dropped += skip
+                k += skip
+                continue
+            if now < due:
+                time.sleep(due - now)
+            elif now > due + 0.25 * self.period_s:
+                self.late += 1
+            yield k, k * self.period_s
+            k += 1
+
+
+def run_hw(
+    scenario: Any,
+    ptus: Mapping[str, str],
+    cameras: Mapping[str, str] | None = None,
+    *,
+    baud: int = 9600,
+    cache: Any = None,
+    duration_s: float | None = None,
+    slew_timeout_s: float = 15.0,
+    sinks: Sequence[Sink] = (),
+    stream: Stream = STDERR,
+) -> HwRun:
+    """Run ``scenario`` in real time with a unit per eye (``ptus``: eye -> serial address, or
+    :data:`EMULATE`) and optional cameras (eye -> device index, /dev/videoN or video file).
+    Every eye of the scenario needs a unit. Returns when the scenario's duration (or
+    ``duration_s``) has passed, on Ctrl-C, or on a unit's fault; the units are halted and
+    closed in every case. ``sinks`` see every tick and transition (a rerun recorder, say)."""
+    from oculomotor.sim.binocular import RangeSink
+    from oculomotor.sim.metrics import check_expectations, summary
+    from oculomotor.sim.run import build_rig, result_of, scenario_laws, start_states
+    from oculomotor.sim.sinks import TraceSink, TransitionLog
+
+    names = [e.name for e in scenario.eyes]
+    missing = [n for n in names if n not in ptus]
+    if missing:
+        raise ConfigError(
+            f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
+        )
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
+    out = resolve(stream)
+    laws = scenario_laws(scenario, "explicit", cache, stream=stream)
+    cam = scenario.plant.camera
+    pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
+    sources: dict[str, CameraSource] = {}
+    wall0 = time.perf_counter()
+    ended = "completed"
+    late, dropped, max_tick = 0, 0, 0.0
+    units: dict[str, PtuUnit] = {}
+    halted: dict[str, bool] = {}
+    emulated: dict[str, Any] = {}
+    previous = signal.getsignal(signal.SIGTERM)
+    with contextlib.ExitStack() as stack:
+        from oculomotor.vision.sources import open_source
+
+        for name, spec in (cameras or {}).items():
+            try:
+                src = CameraSource(open_source(spec), pinhole)
+            except ConfigError as exc:
+                raise ConfigError(f"eye '{name}', {spec!r}: {exc.detail}", key="--camera") from exc
+            stack.callback(src.close)
+            sources[name] = src
+        urls = stack.enter_context(_emulators(ptus, baud, emulated))
+        units = _open_units({n: urls[n] for n in names}, baud, scenario.plant)
+
+        def _shutdown() -> None:
+            # halt every unit first (each has its own worker: none waits for another), then
+            # confirm each halt and close the ports
+            for unit in units.values():
+                with contextlib.suppress(Exception):
+                    unit.halt()
+            for name, unit in units.items():
+                try:
+                    unit.driver.halt(wait=True, timeout_s=1.0)
+                    halted[name] = True
+                except Exception as exc:
+                    halted[name] = False
+                    logger.warning("unit '%s' did not confirm its halt: %s", name, exc)
+            # a halted unit decelerates at its acceleration: close once it is at rest
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline:
+                moving = False
+                for unit in units.values():
+                    with contextlib.suppress(Exception):
+                        moving |= any(abs(v) > 0 for _, v in unit.driver.predicted().values())
+                if not moving:
+                    break
+                time.sleep(0.01)
+            for unit in units.values():
+                with contextlib.suppress(Exception):
+                    unit.close()
+
+        stack.callback(_shutdown)
+
+        def _on_term(signum: int, frame: Any) -> None:
+            raise _TerminatedError()
+
+        with contextlib.suppress(ValueError):  # not the main thread: Ctrl-C only
+            signal.signal(signal.SIGTERM, _on_term)
+        stack.callback(lambda: _restore(previous))
+        starts = start_states(scenario)
+        period = scenario.plant.camera.period_s
+        _warm_up(scenario, laws)
+        if out is not None:
+            print("slewing the units to their start poses ...", file=out, flush=True)
+        ramps = _flying_starts(units, starts)
+        _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, slew_timeout_s)
+        _run_up(units, ramps)
+        following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
+        rig = build_rig(scenario, laws, sources=sources or None, actuators=following, stream=None)
+        n_ticks = rig.n_ticks if duration_s is None else round(duration_s / period)
+        trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
+        loop = rig.loop((trace, log, ranges, *sinks))
+        from oculomotor.sim.parts import RunInfo
+
+        info = RunInfo(scenario.name, period, n_ticks, tuple(names), rig.head)
+        for sink in loop.sinks:
+            sink.on_start(info)
+        if out is not None:
+            print(
+                f"running {scenario.name} in real time: {n_ticks} frames at "
+                f"{1 / period:g} Hz (Ctrl-C stops and halts the units)",
+                file=out,
+                flush=True,
+            )
+        clock = FrameClock(period, n_ticks)
+        try:
+            for k, t in clock:
+                start = time.monotonic()
+                loop.step(k, t)
+                max_tick = max(max_tick, time.monotonic() - start)
+                bad = [n for n, u in units.items() if not u.healthy]
+                if bad:
+                    ended = "fault: " + "; ".join(f"{n}: {units[n].fault}" for n in bad)
+                    break
+                if any(s.ended for s in sources.values()):
+                    ended = "completed (a camera's video ended)"
+                    break
+        except (KeyboardInterrupt, _TerminatedError):
+            ended = "interrupted"
+        for sink in loop.sinks:
+            sink.on_end()
+        late, dropped = clock.late, clock.dropped
+        stats = {}
+        for name, unit in units.items():
+            s = unit.driver.stats
+            stats[name] = {
+                "url": unit.driver.url,
+                "link_mean_ms": round(s.mean_link_s * 1e3, 2),
+                "link_max_ms": round(s.max_link_s * 1e3, 2),
+                "commands_sent": s.commands_sent,
+                "timeouts": s.timeouts,
+                "retries": s.retries,
+                "faults": s.faults,
+                "superseded": s.superseded,
+                "clamps": s.clamps,
+            }
+    # the ExitStack has halted and closed every unit here, whatever happened above
+    result = result_of(rig, trace, log, ranges, time.perf_counter() - wall0)
+    checks = check_expectations(scenario, result) if ended.startswith("completed") else []
+    summ = summary(scenario, result, checks)
+    summ["passed"] = bool(summ["passed"]) and ended.startswith("completed")
+    summ["hardware"] = {
+        "ended": ended,
+        "ticks": len(result.t),
+        "late_ticks": late,
+        "dropped_frames": dropped,
+        "max_tick_ms": round(max_tick * 1e3, 2),
+        "units": stats,
+        "halted": halted,
+        "emulated_units_final": emulated or None,
+    }
+    return HwRun(result, checks, summ, ended, stats, late, max_tick)
+
+
+def _warm_up(scenario: Any, laws: Any) -> None:
+    """A few simulated frames with the same laws and charts, so the first real frame does not
+    pay for first calls (lazy loads, compiled kernels)."""
+    import dataclasses
+
+    from oculomotor.sim.run import simulate
+
+    period = scenario.plant.camera.period_s
+    short = dataclasses.replace(scenario, duration_s=10 * period, expectations=())
+    simulate(short, laws=laws, stream=None)
+
+
+def _restore(previous: Any) -> None:
+    with contextlib.suppress(ValueError, TypeError):
+        signal.signal(signal.SIGTERM, previous)
