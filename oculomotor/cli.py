@@ -372,7 +372,6 @@ def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.hw.realtime import parse_assignments, run_hw
     from oculomotor.scenario import load_scenario
-    from oculomotor.sim.metrics import check_expectations
 
     scenario = load_scenario(args.scenario)
     eyes = [e.name for e in scenario.eyes]
@@ -392,7 +391,7 @@ def cmd_hw(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summ, default=_json_default))
     else:
-        print(_table(summ, run.checks or check_expectations(scenario, run.result)[:0]))
+        print(_table(summ, run.checks))
         hw = summ["hardware"]
         print(
             f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
@@ -449,6 +448,15 @@ def cmd_chart(args: argparse.Namespace) -> int:
     partial.replace(out)
     print(f"chart written to {out}", file=sys.stderr)
     return 0
+
+
+def _executor_args(p: argparse.ArgumentParser) -> None:
+    """Where the runs of a sweep go: a process pool, or Dask (one of the three)."""
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
+    p.add_argument(
+        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -544,11 +552,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--out", type=Path, default=None, help="Parquet file (default: NAME-sweep.parquet)"
     )
-    sw.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    sw.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
-    sw.add_argument(
-        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N"
-    )
+    _executor_args(sw)
     sw.add_argument(
         "--backend",
         choices=("explicit", "online", "auto"),
@@ -568,9 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     st.add_argument("--out", type=Path, required=True, help="folder for the table, PNG, rows")
     st.add_argument("--directions", type=int, default=12, help="search: random target directions")
-    st.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    st.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
-    st.add_argument("--dask-local", type=int, default=None, metavar="N", help="Dask LocalCluster")
+    _executor_args(st)
     st.set_defaults(func=cmd_study)
     hw = sub.add_parser(
         "hw", help="run a scenario in real time on PTU-D46 units (or emulated ones)"
