@@ -388,6 +388,8 @@ def cmd_hw(args: argparse.Namespace) -> int:
             sinks=[] if recorder is None else [recorder],
         )
     summ = run.summary
+    if args.rrd is not None:
+        summ["recording"] = str(args.rrd)
     if args.json:
         print(json.dumps(summ, default=_json_default))
     else:

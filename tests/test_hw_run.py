@@ -238,3 +238,30 @@ def test_a_camera_that_cannot_be_opened_is_named(capsys, tmp_path):
     )
     err = capsys.readouterr().err
     assert code == 2 and "--camera" in err and "none.avi" in err
+
+
+def test_a_hardware_run_is_recorded_for_rerun(tmp_path, capsys):
+    """``oculomotor hw --rrd FILE``: the same recorder as a simulated run, renamed into place
+    when the run ends (a real run's data is kept even when its [expect] fails)."""
+    emulator_for("hwrun-rrd")
+    out = tmp_path / "hw.rrd"
+    try:
+        code = main(
+            [
+                "hw",
+                str(ONE_EYE),
+                "--ptu",
+                "left=ptuemu://hwrun-rrd",
+                "--duration",
+                "1.0",
+                "--rrd",
+                str(out),
+                "--json",
+            ]
+        )
+    finally:
+        forget("hwrun-rrd")
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 1 and summary["hardware"]["ended"] == "completed"  # 1 s misses [expect]
+    assert summary["recording"] == str(out)
+    assert out.stat().st_size > 10_000 and not Path(str(out) + ".partial").exists()
