@@ -524,11 +524,8 @@ def run_hw(
         n_ticks = rig.n_ticks if duration_s is None else round(duration_s / period)
         trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
         loop = rig.loop((trace, log, ranges, *sinks))
-        from oculomotor.sim.parts import RunInfo
-
-        info = RunInfo(scenario.name, period, n_ticks, tuple(names), rig.head)
-        for sink in loop.sinks:
-            sink.on_start(info)
+        clock = FrameClock(period, n_ticks)
+        loop.begin(clock, scenario.name)  # the warm-up's saccade plans are dropped here
         if out is not None:
             print(
                 f"running {scenario.name} in real time: {n_ticks} frames at "
@@ -536,7 +533,6 @@ def run_hw(
                 file=out,
                 flush=True,
             )
-        clock = FrameClock(period, n_ticks)
         try:
             for k, t in clock:
                 start = time.monotonic()
@@ -551,8 +547,7 @@ def run_hw(
                     break
         except (KeyboardInterrupt, _TerminatedError):
             ended = "interrupted"
-        for sink in loop.sinks:
-            sink.on_end()
+        loop.finish()
         late, dropped = clock.late, clock.dropped
         stats = {}
         for name, unit in units.items():

@@ -155,6 +155,17 @@ class HeadLoop:
         return out
 
     def run(self, clock: Clock, name: str = "") -> None:
+        """Every frame of ``clock``, between :meth:`begin` and :meth:`finish`."""
+        self.begin(clock, name)
+        step = self.step
+        for k, t in clock:
+            step(k, t)
+        self.finish()
+
+    def begin(self, clock: Clock, name: str = "") -> None:
+        """Start a run: laws that keep state between calls start afresh and every sink is
+        told of the run (a runner that steps frames itself calls this, :meth:`step` per
+        frame, then :meth:`finish`)."""
         info = RunInfo(
             name=name,
             period_s=clock.period_s,
@@ -174,8 +185,8 @@ class HeadLoop:
                         reset()
         for sink in self.sinks:
             sink.on_start(info)
-        step = self.step
-        for k, t in clock:
-            step(k, t)
+
+    def finish(self) -> None:
+        """End a run: every sink is told."""
         for sink in self.sinks:
             sink.on_end()
