@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.law import AxisLaws, Law, LawInfo
+from oculomotor.control.law import AxisLaws, Law, LawInfo, StatefulLaw
 from oculomotor.sim.config import Scenario
 from oculomotor.sim.parts import BaseSink, Tick
 from oculomotor.sim.run import scenario_laws, simulate
@@ -189,9 +189,8 @@ class _TimedSaccade:
         self.onset_params: list[np.ndarray] = []
 
     def reset(self) -> None:
-        reset = getattr(self.law, "reset", None)
-        if reset is not None:
-            reset()
+        if isinstance(self.law, StatefulLaw):
+            self.law.reset()
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         before = getattr(self.law, "plans_made", 0) + getattr(self.law, "unreachable", 0)

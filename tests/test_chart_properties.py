@@ -24,6 +24,7 @@ from test_eye import BEHAVIOR, FAR, PLANT, SEEN, TS, stubs
 
 from oculomotor import AxisState, Eye, EyeState, Mode
 from oculomotor.automaton.chart import Region
+from oculomotor.automaton.eye import Tracker
 from oculomotor.automaton.head import HeadCoordinator
 from oculomotor.control.law import LawStatus
 from oculomotor.models.head import Mount
@@ -62,17 +63,30 @@ PROFILE = settings(
 )
 
 
-class SpiedEye(Eye):
-    """An eye that records every estimator update it makes with an image."""
+class SpiedTracker(Tracker):
+    """A tracker that records every update it makes with an image, with the eye's mode and
+    whether a scan move was under way (read off the eye's memory)."""
 
     def __init__(self, *a, **kw):
         self.image_uses: list[tuple[int, str, bool]] = []  # (tick, mode, scan move under way)
+        self.memory = None
         super().__init__(*a, **kw)
 
-    def _estimate(self, state, obs):
+    def update(self, track, state, obs):
+        m = self.memory
         if obs is not None:
-            self.image_uses.append((self._tick, self._mode.label, not self._landed_goal))
-        super()._estimate(state, obs)
+            self.image_uses.append((m.frame.tick, m.mode.label, not m.scan.landed))
+        super().update(track, state, obs)
+
+
+class SpiedEye(Eye):
+    """An eye whose tracker records every update it makes with an image."""
+
+    def __init__(self, name, behavior, laws, **kw):
+        spy = SpiedTracker(behavior, (laws.pan.model, laws.tilt.model))
+        super().__init__(name, behavior, laws, tracker=spy, **kw)
+        spy.memory = self.memory
+        self.image_uses = spy.image_uses
 
 
 def make_eye(name: str, start: Mode):

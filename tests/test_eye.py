@@ -112,12 +112,11 @@ def test_guards_are_bound_to_the_charts_events():
     ]
     assert {ev for row in table.values() for ev, _ in row} == set(Event)
 
-    class Extra(Eye):
-        def _guard_blink(self, state, obs):  # an event the chart does not have
-            return None
+    def blink(e, m, state, obs):  # a guard for an event the chart does not have
+        return None
 
     with pytest.raises(TypeError, match="blink"):
-        Extra("x", BEHAVIOR, stubs().laws, field_of_view_rad=(1.0, 0.8))
+        Eye("x", BEHAVIOR, stubs().laws, field_of_view_rad=(1.0, 0.8), guards={"blink": blink})
 
 
 def test_scan_ignores_images_while_it_moves_then_detects_and_tracks():
@@ -193,7 +192,7 @@ def test_pursuit_does_not_coast_on_a_prediction_it_no_longer_trusts():
     # a track whose angle is uncertain beyond a third of the window
     sigma = BEHAVIOR.pursuit.window_rad / 2
     vague = KalmanState(np.array([0.01, 0.0, 0.0]), np.diag([sigma**2, 1e-4, 1.0]))
-    e._kf = [vague, vague]
+    e.memory.track.kf = [vague, vague]
     e.step(0, 0.0, state(), None)
     assert e.mode is Mode.SACCADE and log[0].numbers["visible"] is False
 
@@ -296,7 +295,7 @@ def test_the_expected_area_is_searched_only_while_the_track_knows_where():
     vague = KalmanState(np.array([0.3, 0.0, 0.0]), np.diag([(fov_h / 3) ** 2, 1e-4, 1.0]))
     k = 1
     while e.mode is not Mode.SCAN:
-        e._kf = [vague, vague]  # the track has lost what it knew
+        e.memory.track.kf = [vague, vague]  # the track has lost what it knew
         e.step(k, k * TS, state(), None)
         k += 1
     assert e.target_estimate() is None  # dropped: the policy's fixations instead
@@ -319,19 +318,13 @@ def test_saccade_timeout_counts_from_the_planned_landing():
 
 
 def test_zeno_loop_is_an_error():
-    class Restless(Eye):  # guards that always hold: pursuit -> saccade -> reacquire -> ...
-        def _guard_pursuit_failed(self, state, obs):
-            return {}
-
-        def _guard_landed(self, state, obs):
-            return {}
-
-        def _guard_found(self, state, obs):
-            return {}
+    def always(e, m, state, obs):  # pursuit -> saccade -> reacquire -> pursuit -> ...
+        return {}
 
     s = stubs()
-    e = Restless("left", BEHAVIOR, s.laws, start=Mode.SMOOTH_PURSUIT,
-                 field_of_view_rad=PLANT.camera.field_of_view_rad)  # fmt: skip
+    restless = {Event.PURSUIT_FAILED: always, Event.LANDED: always, Event.FOUND: always}
+    e = Eye("left", BEHAVIOR, s.laws, start=Mode.SMOOTH_PURSUIT,
+            field_of_view_rad=PLANT.camera.field_of_view_rad, guards=restless)  # fmt: skip
     e.start_on_target((0.01, 0.0), (0.0, 0.0))
     with pytest.raises(SimulationError, match="Zeno"):
         e.step(0, 0.0, state(), SEEN)
@@ -394,23 +387,152 @@ def test_a_saccade_holds_the_acceleration_estimate_for_its_horizon_only():
     e, s, log = tracking_eye()
     accel, rate = 1.0, 0.5  # rad/s^2, rad/s: the track of a pursuit
     track = KalmanState(np.array([0.01, rate, accel]), np.diag([1e-8, 1e-4, 1e-2]))
-    e._kf = [track, track]
+    e.memory.track.kf = [track, track]
     s.pursuit.status = LawStatus.INFEASIBLE
     s.saccade.status, s.saccade.horizon = LawStatus.OPTIMAL, 20
     e.step(0, 0.0, state(), None)  # no image: the track predicts one period, then pursuit fails
     assert e.mode is Mode.SACCADE and log[-1].cause == "pursuit_failed"
     leak = 1.0 / BEHAVIOR.pursuit.target_speed_time_constant_s
     rate0 = rate + accel * TS
-    assert e._vbar[0] == pytest.approx(accel + leak * rate0)
+    assert e.memory.saccade.vbar[0] == pytest.approx(accel + leak * rate0)
     held = math.ceil(BEHAVIOR.estimator.accel_horizon_s / TS - 1e-9)
     vbars = []
     for k in range(1, held + 3):
         e.step(k, k * TS, state(), None)
-        vbars.append(e._vbar[0])
+        vbars.append(e.memory.saccade.vbar[0])
     # held over the horizon's predictor steps (ticks 0 .. held-1; the switch ends the last) ...
     assert all(v == pytest.approx(accel + leak * rate0) for v in vbars[: held - 2])
     assert vbars[held - 2] != pytest.approx(vbars[0])
     # ... then the target is predicted to coast: v_bar is the leak of the rate reached
-    predicted_rate = e._pred[0][1]
+    predicted_rate = e.memory.saccade.pred[0][1]
     assert vbars[-1] == pytest.approx(leak * predicted_rate)
     assert predicted_rate == pytest.approx(rate0 + accel * held * TS, rel=0.05)
+
+
+def test_a_frame_returns_its_record():
+    e, s, log = tracking_eye()
+    rec = e.advance(0, 0.0, state(), SEEN)
+    assert rec.tick == 0 and rec.observation == SEEN and rec.transitions == ()
+    assert rec.command.mode is Mode.SMOOTH_PURSUIT and rec.command.u_pan == s.pursuit.u
+    s.saccade.status, s.saccade.horizon = LawStatus.OPTIMAL, 3
+    s.pursuit.status = LawStatus.INFEASIBLE  # pursuit fails on this frame: a saccade
+    rec = e.advance(1, TS, state(), SEEN)
+    assert [t.cause for t in rec.transitions] == ["pursuit_failed"]
+    assert rec.transitions == tuple(log[-1:])  # the listeners saw the same records
+    assert rec.command.mode is Mode.SACCADE and rec.command.horizon_pan == 3
+    rec = e.advance(2, 2 * TS, state(), SEEN)
+    assert rec.observation is None  # ballistic: the frame was not taken in
+
+
+def test_a_lazy_frame_is_taken_in_only_when_used():
+    e, s, _ = tracking_eye()
+    calls = []
+
+    def frame():
+        calls.append(1)
+        return SEEN
+
+    assert e.advance(0, 0.0, state(), frame).observation == SEEN and calls == [1]
+    s.saccade.status, s.pursuit.status = LawStatus.OPTIMAL, LawStatus.INFEASIBLE
+    assert e.advance(1, TS, state(), frame).observation == SEEN  # taken in, then pursuit fails
+    assert e.mode is Mode.SACCADE and calls == [1, 1]
+    assert e.advance(2, 2 * TS, state(), frame).observation is None  # ballistic: not called
+    assert calls == [1, 1]
+
+
+class HoldingCoordinator:
+    """Hooks that hold every saccade exit and keep scanning eyes on their fixation."""
+
+    def __init__(self):
+        self.asked: list[tuple[str, Event]] = []
+
+    def hold_exit(self, eye, event, numbers):
+        self.asked.append((eye, event))
+        return True
+
+    def leave_fixation(self, eye):
+        return False
+
+
+def test_a_coordinator_holds_and_releases_a_landing_through_its_hooks():
+    e, s, log = tracking_eye()
+    into_saccade(e, s)
+    s.saccade.status = LawStatus.LANDED
+    hooks = HoldingCoordinator()
+    e.update(1, TS, state(), SEEN, hooks=hooks)
+    assert e.mode is Mode.SACCADE and hooks.asked == [("left", Event.LANDED)]
+    e.release(Event.LANDED, together=2)  # lands, then runs the new mode's guards at once
+    rec = e.finish(state())
+    assert [t.cause for t in rec.transitions] == ["landed", "found"]
+    assert rec.transitions[0].numbers == {"together": 2}
+    assert hooks.asked == [("left", Event.LANDED)]
+    # without hooks the same landing is not held
+    e2, s2, _ = tracking_eye()
+    into_saccade(e2, s2)
+    s2.saccade.status = LawStatus.LANDED
+    assert e2.advance(1, TS, state(), SEEN).transitions[0].cause == "landed"
+
+
+def test_a_coordinator_keeps_a_scanning_eye_on_its_fixation():
+    class Still:
+        dwell_s = 0.0
+
+        def fixation(self, eye, index):
+            return ((0.0, 0.0), (0.3, 0.0))[index % 2]
+
+    e, _, _ = eye(scan=Still())
+    e.step(0, 0.0, state(), None)  # lands on the first fixation and moves on (no hooks)
+    assert e.memory.scan.goal == (0.3, 0.0)
+    e2, _, _ = eye(scan=Still())
+    e2.update(0, 0.0, state(), None, hooks=HoldingCoordinator())
+    e2.finish(state())
+    assert e2.memory.scan.goal == (0.0, 0.0) and e2.memory.scan.landed  # held there
+
+
+def test_stateful_laws_are_reset_once_per_run():
+    from oculomotor.control.law import StatefulLaw, reset_laws
+
+    @dataclass
+    class Planner(StubLaw):
+        resets: int = 0
+
+        def reset(self) -> None:
+            self.resets += 1
+
+    planner = Planner(status=LawStatus.LANDED, horizon=0, n_params=5)
+    s = stubs()
+    axes = [
+        AxisLaws(a.axis_name, a.model, a.pursuit, planner if a.axis_name == "pan" else a.saccade)
+        for a in s.laws.axes
+    ]
+    laws = UnitLaws(*axes)
+    assert isinstance(planner, StatefulLaw) and not isinstance(s.pursuit, StatefulLaw)
+    assert reset_laws([laws, laws]) == 1  # shared by two eyes: reset once
+    assert planner.resets == 1
+
+
+def test_a_released_frame_runs_to_completion_without_being_held_again():
+    from oculomotor.automaton.eye import GUARDS
+
+    calls = {"found": 0}
+
+    def found_second_time(e, m, st, obs):  # the first reacquire does not find it ...
+        calls["found"] += 1
+        return None if calls["found"] == 1 else GUARDS[Event.FOUND](e, m, st, obs)
+
+    def seen_far_once(e, m, st, obs):  # ... but sees it elsewhere: a second saccade
+        return {} if calls["found"] == 1 else None
+
+    s = stubs()
+    guards = {Event.FOUND: found_second_time, Event.SEEN_FAR: seen_far_once}
+    e = Eye("left", BEHAVIOR, s.laws, start=Mode.SMOOTH_PURSUIT, guards=guards,
+            field_of_view_rad=PLANT.camera.field_of_view_rad)  # fmt: skip
+    e.start_on_target((0.01, 0.0), (0.0, 0.0))
+    into_saccade(e, s)
+    s.saccade.status = LawStatus.LANDED
+    hooks = HoldingCoordinator()
+    e.update(1, TS, state(), SEEN, hooks=hooks)
+    e.release(Event.LANDED)  # the second saccade lands on this frame too, unheld
+    rec = e.finish(state())
+    assert [t.cause for t in rec.transitions] == ["landed", "seen_far", "landed", "found"]
+    assert hooks.asked == [("left", Event.LANDED)]  # asked once, before the release

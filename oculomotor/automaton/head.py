@@ -3,8 +3,9 @@
 states the topology).
 
 Per frame (:meth:`HeadCoordinator.step`): every eye's :meth:`~oculomotor.automaton.eye.Eye.update`
-(measurement, estimate, its own guards), then the coordinator, then every eye's
-:meth:`~oculomotor.automaton.eye.Eye.act`. The coordinator:
+(measurement, estimate, its own guards, asking the coordinator through the
+:class:`~oculomotor.automaton.eye.EyeHooks` it is handed), then the coordinator, then every
+eye's :meth:`~oculomotor.automaton.eye.Eye.finish`. The coordinator:
 
 - *independent*: each eye scans with the head's scan policy and saccades on its own timing
   (a yoked policy keeps the eyes' fixations in step). While one eye pursues the target and
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from oculomotor.automaton.chart import Event, HeadEvent, Mode, Region, Transition, head_chart
-from oculomotor.automaton.eye import Command, Eye, EyeState, Observation
+from oculomotor.automaton.eye import Eye, EyeState, EyeStep, Observation
 from oculomotor.automaton.head_scan import gaze
 from oculomotor.errors import ConfigError, SimulationError
 from oculomotor.models.head import Mount
@@ -108,7 +109,6 @@ class HeadCoordinator:
         self._tick = 0
         self._time = 0.0
         self._ready: dict[str, tuple[Event, dict]] = {}
-        self._releasing = False
         self._started: list[str] = []
         self._retry_at: dict[str, int] = {}
         self._waiting: set[str] = set()
@@ -116,9 +116,6 @@ class HeadCoordinator:
         self.range_m: float | None = None  # the last binocular range (both eyes pursuing)
         self._index = {e.name: i for i, e in enumerate(self.eyes)}
         for eye in self.eyes:
-            eye.exit_hold = self._exit_hold
-            if yoked:
-                eye.scan_gate = self._scan_gate
             eye.subscribe(self._on_eye)
 
     # ------------------------------------------------------------------ public API
@@ -132,8 +129,9 @@ class HeadCoordinator:
         time_s: float,
         states: Sequence[EyeState],
         observations: Sequence[Observation | Callable[[], Observation | None] | None],
-    ) -> list[Command]:
-        """One frame of every eye (in the head's order): their commands."""
+    ) -> list[EyeStep]:
+        """One frame of every eye (in the head's order): their records (each with its
+        command)."""
         self._tick, self._time = tick, time_s
         # a landing the coordinator holds stays ready until the release, even if the held
         # eye's own landing test no longer holds on a later frame (it keeps moving while it
@@ -144,40 +142,45 @@ class HeadCoordinator:
                 self._ready.pop(eye.name, None)
         self._started.clear()
         for eye, state, obs in zip(self.eyes, states, observations, strict=True):
-            eye.update(tick, time_s, state, obs)
+            eye.update(tick, time_s, state, obs, hooks=self)
         if self.tuning.enabled:
             if self.region is Region.SYNCHRONOUS:
                 self._join_onsets()
                 self._join_exits()
             self._coordinate(states)
-        return [eye.act(state) for eye, state in zip(self.eyes, states, strict=True)]
+        return [eye.finish(state) for eye, state in zip(self.eyes, states, strict=True)]
 
-    # ------------------------------------------------------------------ eye hooks
+    # ------------------------------------------------------------------ eye hooks (EyeHooks)
     def _on_eye(self, tr: Transition) -> None:
         if tr.target == Mode.SACCADE.label:
             self._started.append(tr.eye)
         if self.chart is not None:
             self.chart.send(self.chart.eye_event(tr.eye, Event(tr.cause)))
 
-    def _exit_hold(self, eye: Eye, event: Event, numbers: dict) -> bool:
-        if self._releasing or self.region is not Region.SYNCHRONOUS or not self.tuning.enabled:
+    def hold_exit(self, eye: str, event: Event, numbers: dict) -> bool:
+        """Synchronous: an eye's saccade ends only when every eye in one may end theirs
+        (:meth:`_join_exits` releases them together); its landing is kept ready until then."""
+        if self.region is not Region.SYNCHRONOUS or not self.tuning.enabled:
             return False
-        if eye.name not in self._ready or event is Event.SACCADE_TIMEOUT:
-            self._ready[eye.name] = (event, numbers)
+        if eye not in self._ready or event is Event.SACCADE_TIMEOUT:
+            self._ready[eye] = (event, numbers)
         return True
 
-    def _scan_gate(self, eye: Eye) -> bool:
+    def leave_fixation(self, eye: str) -> bool:
         """Yoked scanning: an eye moves on from a fixation once every scanning eye has
-        dwelt on its own (the last to finish releases the others, which follow next frame)."""
-        if eye.name in self._released:
-            self._released.discard(eye.name)
+        dwelt on its own (the last to finish releases the others, which follow next frame).
+        Unyoked eyes move on when their own dwell ends."""
+        if not self.yoked:
+            return True
+        if eye in self._released:
+            self._released.discard(eye)
             return True
         scanning = [e for e in self.eyes if e.mode is Mode.SCAN]
         if self.region is Region.SYNCHRONOUS or len(scanning) < len(self.eyes):
             return True
-        self._waiting.add(eye.name)
+        self._waiting.add(eye)
         if all(e.name in self._waiting for e in scanning):
-            self._released |= self._waiting - {eye.name}
+            self._released |= self._waiting - {eye}
             self._waiting.clear()
             return True
         return False
@@ -190,8 +193,7 @@ class HeadCoordinator:
         first = self._started[0]
         for eye in self.eyes:
             if eye.mode in (Mode.SMOOTH_PURSUIT, Mode.REACQUIRE):
-                eye.cue(None, joins=first)
-                eye.resume()
+                eye.cue(None, joins=first)  # and its guards run again on this frame
 
     def _join_exits(self) -> None:
         in_saccade = [e for e in self.eyes if e.mode is Mode.SACCADE]
@@ -201,14 +203,9 @@ class HeadCoordinator:
         timed_out = any(ev is Event.SACCADE_TIMEOUT for ev, _ in ready.values())
         if not timed_out and not all(e.name in ready for e in in_saccade):
             return
-        self._releasing = True
-        try:
-            for eye in in_saccade:
-                event, numbers = ready.pop(eye.name, (Event.SACCADE_TIMEOUT, {}))
-                eye.send(event, **numbers, together=len(in_saccade))
-                eye.resume()
-        finally:
-            self._releasing = False
+        for eye in in_saccade:
+            event, numbers = ready.pop(eye.name, (Event.SACCADE_TIMEOUT, {}))
+            eye.release(event, **numbers, together=len(in_saccade))
 
     # ------------------------------------------------------------------ regions, hand-over
     def _coordinate(self, states: Sequence[EyeState]) -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -40,11 +40,35 @@ class LawInfo(NamedTuple):
 
 
 class Law(Protocol):
-    """A per-axis control law. ``p`` : (n_params,) -> ``(u, info)``; never raises on numbers."""
+    """A per-axis control law. ``p`` : (n_params,) -> ``(u, info)``; never raises on numbers.
+
+    A law is a function of ``p`` alone, unless it is a :class:`StatefulLaw`."""
 
     n_params: int
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]: ...
+
+
+@runtime_checkable
+class StatefulLaw(Law, Protocol):
+    """A law that keeps state between calls (e.g. the minimum-time saccade's plans, which a
+    later call of the same saccade reuses). ``reset()`` forgets it: every run starts with
+    :func:`reset_laws`, so a run is the same whatever ran before it in the process."""
+
+    def reset(self) -> None: ...
+
+
+def reset_laws(units: Iterable[UnitLaws]) -> int:
+    """Reset every :class:`StatefulLaw` of ``units`` once (laws shared between units are
+    reset once); the number reset."""
+    seen: set[int] = set()
+    for unit in units:
+        for axis in unit.axes:
+            for law in (axis.pursuit, axis.saccade):
+                if id(law) not in seen and isinstance(law, StatefulLaw):
+                    seen.add(id(law))
+                    law.reset()
+    return len(seen)
 
 
 @dataclass(frozen=True)
@@ -64,7 +88,8 @@ class AxisLaws:
 
 @dataclass(frozen=True)
 class UnitLaws:
-    """The laws of both axes of one pan-tilt unit. Stateless: several eyes may share them."""
+    """The laws of both axes of one pan-tilt unit. Several eyes may share them (a
+    :class:`StatefulLaw` among them is reset once per run, :func:`reset_laws`)."""
 
     pan: AxisLaws
     tilt: AxisLaws

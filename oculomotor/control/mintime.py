@@ -41,7 +41,7 @@ import numba
 import numpy as np
 import scipy.sparse
 
-from oculomotor.control.law import LawInfo, LawStatus
+from oculomotor.control.law import LawInfo, LawStatus, StatefulLaw
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.models.plant import AxisKind, TrackingModel
 
@@ -453,7 +453,7 @@ class MinTimePlanner:
         return u, x
 
 
-class PlannedSaccadeLaw:
+class PlannedSaccadeLaw(StatefulLaw):
     """The minimum-time saccade over the whole range: ``law(p)`` with ``p = [x, v_bar]``.
 
     Inside the near laws' sets ``K_1..K_nmax`` (explicit or online; only asked inside their

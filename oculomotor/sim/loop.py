@@ -18,6 +18,7 @@ from typing import Any
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye, EyeState
 from oculomotor.automaton.head import HeadCoordinator
+from oculomotor.control.law import reset_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import (
@@ -121,12 +122,12 @@ class HeadLoop:
         for j, slot in enumerate(self.slots):
             state = slot.actuator.state()
             obs = self._observe(slot, scene, state)
-            command = slot.eye.step(tick, time_s, state, obs)
-            if callable(obs):
-                obs = slot.eye.frame
-            applied = slot.actuator.apply(command)
+            rec = slot.eye.advance(tick, time_s, state, obs)
+            if callable(obs):  # a lazy source: the frame the eye took in, if any
+                obs = rec.observation
+            applied = slot.actuator.apply(rec.command)
             truth = self._truth_of(j, slot, scene.points)
-            eyes.append(EyeTick(slot.eye.name, state, obs, command, applied, truth))
+            eyes.append(EyeTick(slot.eye.name, state, obs, rec.command, applied, truth))
         out = Tick(tick, time_s, tuple(eyes), scene)
         for sink in self.sinks:
             sink.on_tick(out)
@@ -140,15 +141,14 @@ class HeadLoop:
         scene = self.scene.at(time_s)
         states = [slot.actuator.state() for slot in self.slots]
         obs = [self._observe(slot, scene, st) for slot, st in zip(self.slots, states, strict=True)]
-        commands = coord.step(tick, time_s, states, obs)
-        obs = [
-            slot.eye.frame if callable(o) else o for slot, o in zip(self.slots, obs, strict=True)
-        ]
+        records = coord.step(tick, time_s, states, obs)
         eyes = []
         for j, slot in enumerate(self.slots):
-            applied = slot.actuator.apply(commands[j])
+            rec = records[j]
+            seen = rec.observation if callable(obs[j]) else obs[j]
+            applied = slot.actuator.apply(rec.command)
             truth = self._truth_of(j, slot, scene.points)
-            eyes.append(EyeTick(slot.eye.name, states[j], obs[j], commands[j], applied, truth))
+            eyes.append(EyeTick(slot.eye.name, states[j], seen, rec.command, applied, truth))
         out = Tick(tick, time_s, tuple(eyes), scene, int(coord.region))
         for sink in self.sinks:
             sink.on_tick(out)
@@ -175,14 +175,7 @@ class HeadLoop:
         )
         # laws that keep state between calls (the saccade plans) start every run afresh, so a
         # run is the same whatever ran before it in this process
-        seen: set[int] = set()
-        for slot in self.slots:
-            for axis in slot.eye.laws.axes:
-                for law in (axis.pursuit, axis.saccade):
-                    reset = getattr(law, "reset", None)
-                    if reset is not None and id(law) not in seen:
-                        seen.add(id(law))
-                        reset()
+        reset_laws(slot.eye.laws for slot in self.slots)
         for sink in self.sinks:
             sink.on_start(info)
 

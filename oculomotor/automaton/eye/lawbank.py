@@ -1,0 +1,85 @@
+"""An eye's laws, called through a memo: guards and actions of one frame share results.
+
+A frame asks the same law about the same parameters several times (a guard tests pursuit
+feasible, the action then applies the same input); the memo keeps the last call per law and
+axis and is cleared at the start of every frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from oculomotor.automaton.eye.records import EyeState
+from oculomotor.control.law import AxisLaws, Law, LawInfo
+from oculomotor.errors import SimulationError
+from oculomotor.models.estimator import KalmanState
+from oculomotor.models.plant import AxisKind
+
+PURSUIT, SACCADE = 0, 1
+
+
+class LawBank:
+    """The pursuit and saccade laws of both axes of one eye, memoised per frame."""
+
+    __slots__ = ("memo", "name", "pursuit", "saccade", "servo")
+
+    def __init__(self, name: str, axes: tuple[AxisLaws, AxisLaws]):
+        self.name = name
+        self.pursuit: tuple[Law, Law] = (axes[0].pursuit, axes[1].pursuit)
+        self.saccade: tuple[Law, Law] = (axes[0].saccade, axes[1].saccade)
+        self.servo = tuple(a.axis.kind is AxisKind.VELOCITY_SERVO for a in axes)
+        # per slot 2 * kind + axis: (parameters, (u, info)) of the frame's last call
+        self.memo: list[tuple[tuple[float, ...], tuple[float, LawInfo]] | None] = [None] * 4
+
+    def clear(self) -> None:
+        """A new frame: forget the last frame's calls."""
+        memo = self.memo
+        memo[0] = memo[1] = memo[2] = memo[3] = None
+
+    def call(self, kind: int, i: int, p: tuple[float, ...]) -> tuple[float, LawInfo]:
+        """Law ``kind`` (:data:`PURSUIT` or :data:`SACCADE`) of axis ``i`` at ``p``, once per
+        frame and argument."""
+        slot = 2 * kind + i
+        hit = self.memo[slot]
+        if hit is not None and hit[0] == p:
+            return hit[1]
+        law = self.pursuit[i] if kind == PURSUIT else self.saccade[i]
+        out = law(np.array(p))
+        self.memo[slot] = (p, out)
+        return out
+
+    def pursuit_feasible(self, kf: list[KalmanState | None], state: EyeState) -> bool:
+        """Whether pursuit is feasible on both axes at the track ``kf`` (the per-frame path
+        of smooth pursuit, written out: each call frame costs ~0.1 us)."""
+        memo = self.memo
+        for i in (0, 1):
+            k = kf[i]
+            if k is None:
+                raise SimulationError(f"eye '{self.name}': no target estimate")
+            cam = state[i]
+            p = (cam[0], cam[1], k.angle - cam[0], k.rate - cam[1])
+            hit = memo[i]
+            if hit is None or hit[0] != p:
+                hit = (p, self.pursuit[i](np.array(p)))
+                memo[i] = hit
+            if not hit[1][1].feasible:
+                return False
+        return True
+
+    def pursuit_input(self, i: int) -> float:
+        """The input of axis ``i``'s last pursuit call this frame (after
+        :meth:`pursuit_feasible` held)."""
+        hit = self.memo[i]
+        assert hit is not None
+        return hit[1][0]
+
+    def saccade_to(
+        self, i: int, cam: tuple[float, float], pred: tuple[float, float], vbar: float
+    ) -> tuple[float, LawInfo]:
+        """Axis ``i``'s minimum-time law from the unit's ``cam`` to the predicted target."""
+        angle, rate = pred
+        return self.call(SACCADE, i, (cam[0], cam[1], angle - cam[0], rate - cam[1], vbar))
+
+    def hold(self, i: int, cam: tuple[float, float]) -> float:
+        """Safe default input: keep the current rate (servo) / no acceleration (integrator)."""
+        return cam[1] if self.servo[i] else 0.0
