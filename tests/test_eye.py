@@ -455,7 +455,7 @@ class HoldingCoordinator:
 
 
 def test_a_coordinator_holds_and_releases_a_landing_through_its_hooks():
-    e, s, log = tracking_eye()
+    e, s, _ = tracking_eye()
     into_saccade(e, s)
     s.saccade.status = LawStatus.LANDED
     hooks = HoldingCoordinator()
