@@ -2,21 +2,62 @@
 
 :mod:`.d46` the protocol and motion model (pure), :mod:`.emulator` an emulated unit (pty or
 the in-process ``ptuemu://`` pyserial handler), :mod:`.driver` the driver, :mod:`.unit` the
-frame loop's actuator, :mod:`.cli` the ``emulate-ptu`` subcommand.
+frame loop's actuator (the ``emulate-ptu`` command is :mod:`oculomotor.cli.emulate_ptu`).
 """
 
-from oculomotor.hw.d46 import Axis, Cmd, Kind, LineSplitter, Reply, Resolution, encode, parse_reply
-from oculomotor.hw.driver import (
-    LinkStats,
-    PtuDisconnected,
-    PtuDriver,
-    PtuError,
-    PtuLimitError,
-    PtuProtocolError,
-    PtuTimeout,
-)
-from oculomotor.hw.emulator import Emulator, PtyServer, emulator_for, serve_pty
-from oculomotor.hw.unit import PtuUnit
+from typing import TYPE_CHECKING
+
+from oculomotor._lazy import attach
+
+if TYPE_CHECKING:
+    from oculomotor.hw.d46 import (
+        Axis,
+        Cmd,
+        Kind,
+        LineSplitter,
+        Reply,
+        Resolution,
+        encode,
+        parse_reply,
+    )
+    from oculomotor.hw.driver import (
+        LinkStats,
+        PtuDisconnected,
+        PtuDriver,
+        PtuError,
+        PtuLimitError,
+        PtuProtocolError,
+        PtuTimeout,
+    )
+    from oculomotor.hw.emulator import Emulator, PtyServer, emulator_for, serve_pty
+    from oculomotor.hw.unit import PtuUnit
+else:  # type checkers read the imports above; at run time the names come on first use
+    __getattr__, __dir__ = attach(
+        __name__,
+        {
+            "oculomotor.hw.d46": (
+                "Axis",
+                "Cmd",
+                "Kind",
+                "LineSplitter",
+                "Reply",
+                "Resolution",
+                "encode",
+                "parse_reply",
+            ),
+            "oculomotor.hw.driver": (
+                "LinkStats",
+                "PtuDisconnected",
+                "PtuDriver",
+                "PtuError",
+                "PtuLimitError",
+                "PtuProtocolError",
+                "PtuTimeout",
+            ),
+            "oculomotor.hw.emulator": ("Emulator", "PtyServer", "emulator_for", "serve_pty"),
+            "oculomotor.hw.unit": ("PtuUnit",),
+        },
+    )
 
 __all__ = [
     "Axis",

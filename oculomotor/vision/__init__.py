@@ -7,17 +7,35 @@
   synthetic implementations, :func:`open_source`.
 """
 
-from __future__ import annotations
+from typing import TYPE_CHECKING
 
-from oculomotor.vision.detect import Detection, Detector, as_gray, bench_detection
-from oculomotor.vision.render import Background, Disc, Projected, Renderer
-from oculomotor.vision.sources import (
-    DeviceSource,
-    FrameSource,
-    SyntheticSource,
-    VideoFileSource,
-    open_source,
-)
+from oculomotor._lazy import attach
+
+if TYPE_CHECKING:
+    from oculomotor.vision.detect import Detection, Detector, as_gray, bench_detection
+    from oculomotor.vision.render import Background, Disc, Projected, Renderer
+    from oculomotor.vision.sources import (
+        DeviceSource,
+        FrameSource,
+        SyntheticSource,
+        VideoFileSource,
+        open_source,
+    )
+else:  # type checkers read the imports above; at run time the names come on first use
+    __getattr__, __dir__ = attach(
+        __name__,
+        {
+            "oculomotor.vision.detect": ("Detection", "Detector", "as_gray", "bench_detection"),
+            "oculomotor.vision.render": ("Background", "Disc", "Projected", "Renderer"),
+            "oculomotor.vision.sources": (
+                "DeviceSource",
+                "FrameSource",
+                "SyntheticSource",
+                "VideoFileSource",
+                "open_source",
+            ),
+        },
+    )
 
 __all__ = [
     "Background",
