@@ -1,4 +1,6 @@
-"""The ``oculomotor emulate-ptu`` subcommand: an emulated PTU-D46 on a pseudo-terminal."""
+"""``oculomotor emulate-ptu``: an emulated PTU-D46 on a pseudo-terminal, until Ctrl-C or
+SIGTERM; then the unit's final state as one JSON line. ``hw.realtime.EmulatorProcess`` runs it
+in a child process, so the emulator's timing does not share a GIL with the loop it serves."""
 
 from __future__ import annotations
 
@@ -9,6 +11,8 @@ import sys
 import threading
 from types import FrameType
 from typing import Any
+
+from oculomotor.cli.common import Command
 
 FAULTS = ("no-reply", "partial", "garbage", "late", "unplug")
 
@@ -28,14 +32,7 @@ def _fault(text: str) -> tuple[str, float]:
     return name, v
 
 
-def add_emulate_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``emulate-ptu`` to ``subparsers`` (handler in ``func``, returning an exit code)."""
-    p = subparsers.add_parser(
-        "emulate-ptu",
-        help="serve an emulated PTU-D46 pan-tilt unit on a pseudo-terminal",
-        description="Serve an emulated PTU-D46 on a pseudo-terminal: prints the device path, "
-        "runs until Ctrl-C or SIGTERM.",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--baud", type=float, default=9600, help="wire rate emulated (default 9600)")
     p.add_argument("--banner", action="store_true", help="print the start-up banner")
     p.add_argument(
@@ -49,8 +46,6 @@ def add_emulate_parser(subparsers: argparse._SubParsersAction) -> argparse.Argum
         metavar="NAME[=VALUE]",
         help=f"inject a fault: {', '.join(FAULTS)} (late=SECONDS); repeatable",
     )
-    p.set_defaults(func=run_emulate)
-    return p
 
 
 def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -> int:
@@ -110,3 +105,13 @@ def final_state(emu: Any) -> dict[str, Any]:
         "halts": sum(c.strip().upper() in ("H", "HP", "HT") for c in done),
         "last_commands": done[-4:],
     }
+
+
+COMMAND = Command(
+    "emulate-ptu",
+    "serve an emulated PTU-D46 pan-tilt unit on a pseudo-terminal",
+    add_arguments,
+    run_emulate,
+    description="Serve an emulated PTU-D46 on a pseudo-terminal: prints the device path, "
+    "runs until Ctrl-C or SIGTERM.",
+)

@@ -1,0 +1,120 @@
+"""The ``oculomotor`` command.
+
+Exit codes, one meaning each: 0 passed; 1 an expectation failed (or, for ``compile``, a build
+stopped incomplete); 2 bad input (a file, an argument, a cache folder, controllers that cannot
+be built from the given tuning); 3 the simulation could not go on (e.g. a Zeno loop); 4 an
+internal error (a bug: one line, the traceback with ``--debug``); 130 interrupted (Ctrl-C:
+one line, nothing half-written is presented as complete).
+
+One module per command (its arguments, its handler, its :class:`~.common.Command` record);
+what they share is in :mod:`.common`. Every command imports its heavy libraries (CasADi,
+numba, OpenCV, HiGHS, matplotlib, rerun) inside its handler, so ``oculomotor --help`` and a
+command's ``--help`` load none of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import traceback
+from collections.abc import Sequence
+
+from oculomotor import __version__
+from oculomotor.cli import (
+    bench,
+    chart,
+    check,
+    compile,
+    detect,
+    emulate_ptu,
+    hw,
+    report,
+    run,
+    study,
+    sweep,
+)
+from oculomotor.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_SIMULATION,
+    Command,
+    add_global_options,
+)
+from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
+
+__all__ = [
+    "COMMANDS",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_SIMULATION",
+    "build_parser",
+    "main",
+]
+
+# the order ``oculomotor --help`` lists them in
+COMMANDS: tuple[Command, ...] = (
+    run.COMMAND,
+    check.COMMAND,
+    compile.COMMAND,
+    report.COMMAND,
+    detect.COMMAND,
+    chart.COMMAND,
+    sweep.COMMAND,
+    study.COMMAND,
+    hw.COMMAND,
+    emulate_ptu.COMMAND,
+    bench.COMMAND,
+)
+
+
+def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    add_global_options(p, in_subcommand=False)
+    sub = p.add_subparsers(dest="command", required=True)
+    for command in commands:
+        c = sub.add_parser(command.name, help=command.help, description=command.description)
+        command.add_arguments(c)
+        add_global_options(c, in_subcommand=True)
+        c.set_defaults(func=command.handler)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help / --version
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ControllerBuildError as exc:
+        print(f"error: cannot build the controllers: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        print(f"error: the simulation cannot go on: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION
+    except KeyboardInterrupt:
+        print("interrupted; nothing was written as complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error of ours
+        return 0
+    except Exception as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(
+            f"internal error: {type(exc).__name__}: {exc} (a bug; run with --debug for the "
+            "traceback and report it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL

@@ -1,0 +1,86 @@
+"""``oculomotor compile``: build the explicit laws of a scenario (or of a behaviour on a plant)
+into the cache ahead of a run, with progress and a report per law (exit 1 if a build stopped
+incomplete)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from oculomotor.cli.common import Command
+from oculomotor.errors import ConfigError
+
+
+def add_arguments(k: argparse.ArgumentParser) -> None:
+    k.add_argument("file", type=Path, help="a scenario, or a behavior (with --plant)")
+    k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
+    k.add_argument("--max-n", type=int, default=None, help="saccade horizons 1..N (default n_max)")
+    k.add_argument("--cache", type=Path, default=None, help="cache folder")
+    k.add_argument(
+        "--laws",
+        choices=("all", "pursuit", "saccade", "fallback"),
+        default="all",
+        help="which laws: all (what an eye uses: pursuit and saccade horizons), or one kind "
+        "(fallback: the paper's fallback LP, which the eye no longer needs)",
+    )
+    k.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="processes building missing laws at once (default: one per core)",
+    )
+    k.add_argument(
+        "--max-regions",
+        type=int,
+        default=None,
+        help="stop a build at this many regions (it is then reported incomplete)",
+    )
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    from oculomotor.automaton.config import Behavior
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.control.laws import EYE_KINDS, LawKind, compile_explicit, format_reports
+    from oculomotor.scenario import check_file, load_plant, resolve_reference
+    from oculomotor.sim.config import Scenario
+
+    obj = check_file(args.file)
+    if isinstance(obj, Scenario):
+        head, behavior = obj.plant, obj.behavior
+    elif isinstance(obj, Behavior):
+        plant = resolve_reference("plants", args.plant, args.file)
+        head, behavior = load_plant(plant), obj
+    else:
+        raise ConfigError(
+            f"expected a scenario or behavior file, got a {type(obj).__name__} file",
+            file=args.file,
+        )
+    max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
+    if max_n < 0:
+        raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"expected --workers >= 1, got {args.workers}", key="--workers")
+    cache = DiskCache(args.cache)
+    kinds = EYE_KINDS if args.laws == "all" else (LawKind(args.laws),)
+    print(
+        f"compiling the explicit laws of {head.name} / {behavior.name} into {cache.folder}",
+        file=sys.stderr,
+    )
+    reports = compile_explicit(
+        head,
+        behavior.pursuit,
+        behavior.saccade,
+        cache=cache,
+        max_n=None if args.max_n is None else max_n,
+        kinds=kinds,
+        max_regions=args.max_regions,
+        workers=args.workers,
+    )
+    print(format_reports(reports))
+    return 0 if all(r.complete for r in reports) else 1
+
+
+COMMAND = Command(
+    "compile", "build and cache explicit laws, with progress", add_arguments, cmd_compile
+)

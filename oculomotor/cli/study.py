@@ -1,0 +1,44 @@
+"""``oculomotor study``: a behaviour study (a sweep, a Markdown table and a PNG): search
+(chameleon vs human vs owl scanning) or acceleration (the largest acceleration tracked)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from oculomotor.cli.common import Command, add_executor_options
+
+
+def add_arguments(st: argparse.ArgumentParser) -> None:
+    st.add_argument(
+        "study",
+        choices=("search", "acceleration"),
+        help="search: chameleon vs human vs owl scanning; acceleration: the largest "
+        "acceleration tracked vs v_max and the unit's acceleration bound",
+    )
+    st.add_argument("--out", type=Path, required=True, help="folder for the table, PNG, rows")
+    st.add_argument("--directions", type=int, default=12, help="search: random target directions")
+    add_executor_options(st)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from oculomotor.research import studies
+
+    kw = {"workers": args.workers, "dask_local": args.dask_local, "scheduler": args.scheduler}
+    if args.study == "search":
+        res = studies.search_study(args.out, directions=args.directions, **kw)
+    else:
+        res = studies.acceleration_study(args.out, **kw)
+    print(res.markdown)
+    print(
+        f"\nfigure {res.figure}, rows {res.parquet} ({res.report.ran} runs in "
+        f"{res.report.wall_time_s:.1f} s, {res.report.skipped} already done)",
+        file=sys.stderr,
+    )
+    return 0
+
+
+COMMAND = Command(
+    "study", "a behaviour study: a sweep, a table and a PNG", add_arguments, cmd_study
+)

@@ -1,0 +1,93 @@
+"""``oculomotor sweep``: run a scenario over the Cartesian product of parameter values, one
+Parquet row per run (resumable: runs already in the file are skipped); exit 1 if a run
+errored."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from oculomotor.cli.common import Command, add_executor_options
+
+
+def add_arguments(sw: argparse.ArgumentParser) -> None:
+    sw.add_argument("scenario", type=Path)
+    sw.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="a dotted key of the scenario file (targets[0].azimuth.frequency_hz), or of its "
+        "behavior./plant. file (behavior.pursuit.v_max_deg_s2), and its values; repeatable",
+    )
+    sw.add_argument("--repeat", type=int, default=1, help="runs per combination (seeds derived)")
+    sw.add_argument(
+        "--unique-seeds",
+        action="store_true",
+        help="a different seed for every run (default: the same seeds across combinations)",
+    )
+    sw.add_argument(
+        "--out", type=Path, default=None, help="Parquet file (default: NAME-sweep.parquet)"
+    )
+    add_executor_options(sw)
+    sw.add_argument(
+        "--backend",
+        choices=("explicit", "online", "auto"),
+        default="auto",
+        help="laws: explicit (built once per tuning), online, or auto (online for a tuning "
+        "with few ticks to run, where building would cost more than it saves)",
+    )
+    sw.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from oculomotor.research.sweep import parse_param, plan_sweep, run_sweep
+
+    params = [parse_param(text) for text in args.param]
+    out = args.out
+    if out is None:
+        out = Path(f"{Path(args.scenario).stem}-sweep.parquet")
+    plan = plan_sweep(
+        args.scenario,
+        params,
+        args.repeat,
+        backend=args.backend,
+        cache=args.cache,
+        unique_seeds=args.unique_seeds,
+    )
+    combos = len(plan.runs) // plan.repeat
+    print(
+        f"sweep of {Path(args.scenario).name}: {combos} combination(s) x {plan.repeat} "
+        f"repeat(s) = {len(plan.runs)} runs, {len(plan.tunings)} distinct tuning(s) of the laws",
+        file=sys.stderr,
+    )
+    report = run_sweep(
+        plan, out, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local
+    )
+    summary = {
+        "out": str(report.out),
+        "planned": report.planned,
+        "skipped (already done)": report.skipped,
+        "ran": report.ran,
+        "failed [expect]": report.failed,
+        "errors": report.errors,
+        "wall time (s)": round(report.wall_time_s, 2),
+        "runs/s": round(report.runs_per_s, 3) if report.ran else None,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k:<24}{v}")
+    return 0 if report.errors == 0 else 1
+
+
+COMMAND = Command(
+    "sweep",
+    "run a scenario over the Cartesian product of parameter values (Parquet)",
+    add_arguments,
+    cmd_sweep,
+)
