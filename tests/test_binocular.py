@@ -14,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import oculomotor
+from oculomotor.models.geometry import Ray, to_head, triangulate
 from oculomotor.models.head import Mount
-from oculomotor.sim.binocular import Ray, RangeSink, sight_ray, to_head, triangulate
+from oculomotor.sim.binocular import RangeSink, sight_ray
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAD = ROOT / "scenarios" / "head" / "binocular-sinusoid.toml"

@@ -18,12 +18,12 @@ from oculomotor.automaton.head_scan import (
     ConjugateScan,
     HeadView,
     YokedScan,
-    forward_component,
 )
 from oculomotor.automaton.scan import UnitView
 from oculomotor.cli import main
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
+from oculomotor.models.geometry import forward_component
 from oculomotor.models.head import Mount, chameleon_head, paper_robot
 from oculomotor.models.trajectory import Still, Target
 from oculomotor.sim.metrics import check_expectations, head_metrics, sync_saccade_lags

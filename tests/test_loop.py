@@ -14,9 +14,10 @@ import pytest
 
 import oculomotor
 from oculomotor import BaseSink, Mode, Observation
+from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Mount
 from oculomotor.models.kinematics import Pinhole
-from oculomotor.sim.parts import IdealSource, RunInfo, SceneAt, unit_angles
+from oculomotor.sim.parts import IdealSource, RunInfo, SceneAt
 from tests.golden import transitions_as_dicts
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -35,11 +35,9 @@ from typing import Any
 
 from oculomotor.automaton.chart import Event, HeadEvent, Mode, Region, Transition, head_chart
 from oculomotor.automaton.eye import Command, Eye, EyeState, Observation
-from oculomotor.automaton.head_scan import gaze
 from oculomotor.errors import ConfigError, SimulationError
+from oculomotor.models.geometry import Ray, gaze, point_at_range, triangulate, unit_angles
 from oculomotor.models.head import Mount
-from oculomotor.sim.binocular import Ray, triangulate
-from oculomotor.sim.parts import unit_angles
 
 HEAD = "head"  # the ``eye`` of the coordinator's transition records
 
@@ -252,8 +250,8 @@ class HeadCoordinator:
         est = self.eyes[i].target_estimate()
         if est is None:
             return None
-        d = self.mounts[i].to_head(gaze(est[0].angle_rad, est[1].angle_rad))
-        return Ray(self.mounts[i].position_m, d)
+        mount = self.mounts[i]
+        return Ray(mount.position_m, gaze(mount, est[0].angle_rad, est[1].angle_rad))
 
     def _update_range(self, states: Sequence[EyeState]) -> None:
         if not all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes[:2]):
@@ -271,15 +269,8 @@ class HeadCoordinator:
         ray = self._ray(i, states[i])
         if ray is None:
             return None
-        origin, d = ray
         r = self.range_m if self.range_m is not None else self.tuning.handover_range_m
-        # the point at range r from the head centre along the ray (solve |o + s d| = r)
-        od = sum(origin[k] * d[k] for k in range(3))
-        oo = sum(origin[k] ** 2 for k in range(3))
-        disc = od * od - (oo - r * r)
-        s = -od + math.sqrt(disc) if disc > 0 else r
-        point = (origin[0] + s * d[0], origin[1] + s * d[1], origin[2] + s * d[2])
-        return unit_angles(self.mounts[j], point)
+        return unit_angles(self.mounts[j], point_at_range(ray, r))
 
     def _hand_over(self, states: Sequence[EyeState]) -> None:
         tracking = [i for i, e in enumerate(self.eyes) if e.mode is Mode.SMOOTH_PURSUIT]

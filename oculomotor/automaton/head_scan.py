@@ -20,8 +20,9 @@ Shipped (``[scan] policy = ...`` in a behaviour file):
 - :class:`YokedScan` (``"owl"``): the eyes fixed to each other, the pair moved as one: every
   eye at the same unit-frame angles, over the range all units share.
 
-An eye's *forward/backward component* (:func:`forward_component`) is its line of sight's
-projection on the head's forward axis: +1 straight ahead, -1 straight behind.
+An eye's *forward/backward component*
+(:func:`~oculomotor.models.geometry.forward_component`) is its line of sight's projection on
+the head's forward axis: +1 straight ahead, -1 straight behind.
 """
 
 from __future__ import annotations
@@ -36,6 +37,12 @@ import numpy as np
 from oculomotor.automaton.config import FixationCycle
 from oculomotor.automaton.scan import ScanPolicy, UnitView, cover_centres
 from oculomotor.errors import ConfigError
+from oculomotor.models.geometry import (
+    angles_array,
+    direction_array,
+    forward_component,
+    to_unit_array,
+)
 from oculomotor.models.head import Mount
 
 # A fixation whose forward/backward component is within this of 0 (looking sideways) counts
@@ -49,17 +56,6 @@ class HeadView(NamedTuple):
     eyes: tuple[str, ...]
     mounts: tuple[Mount, ...]
     units: tuple[UnitView, ...]
-
-
-def gaze(pan_rad: float, tilt_rad: float) -> tuple[float, float, float]:
-    """The unit-frame line of sight at ``(pan, tilt)`` (unit vector)."""
-    ct = math.cos(tilt_rad)
-    return (ct * math.cos(pan_rad), ct * math.sin(pan_rad), math.sin(tilt_rad))
-
-
-def forward_component(mount: Mount, pan_rad: float, tilt_rad: float) -> float:
-    """The head-frame forward (X) component of the eye's line of sight, in [-1, 1]."""
-    return mount.to_head(gaze(pan_rad, tilt_rad))[0]
 
 
 def _check_fraction(value: Any, key: str, lo: float = 0.0, hi: float = 1.0) -> None:
@@ -201,11 +197,7 @@ class YokedScan:
 def _reachable(unit: UnitView, mount: Mount, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit-frame (pan, tilt) of head-frame ``points`` (n, 3) for this eye, and whether its
     unit can point at each."""
-    d = points - np.asarray(mount.position_m)
-    rows = np.asarray(mount._rows)
-    v = d @ rows.T
-    pan = np.arctan2(v[:, 1], v[:, 0])
-    tilt = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
+    pan, tilt = angles_array(to_unit_array(mount, points - np.asarray(mount.position_m)))
     ok = (
         (pan >= unit.pan_range[0])
         & (pan <= unit.pan_range[1])
@@ -224,10 +216,7 @@ def _directions(step: float) -> np.ndarray:
 
 
 def _points(dirs: np.ndarray, r: float) -> np.ndarray:
-    ce = np.cos(dirs[:, 1])
-    return r * np.column_stack(
-        [ce * np.cos(dirs[:, 0]), ce * np.sin(dirs[:, 0]), np.sin(dirs[:, 1])]
-    )
+    return r * direction_array(dirs[:, 0], dirs[:, 1])
 
 
 @dataclass(frozen=True)

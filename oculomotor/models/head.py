@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass, field
 
 from oculomotor.errors import ConfigError
+from oculomotor.models import geometry
+from oculomotor.models.geometry import Rows, frame_rows
 from oculomotor.models.plant import AxisPlant
 
 MAX_FRAME_RATE_HZ = 10_000.0  # one tick per frame: beyond this a run is not a camera's
@@ -76,7 +78,7 @@ class Mount:
 
     position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rest_rad: tuple[float, float] = (0.0, 0.0)
-    _rows: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
+    _rows: Rows = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pos = _finite_tuple(self.position_m, 3, "position_m")
@@ -89,39 +91,12 @@ class Mount:
             )
         object.__setattr__(self, "position_m", pos)
         object.__setattr__(self, "rest_rad", rest)
-        az, el = rest
-        ca, sa, ce, se = math.cos(az), math.sin(az), math.cos(el), math.sin(el)
-        # rows of R^T for R = rot_z(az) @ rot_y(-el): head-frame vector -> unit frame
-        rows = ((ca * ce, sa * ce, se), (-sa, ca, 0.0), (-ca * se, -sa * se, ce))
-        object.__setattr__(self, "_rows", rows)
+        object.__setattr__(self, "_rows", frame_rows(*rest))  # head-frame vector -> unit frame
 
-    def to_unit(self, x: float, y: float, z: float) -> tuple[float, float, float]:
-        """A head-frame vector in the unit's frame."""
-        r0, r1, r2 = self._rows
-        return (
-            r0[0] * x + r0[1] * y + r0[2] * z,
-            r1[0] * x + r1[1] * y + r1[2] * z,
-            r2[0] * x + r2[1] * y + r2[2] * z,
-        )
-
-    def to_head(self, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        """A unit-frame vector in the head frame (the inverse of :meth:`to_unit`)."""
-        r0, r1, r2 = self._rows
-        x, y, z = v
-        return (
-            r0[0] * x + r1[0] * y + r2[0] * z,
-            r0[1] * x + r1[1] * y + r2[1] * z,
-            r0[2] * x + r1[2] * y + r2[2] * z,
-        )
-
-    def sight(self, point: tuple[float, float, float]) -> tuple[float, float, float] | None:
-        """The unit-frame direction (not normalised) from the eye to a head-frame point, or
-        None when the point is at the eye."""
-        p = self.position_m
-        dx, dy, dz = point[0] - p[0], point[1] - p[1], point[2] - p[2]
-        if dx == 0.0 and dy == 0.0 and dz == 0.0:
-            return None
-        return self.to_unit(dx, dy, dz)
+    # The formulas live in models.geometry; bound here as methods, so a call costs no more.
+    to_unit = geometry.to_unit  # (x, y, z): a head-frame vector in the unit's frame
+    to_head = geometry.to_head  # (v): a unit-frame vector in the head frame
+    sight = geometry.sight  # (point): unit-frame direction from the eye to a point, or None
 
 
 def _finite_tuple(value: object, n: int, key: str) -> tuple[float, ...]:

@@ -57,6 +57,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oculomotor.errors import ConfigError
+from oculomotor.models.geometry import angles as _angles
+from oculomotor.models.geometry import direction as _direction
+from oculomotor.models.geometry import spherical_point_array
+from oculomotor.models.geometry import to_camera as _to_camera
 
 FloatArray = NDArray[np.float64]
 
@@ -84,7 +88,7 @@ Vec3 = tuple[float, float, float]
 
 # Bound once: the per-tick functions below are a few dozen float operations each, so the
 # attribute look-ups on ``math`` would be a noticeable part of their cost.
-_cos, _sin, _atan2, _hypot = math.cos, math.sin, math.atan2, math.hypot
+_cos, _sin = math.cos, math.sin
 _sqrt, _fmod, _isfinite = math.sqrt, math.fmod, math.isfinite
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -143,14 +147,12 @@ def direction_from_angles(pan_rad: float, tilt_rad: float) -> FloatArray:
 
     See :func:`direction_tuple` for the same direction as a tuple of floats.
     """
-    ct = _cos(tilt_rad)
-    return np.array([ct * _cos(pan_rad), ct * _sin(pan_rad), _sin(tilt_rad)])
+    return np.array(_direction(pan_rad, tilt_rad))
 
 
 def direction_tuple(pan_rad: float, tilt_rad: float) -> Vec3:
     """:func:`direction_from_angles` as a tuple of floats ``(x, y, z)`` (the same numbers)."""
-    ct = _cos(tilt_rad)
-    return ct * _cos(pan_rad), ct * _sin(pan_rad), _sin(tilt_rad)
+    return _direction(pan_rad, tilt_rad)
 
 
 def angles_from_direction(d: FloatArray) -> tuple[float, float]:
@@ -171,7 +173,7 @@ def angles_from_direction(d: FloatArray) -> tuple[float, float]:
     x, y, z = _vec3(d, "d")
     if x == 0.0 and y == 0.0 and z == 0.0:
         raise ValueError("expected a non-zero direction, got [0, 0, 0]")
-    return _atan2(y, x), _atan2(z, _hypot(x, y))
+    return _angles(x, y, z)
 
 
 def angles_from_xyz(x: float, y: float, z: float) -> tuple[float, float]:
@@ -184,7 +186,7 @@ def angles_from_xyz(x: float, y: float, z: float) -> tuple[float, float]:
     # The sum is finite iff the three are (or it overflowed: the checked path sorts that out).
     if not _isfinite(x + y + z) or (x == 0.0 and y == 0.0 and z == 0.0):
         return angles_from_direction(np.array((x, y, z), dtype=np.float64))
-    return _atan2(y, x), _atan2(z, _hypot(x, y))
+    return _angles(x, y, z)
 
 
 @overload
@@ -243,16 +245,10 @@ def k_im_xyz(pan_rad: float, tilt_rad: float, x: float, y: float, z: float) -> t
     ------
     ValueError, as :func:`k_im`, if the direction is zero or not finite.
     """
-    cp, sp = _cos(pan_rad), _sin(pan_rad)
-    ct, st = _cos(tilt_rad), _sin(tilt_rad)
-    # c = R^T d = rot_y(tilt) rot_z(-pan) d: first undo the pan, then the tilt.
-    h = cp * x + sp * y
-    cx = ct * h + st * z
-    cy = cp * y - sp * x
-    cz = ct * z - st * h
+    cx, cy, cz = _to_camera(pan_rad, tilt_rad, x, y, z)
     if not _isfinite(cx + cy + cz) or (cx == 0.0 and cy == 0.0 and cz == 0.0):
         return _k_im_checked(pan_rad, tilt_rad, (x, y, z))  # raises (or copes with overflow)
-    return _atan2(cy, cx), _atan2(cz, _hypot(cx, cy))
+    return _angles(cx, cy, cz)
 
 
 def _k_im_checked(
@@ -280,11 +276,9 @@ def ik(d_psi: float, d_theta: float, pan_rad: float, tilt_rad: float) -> tuple[f
     """
     pan_ok = _isfinite(pan_rad)
     ct, st = _cos(tilt_rad), _sin(tilt_rad)
-    cth = _cos(d_theta)
-    ux, uy, uz = cth * _cos(d_psi), cth * _sin(d_psi), _sin(d_theta)
+    ux, uy, uz = _direction(d_psi, d_theta)
     a = ct * ux - st * uz  # rot_y(-tilt) @ u = (a, uy, w_z)
-    D_psi = _atan2(uy, a)
-    tilt_t = _atan2(st * ux + ct * uz, _hypot(a, uy))
+    D_psi, tilt_t = _angles(a, uy, st * ux + ct * uz)
     if not (pan_ok and _isfinite(D_psi + tilt_t)):
         return _ik_checked(d_psi, d_theta, pan_rad, tilt_rad)  # raises as before
     if D_psi <= -_PI:  # atan2 may give -pi; the pan error lives in (-pi, pi]
@@ -321,13 +315,7 @@ def point_from_az_el_range(
     Inputs broadcast together; the result has shape ``broadcast_shape + (3,)``, i.e. ``(3,)``
     for scalars and ``(n, 3)`` for ``(n,)`` inputs.
     """
-    az, el, r = np.broadcast_arrays(
-        np.asarray(az_rad, dtype=np.float64),
-        np.asarray(el_rad, dtype=np.float64),
-        np.asarray(range_m, dtype=np.float64),
-    )
-    rc = r * np.cos(el)
-    return np.stack([rc * np.cos(az), rc * np.sin(az), r * np.sin(el)], axis=-1)
+    return spherical_point_array(az_rad, el_rad, range_m)
 
 
 def line_of_sight(eye_position_m: FloatArray, target_point_m: FloatArray) -> FloatArray:
@@ -455,8 +443,7 @@ class Pinhole:
         ------
         ValueError if an angle is not finite.
         """
-        ct = _cos(d_theta)
-        x, y, z = ct * _cos(d_psi), ct * _sin(d_psi), _sin(d_theta)
+        x, y, z = _direction(d_psi, d_theta)
         if x <= 0.0:
             return False
         if _isfinite(x + y + z):

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from oculomotor.errors import ConfigError
 
-from .kinematics import point_from_az_el_range
+from .geometry import spherical_point, spherical_point_array
 
 FloatArray = NDArray[np.float64]
 Sample = tuple[FloatArray, FloatArray, FloatArray]
@@ -428,11 +428,9 @@ class Target:
 
     def point_at(self, t: float) -> tuple[float, float, float]:
         """The head-centred point at one time ``t`` (s), on floats."""
-        az, el, r = self.azimuth.angle_at(t), self.elevation.angle_at(t), self.range_m
-        rc = r * math.cos(el)
-        return (rc * math.cos(az), rc * math.sin(az), r * math.sin(el))
+        return spherical_point(self.azimuth.angle_at(t), self.elevation.angle_at(t), self.range_m)
 
     def point(self, t: ArrayLike) -> FloatArray:
         """Head-centred Cartesian points at times ``t : (n,)``; ``(n, 3)``."""
         az, el = self.angles(t)
-        return point_from_az_el_range(az, el, self.range_m)
+        return spherical_point_array(az, el, self.range_m)

@@ -46,6 +46,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oculomotor.automaton.chart import Event, Mode
+from oculomotor.models.geometry import (
+    angles_array,
+    direction_array,
+    frame_matrix,
+    frame_rows_array,
+    to_camera_array,
+    to_unit_array,
+)
 from oculomotor.models.head import Mount
 from oculomotor.models.kinematics import Pinhole
 from oculomotor.sim.config import Scenario
@@ -84,7 +92,7 @@ class EyeGeometry:
     @property
     def rows(self) -> FloatArray:
         """(3, 3) head -> unit rotation (``rows @ v_head = v_unit``)."""
-        return np.asarray(self.mount._rows, dtype=float)
+        return frame_matrix(self.mount)
 
 
 def eye_geometry(scenario: Scenario) -> dict[str, EyeGeometry]:
@@ -131,12 +139,7 @@ def in_footprint(
     directions give False (no warning)."""
     pan = np.asarray(pan, dtype=float)
     tilt = np.asarray(tilt, dtype=float)
-    x, y, z = d_unit[..., 0], d_unit[..., 1], d_unit[..., 2]
-    cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
-    h = cp * x + sp * y
-    cx = ct * h + st * z
-    cy = cp * y - sp * x
-    cz = ct * z - st * h
+    cx, cy, cz = to_camera_array(pan, tilt, d_unit)
     with np.errstate(invalid="ignore"):
         return (cx > 0.0) & (np.abs(cy) <= tan_half_h * cx) & (np.abs(cz) <= tan_half_v * cx)
 
@@ -147,11 +150,7 @@ def _pose_masks(pan: FloatArray, tilt: FloatArray, u: FloatArray, geom: EyeGeome
     image edge may fall either side; the grid's own error is far larger.)"""
     pan = np.asarray(pan, dtype=float)
     tilt = np.asarray(tilt, dtype=float)
-    cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
-    rows = np.empty((len(pan), 3, 3), dtype=np.float32)  # R(pan, tilt)^T per pose
-    rows[:, 0] = np.column_stack([ct * cp, ct * sp, st])
-    rows[:, 1] = np.column_stack([-sp, cp, np.zeros_like(pan)])
-    rows[:, 2] = np.column_stack([-st * cp, -st * sp, ct])
+    rows = frame_rows_array(pan, tilt).astype(np.float32)  # R(pan, tilt)^T per pose
     c = (rows.reshape(-1, 3) @ u.T.astype(np.float32)).reshape(len(pan), 3, -1)
     cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
     with np.errstate(invalid="ignore"):
@@ -169,7 +168,7 @@ def footprint_masks(
     poses ``(pan[k], tilt[k])`` (unit frame, (m,) each): ``(m, n)``. The directions are taken
     into the unit's frame by the mount, then tested as :func:`in_footprint` does (in float32:
     one matrix product for all poses)."""
-    u = np.asarray(dirs_head, dtype=float) @ geom.rows.T
+    u = to_unit_array(geom.mount, np.asarray(dirs_head, dtype=float))
     return _pose_masks(np.atleast_1d(pan), np.atleast_1d(tilt), u, geom)
 
 
@@ -177,7 +176,7 @@ def field_of_regard(geom: EyeGeometry, dirs_head: FloatArray) -> BoolArray:
     """Which of the head-frame directions ``dirs_head`` (n, 3) the eye can see from some pose
     of its range: ``(n,)`` (the union of the footprints of a lattice of poses spanning the
     range, endpoints included, spaced at most 1/8 of the narrower field of view)."""
-    u = dirs_head @ geom.rows.T
+    u = to_unit_array(geom.mount, dirs_head)
     step = min(geom.fov_rad) / 8.0
     (p0, p1), (t0, t1) = geom.pan_range, geom.tilt_range
     pans = np.linspace(p0, p1, max(2, math.ceil((p1 - p0) / step) + 1))
@@ -271,15 +270,10 @@ def target_unit_angles(
     eye)."""
     geom = eye_geometry(scenario)[eye]
     pts = scenario.targets[target].point(result.t) - np.asarray(geom.mount.position_m)
-    v = pts @ geom.rows.T
+    v = to_unit_array(geom.mount, pts)
     zero = ~np.any(v != 0.0, axis=1)
     v[zero] = np.nan
-    return np.arctan2(v[:, 1], v[:, 0]), np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
-
-
-def _direction(pan: FloatArray, tilt: FloatArray) -> FloatArray:
-    ct = np.cos(tilt)
-    return np.stack([ct * np.cos(pan), ct * np.sin(pan), np.sin(tilt)], axis=-1)
+    return angles_array(v)
 
 
 def detection_times(scenario: Scenario, result: SimResult) -> list[TargetDetection]:
@@ -299,7 +293,7 @@ def detection_times(scenario: Scenario, result: SimResult) -> list[TargetDetecti
         who = np.full(n, -1)
         for j, (name, geom) in enumerate(eyes.items()):
             pan, tilt = target_unit_angles(scenario, result, i, name)
-            d = _direction(pan, tilt)
+            d = direction_array(pan, tilt)
             tans = _tans(geom)
             for shift in (0.0, 2 * math.pi, -2 * math.pi):
                 cp = np.clip(pan + shift, *geom.pan_range)
@@ -418,7 +412,7 @@ def _footprint_pass(scenario: Scenario, result: SimResult, n_grid: int) -> _Pass
     full = n // w
     out = _Pass(names, n_grid, windows=full if full else min(n, 1))
     keys = [*names, "union"]
-    units = {name: dirs @ g.rows.T for name, g in eyes.items()}
+    units = {name: to_unit_array(g.mount, dirs) for name, g in eyes.items()}
     for name in keys:
         out.covered[name] = np.zeros(n_grid, dtype=bool)
         out.inst[name] = np.zeros(n)
@@ -495,7 +489,7 @@ def _target_both(scenario: Scenario, result: SimResult, pair: list[str]) -> floa
     seen = []
     for name in pair:
         tr, g = result.eyes[name], geo[name]
-        d = _direction(tr.target_pan, tr.target_tilt)
+        d = direction_array(tr.target_pan, tr.target_tilt)
         seen.append(in_footprint(tr.pan, tr.tilt, d, *_tans(g)))
     n = len(result.t)
     return float(np.mean(seen[0] & seen[1])) if n else 0.0

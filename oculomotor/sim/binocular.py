@@ -3,44 +3,23 @@
 Each eye that sees the target gives a ray in the head frame: from its mount's position, along
 the direction of the target (its camera pose plus the image errors it measured, through
 ``IK``), turned from the unit's frame into the head's by the mount's rest rotation. The target
-is the midpoint of the shortest segment between the two rays; the segment's length says how
-far the two lines of sight miss each other. :class:`RangeSink` does this for every tick on
-which two eyes see the target, and keeps the estimate beside the truth.
+is the midpoint of the shortest segment between the two rays
+(:func:`~oculomotor.models.geometry.triangulate`); the segment's length says how far the two
+lines of sight miss each other. :class:`RangeSink` does this for every tick on which two eyes
+see the target, and keeps the estimate beside the truth.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from oculomotor.automaton.chart import Mode
 from oculomotor.models import kinematics as kin
+from oculomotor.models.geometry import Ray, gaze, triangulate
 from oculomotor.models.head import Mount
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
-
-# Rays closer to parallel than this (sine of the angle between them) give no range.
-MIN_SINE = 1e-6
-
-
-class Ray(NamedTuple):
-    """A half-line in the head frame: ``origin + s * direction`` for ``s > 0`` (unit
-    ``direction``)."""
-
-    origin: tuple[float, float, float]
-    direction: tuple[float, float, float]
-
-
-class Triangulation(NamedTuple):
-    point: tuple[float, float, float]  # head frame, metres
-    range_m: float  # distance from the head's origin
-    miss_m: float  # length of the shortest segment between the two rays
-
-
-def to_head(mount: Mount, v: tuple[float, float, float]) -> tuple[float, float, float]:
-    """A unit-frame vector of ``mount``'s eye in the head frame (:meth:`Mount.to_head`)."""
-    return mount.to_head(v)
 
 
 def sight_ray(
@@ -49,32 +28,7 @@ def sight_ray(
     """The line of sight to what the eye sees at image errors ``(d_psi, d_theta)`` with its
     unit at ``(pan, tilt)``."""
     az, el = kin.target_angles(d_psi_rad, d_theta_rad, pan_rad, tilt_rad)
-    ce = math.cos(el)
-    d = to_head(mount, (ce * math.cos(az), ce * math.sin(az), math.sin(el)))
-    return Ray(mount.position_m, d)
-
-
-def triangulate(a: Ray, b: Ray) -> Triangulation | None:
-    """The midpoint of the shortest segment between rays ``a`` and ``b``; None when they are
-    (nearly) parallel or the closest points lie behind an eye."""
-    p, u = np.asarray(a.origin, dtype=float), np.asarray(a.direction, dtype=float)
-    q, v = np.asarray(b.origin, dtype=float), np.asarray(b.direction, dtype=float)
-    w = p - q
-    uu, vv, uv = float(u @ u), float(v @ v), float(u @ v)
-    den = uu * vv - uv * uv
-    if den <= (MIN_SINE**2) * uu * vv:
-        return None
-    s = (uv * float(v @ w) - vv * float(u @ w)) / den
-    t = (uu * float(v @ w) - uv * float(u @ w)) / den
-    if s <= 0.0 or t <= 0.0:
-        return None
-    pa, pb = p + s * u, q + t * v
-    mid = 0.5 * (pa + pb)
-    return Triangulation(
-        (float(mid[0]), float(mid[1]), float(mid[2])),
-        float(np.linalg.norm(mid)),
-        float(np.linalg.norm(pa - pb)),
-    )
+    return Ray(mount.position_m, gaze(mount, az, el))
 
 
 class RangeSink(BaseSink):

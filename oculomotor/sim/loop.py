@@ -19,6 +19,7 @@ from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye, EyeState
 from oculomotor.automaton.head import HeadCoordinator
 from oculomotor.errors import ConfigError
+from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import (
     Actuator,
@@ -31,7 +32,6 @@ from oculomotor.sim.parts import (
     SceneAt,
     Sink,
     Tick,
-    unit_angles,
 )
 
 _TWO_PI = 2.0 * math.pi

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor.automaton.chart import Mode, Region
+from oculomotor.models.geometry import forward_component_array
 from oculomotor.sim.config import HEAD_CHECKS, Check, Expectation, Scenario
 from oculomotor.sim.result import LOST_CAUSES, SimResult
 
@@ -158,10 +159,7 @@ def forward_components(scenario: Scenario, result: SimResult) -> dict[str, np.nd
     out = {}
     for spec in scenario.eyes:
         tr = result.eyes[spec.name]
-        rows = np.asarray(spec.mount._rows)  # head -> unit; its first column maps unit -> head X
-        ct = np.cos(tr.tilt)
-        g = np.stack([ct * np.cos(tr.pan), ct * np.sin(tr.pan), np.sin(tr.tilt)])
-        out[spec.name] = rows[:, 0] @ g
+        out[spec.name] = forward_component_array(spec.mount, tr.pan, tr.tilt)
     return out
 
 

@@ -11,7 +11,6 @@ part implements.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -52,15 +51,6 @@ class EyePose(NamedTuple):
     mount: Mount
     pan_rad: float
     tilt_rad: float
-
-
-def unit_angles(mount: Mount, point: tuple[float, float, float]) -> tuple[float, float] | None:
-    """The unit-frame (pan, tilt) that centre a head-frame point, or None at the eye."""
-    d = mount.sight(point)
-    if d is None:
-        return None
-    x, y, z = d
-    return math.atan2(y, x), math.atan2(z, math.hypot(x, y))
 
 
 # ---------------------------------------------------------------- measurement sources

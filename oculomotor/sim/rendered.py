@@ -19,6 +19,7 @@ import numpy as np
 
 from oculomotor.automaton.eye import Observation
 from oculomotor.models import kinematics as kin
+from oculomotor.models.geometry import spherical_point
 from oculomotor.sim.parts import EyePose, SceneAt
 from oculomotor.vision.detect import Detector
 from oculomotor.vision.render import Background, Disc, Renderer
@@ -43,8 +44,7 @@ def place_distractors(n: int, rng: np.random.Generator) -> tuple[Distractor, ...
         r = rng.uniform(1.5, 4.0)
         shape = ("disc", "square", "ring")[int(rng.integers(3))]
         level = float(rng.uniform(85, 115)) if shape == "disc" else float(rng.uniform(0, 40))
-        ce = math.cos(el)
-        point = (r * ce * math.cos(az), r * ce * math.sin(az), r * math.sin(el))
+        point = spherical_point(az, el, r)
         out.append(Distractor(point, float(rng.uniform(0.03, 0.08)), level, shape))
     return tuple(out)
 

@@ -25,6 +25,7 @@ from oculomotor.control.law import UnitLaws
 from oculomotor.control.laws import Backend, build_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
+from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
 from oculomotor.sim.binocular import RangeSink
@@ -38,7 +39,6 @@ from oculomotor.sim.parts import (
     SimClock,
     SimulatedUnit,
     Sink,
-    unit_angles,
 )
 from oculomotor.sim.rendered import RenderedSource, place_distractors
 from oculomotor.sim.result import SimResult

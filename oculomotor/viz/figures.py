@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor.automaton.chart import Mode
+from oculomotor.models.geometry import forward_component_array
 from oculomotor.sim.result import SimResult
 
 MODE_COLOURS = {
@@ -125,12 +126,7 @@ def forward_components(result: SimResult, mounts: dict[str, Any]) -> dict[str, n
     head's forward axis (+1 forward, -1 backward). ``mounts``: eye name -> Mount."""
     out = {}
     for name, tr in result.eyes.items():
-        az, el = mounts[name].rest_rad
-        # gaze = rot_z(az) rot_y(-el) [cos t cos p, cos t sin p, sin t]; its x component
-        cp, sp, ct, st = np.cos(tr.pan), np.sin(tr.pan), np.cos(tr.tilt), np.sin(tr.tilt)
-        x, y, z = ct * cp, ct * sp, st
-        xe = np.cos(el) * x - np.sin(el) * z
-        out[name] = np.cos(az) * xe - np.sin(az) * y
+        out[name] = forward_component_array(mounts[name], tr.pan, tr.tilt)
     return out
 
 
