@@ -41,6 +41,10 @@ agrees with it to rounding:
 * :func:`line_of_sight_tuple` for :func:`line_of_sight`,
 * :func:`camera_to_world_tuple` for :func:`camera_to_world`.
 
+The formulas themselves (a direction from angles and back, the rotation into a camera's
+frame) live in :mod:`oculomotor.models.geometry`; the functions here add the checks, the
+error messages and the array forms.
+
 Vectors may be given as ``(3,)`` arrays, tuples or lists; finite float ones take a fast
 path, anything else goes through ``np.asarray`` as before, with the same checks and errors.
 """
@@ -59,6 +63,7 @@ from numpy.typing import NDArray
 from oculomotor.errors import ConfigError
 from oculomotor.models.geometry import angles as _angles
 from oculomotor.models.geometry import direction as _direction
+from oculomotor.models.geometry import frame_rows as _frame_rows
 from oculomotor.models.geometry import spherical_point_array
 from oculomotor.models.geometry import to_camera as _to_camera
 
@@ -125,17 +130,14 @@ def camera_to_world(pan_rad: float, tilt_rad: float) -> FloatArray:
 
     See :func:`camera_to_world_tuple` for the same matrix as nested tuples.
     """
-    cp, sp = _cos(pan_rad), _sin(pan_rad)
-    ct, st = _cos(tilt_rad), _sin(tilt_rad)
-    # Expanded product of rot_z(pan) @ rot_y(-tilt), row by row.
-    return np.array([cp * ct, -sp, -cp * st, sp * ct, cp, -sp * st, st, 0.0, ct]).reshape(3, 3)
+    return np.array(camera_to_world_tuple(pan_rad, tilt_rad))
 
 
 def camera_to_world_tuple(pan_rad: float, tilt_rad: float) -> tuple[Vec3, Vec3, Vec3]:
     """:func:`camera_to_world` as a tuple of its three rows, each a tuple of floats."""
-    cp, sp = _cos(pan_rad), _sin(pan_rad)
-    ct, st = _cos(tilt_rad), _sin(tilt_rad)
-    return ((cp * ct, -sp, -cp * st), (sp * ct, cp, -sp * st), (st, 0.0, ct))
+    # R is the transpose of the world -> camera rows (a mount's frame, turned by the pose)
+    (a, b, c), (d, e, f), (g, h, i) = _frame_rows(pan_rad, tilt_rad)
+    return (a, d, g), (b, e, h), (c, f, i)
 
 
 def direction_from_angles(pan_rad: float, tilt_rad: float) -> FloatArray:
