@@ -28,7 +28,8 @@ the same order, so the two agree exactly wherever ``np.cos``/``np.sin`` agree wi
 ``math.cos``/``math.sin`` (they do with the default libm loops; NumPy's AVX-512 loops may
 differ in the last bit). The exception is :func:`angles_array`: ``np.hypot`` and
 ``math.hypot`` round differently in about one case in 200, so it agrees with :func:`angles`
-to an ulp or so.
+to an ulp or so. Triangulation and the point at a range have per-tick callers only (the head
+coordinator, the range sink), so they have no vectorised twin.
 """
 
 from __future__ import annotations
