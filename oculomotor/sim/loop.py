@@ -20,6 +20,7 @@ from oculomotor.automaton.eye import Eye, EyeState
 from oculomotor.automaton.head import HeadCoordinator
 from oculomotor.control.law import reset_laws
 from oculomotor.errors import ConfigError
+from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, Mount
 from oculomotor.sim.parts import (
     Actuator,
@@ -32,7 +33,6 @@ from oculomotor.sim.parts import (
     SceneAt,
     Sink,
     Tick,
-    unit_angles,
 )
 
 _TWO_PI = 2.0 * math.pi
