@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,10 +28,11 @@ from oculomotor.models import kinematics as kin
 from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
 from oculomotor.sim.binocular import RangeSink
-from oculomotor.sim.config import CameraKind, Scenario, StartMode
+from oculomotor.sim.config import CameraKind, EyeSpec, Scenario, StartMode
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
     Actuator,
+    Clock,
     IdealSource,
     MeasurementSource,
     Scene,
@@ -148,6 +149,60 @@ def start_states(scenario: Scenario) -> dict[str, tuple[EyeState, tuple[float, f
     return out
 
 
+def _check_eye_names(scenario: Scenario, **given: object) -> None:
+    """Every per-eye mapping (``laws``, ``sources``, ``actuators``) names eyes of the scenario."""
+    names = [e.name for e in scenario.eyes]
+    for what, value in given.items():
+        if isinstance(value, Mapping):
+            unknown = sorted(set(value) - set(names))
+            if unknown:
+                raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
+
+
+def _scan_per_eye(scenario: Scenario, head: Head, policy: ScanPolicy | None) -> dict:
+    """A head scan policy's per-eye policies (:meth:`for_head`); empty for an eye policy."""
+    for_head = getattr(policy, "for_head", None)
+    if for_head is None:
+        return {}
+    plant = scenario.plant
+    names = [e.name for e in scenario.eyes]
+    axes = [(plant.pan, plant.tilt)] * len(head.eyes)
+    view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
+    return dict(for_head(view, scenario.seed))
+
+
+def _eye(
+    scenario: Scenario,
+    spec: EyeSpec,
+    laws: UnitLaws | Mapping[str, UnitLaws],
+    scan: ScanPolicy | None,
+    engine: ChartEngine,
+    start: tuple[EyeState, tuple[float, float] | None],
+) -> Eye:
+    """One eye of the rig, with its laws, scan policy and start mode (on its target, rates
+    matched, or scanning)."""
+    eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
+    if isinstance(eye_laws, Mapping) or not isinstance(eye_laws, UnitLaws):
+        raise ConfigError(
+            f"expected UnitLaws for eye '{spec.name}', got {type(eye_laws).__name__}",
+            key="laws",
+        )
+    on_target = spec.start is StartMode.ON_TARGET
+    eye = Eye(
+        spec.name,
+        scenario.behavior,
+        eye_laws,
+        scan=scan,
+        start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
+        engine=engine,
+        field_of_view_rad=scenario.plant.camera.field_of_view_rad,
+    )
+    state, rates = start
+    if rates is not None:
+        eye.start_on_target((state.pan.angle_rad, state.tilt.angle_rad), rates)
+    return eye
+
+
 def build_rig(
     scenario: Scenario,
     laws: UnitLaws | Mapping[str, UnitLaws] | None = None,
@@ -168,53 +223,25 @@ def build_rig(
             f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
             key="scenario",
         )
-    names = [e.name for e in scenario.eyes]
-    for what, given in (("laws", laws), ("sources", sources), ("actuators", actuators)):
-        if isinstance(given, Mapping):
-            unknown = sorted(set(given) - set(names))
-            if unknown:
-                raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
+    _check_eye_names(scenario, laws=laws, sources=sources, actuators=actuators)
     if laws is None:
         laws = scenario_laws(scenario, backend, cache, stream)
     head = scenario.build_head()
     plant = scenario.plant
     Ts = plant.camera.period_s
-    n = round(scenario.duration_s / Ts)
     if scenario.camera.kind is CameraKind.RENDERED:
         defaults: Mapping[str, MeasurementSource] = rendered_sources(scenario)
     else:
         defaults = ideal_sources(scenario)
-    scene = Scene(scenario.targets)
     policy = scenario.behavior.scan if scan is None else scan
-    per_eye: dict[str, ScanPolicy] = {}
-    if hasattr(policy, "for_head"):
-        axes = [(plant.pan, plant.tilt)] * len(head.eyes)
-        view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
-        per_eye = dict(policy.for_head(view, scenario.seed))
+    per_eye = _scan_per_eye(scenario, head, policy)
     starts = start_states(scenario)
     slots = []
     for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
-        eye_laws = laws[spec.name] if isinstance(laws, Mapping) else laws
-        if isinstance(eye_laws, Mapping) or not isinstance(eye_laws, UnitLaws):
-            raise ConfigError(
-                f"expected UnitLaws for eye '{spec.name}', got {type(eye_laws).__name__}",
-                key="laws",
-            )
-        on_target = spec.start is StartMode.ON_TARGET
-        eye = Eye(
-            spec.name,
-            scenario.behavior,
-            eye_laws,
-            scan=per_eye.get(spec.name, scan),
-            start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
-            engine=ChartEngine(engine),
-            field_of_view_rad=plant.camera.field_of_view_rad,
-        )
-        start, rates = starts[spec.name]
-        if rates is not None:
-            eye.start_on_target((start.pan.angle_rad, start.tilt.angle_rad), rates)
+        start = starts[spec.name]
+        eye = _eye(scenario, spec, laws, per_eye.get(spec.name, scan), ChartEngine(engine), start)
         source = (sources or {}).get(spec.name) or defaults[spec.name]
-        unit = (actuators or {}).get(spec.name) or SimulatedUnit(plant, Ts, start)
+        unit = (actuators or {}).get(spec.name) or SimulatedUnit(plant, Ts, start[0])
         slots.append(EyeSlot(eye, head_eye.mount, source, unit))
     coordinator = None
     if len(slots) >= 2:
@@ -225,7 +252,8 @@ def build_rig(
             yoked=bool(getattr(policy, "yoked", False)),
             mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
         )
-    return Rig(scenario, slots, scene, head, coordinator, Ts, n)
+    n = round(scenario.duration_s / Ts)
+    return Rig(scenario, slots, Scene(scenario.targets), head, coordinator, Ts, n)
 
 
 def result_of(
@@ -246,6 +274,58 @@ def result_of(
         range_estimate_m=np.asarray(ranges.estimate_m, dtype=float),
         range_truth_m=np.asarray(ranges.truth_m, dtype=float),
     )
+
+
+COMPLETED = "completed"  # how a run that reached its last frame ended (RigRun.ended)
+
+
+@dataclass(frozen=True)
+class RigRun:
+    """What running a rig gave: the result (every tick that ran), how the run ended
+    (:data:`COMPLETED`, ``"interrupted"``, or what ``stop`` said; an ending that starts with
+    "completed" reached its end), and the longest tick's wall time (None when the ticks were
+    not watched)."""
+
+    result: SimResult
+    ended: str = COMPLETED
+    max_tick_s: float | None = None
+
+
+def run_rig(
+    rig: Rig,
+    clock: Clock,
+    sinks: Sequence[Sink] = (),
+    *,
+    stop: Callable[[], str | None] | None = None,
+    interrupts: tuple[type[BaseException], ...] = (),
+    wall0: float | None = None,
+) -> RigRun:
+    """Run a rig's loop over ``clock`` with the recording sinks the result is made of, then
+    ``sinks``. Watched (``stop`` or ``interrupts`` given), each tick is timed, ``stop()`` after
+    each tick may end the run (its text is the ending), and an exception of ``interrupts``
+    ends it as "interrupted"; the sinks are told the run ended in either case. ``wall0``: the
+    ``perf_counter`` the result's wall time counts from (default: now)."""
+    wall0 = time.perf_counter() if wall0 is None else wall0
+    trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
+    loop = rig.loop((trace, log, ranges, *sinks))
+    if stop is None and not interrupts:
+        loop.run(clock, rig.scenario.name)
+        return RigRun(result_of(rig, trace, log, ranges, time.perf_counter() - wall0))
+    ended, longest = COMPLETED, 0.0
+    loop.begin(clock, rig.scenario.name)
+    try:
+        for k, t in clock:
+            start = time.monotonic()
+            loop.step(k, t)
+            longest = max(longest, time.monotonic() - start)
+            why = None if stop is None else stop()
+            if why is not None:
+                ended = why
+                break
+    except interrupts:
+        ended = "interrupted"
+    loop.finish()
+    return RigRun(result_of(rig, trace, log, ranges, time.perf_counter() - wall0), ended, longest)
 
 
 def simulate(
@@ -280,9 +360,7 @@ def simulate(
         engine=engine,
         stream=stream,
     )
-    trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
-    rig.loop((trace, log, ranges, *sinks)).run(SimClock(rig.period_s, rig.n_ticks), scenario.name)
-    return result_of(rig, trace, log, ranges, time.perf_counter() - wall0)
+    return run_rig(rig, SimClock(rig.period_s, rig.n_ticks), sinks, wall0=wall0).result
 
 
 def realtime_factor(result: SimResult) -> float:
