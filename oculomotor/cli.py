@@ -10,14 +10,12 @@ one line, nothing half-written is presented as complete).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import logging
 import math
-import os
 import sys
 import traceback
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,141 +24,22 @@ from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
 log = logging.getLogger("oculomotor")
 
 
-def _table(summary: dict, checks: list) -> str:
-    lines = [
-        f"scenario {summary['scenario']}  ({summary['source']})",
-        f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall",
-    ]
-    lines.append(f"  {'eye':<8}{'saccades':>9}{'in window':>11}{'lost':>6}  time in mode (s)")
-    for name, e in summary["eyes"].items():
-        modes = ", ".join(f"{k} {v:.2f}" for k, v in e["time_in_mode_s"].items())
-        lines.append(
-            f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
-            f"{'yes' if e['lost'] else 'no':>6}  {modes}"
-        )
-    if checks:
-        lines.append(f"  {'expectation':<36}{'eye':<8}{'value':>15}{'limit':>15}  result")
-        for c in checks:
-            lines.append(
-                f"  {c.check:<36}{c.eye:<8}{c.value!s:>15}{c.limit!s:>15}  "
-                f"{'ok' if c.passed else 'FAILED'}"
-            )
-    lines.append("PASSED" if summary["passed"] else "FAILED")
-    return "\n".join(lines)
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
+    from oculomotor.pipeline import Outputs, RunPlan
+    from oculomotor.progress import STDERR
     from oculomotor.scenario import load_scenario
-    from oculomotor.sim.metrics import check_expectations, summary
-    from oculomotor.sim.run import scenario_laws, simulate
-    from oculomotor.sim.sinks import ProgressSink
 
-    scenario = load_scenario(args.scenario)
-    quiet = args.json
-    backend = "online" if args.online else "explicit"
-    cache = DiskCache(args.cache)
-    if not quiet:
-        where = "solved online" if args.online else f"explicit, cache {cache.folder}"
-        print(
-            f"building laws for {scenario.plant.name} / {scenario.behavior.name} ({where}) ...",
-            file=sys.stderr,
-        )
-    laws = scenario_laws(scenario, backend, cache)
-    sinks: list = [] if quiet else [ProgressSink()]
-    trace = None
-    if args.trace is not None:
-        from oculomotor.sim.sinks import ParquetTraceSink
-
-        if not Path(args.trace).parent.is_dir():
-            raise ConfigError(
-                f"expected an existing folder for the trace, got {str(Path(args.trace).parent)!r}",
-                key="--trace",
-            )
-        trace = ParquetTraceSink(args.trace)
-        sinks.append(trace)
-    with _recorder(args, scenario) as recorder:
-        if recorder is not None:
-            sinks.append(recorder)
-        try:
-            result = simulate(scenario, laws=laws, sinks=sinks)
-        except BaseException:
-            if trace is not None:
-                trace.abort()
-            raise
-    if trace is not None and not quiet:
-        print(f"trace written to {args.trace}", file=sys.stderr)
-    if args.rrd is not None and not quiet:
-        print(f"recording written to {args.rrd}", file=sys.stderr)
-    checks = check_expectations(scenario, result)
-    summ = summary(scenario, result, checks)
-    if args.rrd is not None:
-        summ["recording"] = str(args.rrd)
-    if trace is not None:
-        summ["trace"] = str(args.trace)
-    if args.png is not None:
-        from oculomotor.viz.figures import plot_run
-
-        summ["figure"] = str(plot_run(result, args.png))
-        if not quiet:
-            print(f"figure written to {args.png}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(summ, default=_json_default))
-    else:
-        print(_table(summ, checks))
-    return 0 if summ["passed"] else 1
-
-
-@contextlib.contextmanager
-def _recorder(args: argparse.Namespace, scenario: Any) -> Iterator[Any]:
-    """A rerun sink for ``--rrd FILE`` / ``--spawn`` (None without them). The recording is
-    written to ``FILE.partial`` and renamed only when the run completes, so an interrupted or
-    failed run never leaves a file that looks complete."""
-    if args.rrd is None and not args.spawn:
-        yield None
-        return
-    from oculomotor.viz.rerun_sink import RerunSink, recording
-
-    final = Path(args.rrd) if args.rrd is not None else None
-    partial = final.with_name(final.name + ".partial") if final is not None else None
-    if final is not None and not final.parent.is_dir():
-        raise ConfigError(
-            f"expected an existing folder for the recording, got {str(final.parent)!r}",
-            key="--rrd",
-        )
-    eyes = tuple(e.name for e in scenario.eyes)
-    try:
-        rec = recording(
-            scenario.name, eyes, path=None if partial is None else str(partial), spawn=args.spawn
-        )
-    except Exception as exc:  # the viewer binary, a display or the file: the user's setup
-        raise ConfigError(f"cannot start the recording: {exc}", key="--spawn") from exc
-    ok = False
-    try:
-        yield RerunSink(rec)
-        ok = True
-    finally:
-        rec.flush()
-        rec.disconnect()
-        if partial is not None and final is not None:
-            if ok:
-                os.replace(partial, final)
-            else:
-                with contextlib.suppress(OSError):
-                    partial.unlink()
-
-
-def _json_default(obj: object) -> object:
-    if isinstance(obj, float) and math.isinf(obj):
-        return "inf"
-    try:
-        import numpy as np
-
-        if isinstance(obj, np.generic):
-            return obj.item()
-    except ImportError:  # pragma: no cover
-        pass
-    return str(obj)
+    plan = RunPlan(
+        load_scenario(args.scenario),
+        backend="online" if args.online else "explicit",
+        cache=DiskCache(args.cache),
+        outputs=Outputs(args.trace, args.rrd, args.spawn, args.png),
+        notes=None if args.json else STDERR,
+    )
+    report = plan.run()
+    print(report.json() if args.json else report.table())
+    return report.exit_code
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -371,42 +250,22 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.hw.realtime import parse_assignments, run_hw
+    from oculomotor.pipeline import Outputs
     from oculomotor.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     eyes = [e.name for e in scenario.eyes]
-    ptus = parse_assignments(args.ptu, "--ptu", eyes)
-    cameras = parse_assignments(args.camera, "--camera", eyes)
-    with _recorder(args, scenario) as recorder:
-        run = run_hw(
-            scenario,
-            ptus,
-            cameras,
-            baud=args.baud,
-            cache=DiskCache(args.cache),
-            duration_s=args.duration,
-            sinks=[] if recorder is None else [recorder],
-        )
-    summ = run.summary
-    if args.rrd is not None:
-        summ["recording"] = str(args.rrd)
-    if args.json:
-        print(json.dumps(summ, default=_json_default))
-    else:
-        print(_table(summ, run.checks))
-        hw = summ["hardware"]
-        print(
-            f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
-            f"{hw['dropped_frames']} dropped, longest "
-            f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}"
-        )
-        for name, st in hw["units"].items():
-            print(
-                f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
-                f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
-                f"{st['timeouts']} timeouts, {st['faults']} faults"
-            )
-    return 0 if summ["passed"] else 1
+    run = run_hw(
+        scenario,
+        parse_assignments(args.ptu, "--ptu", eyes),
+        parse_assignments(args.camera, "--camera", eyes),
+        baud=args.baud,
+        cache=DiskCache(args.cache),
+        duration_s=args.duration,
+        outputs=Outputs(recording=args.rrd, spawn=args.spawn),
+    )
+    print(run.report.json() if args.json else run.table())
+    return run.report.exit_code
 
 
 def cmd_chart(args: argparse.Namespace) -> int:

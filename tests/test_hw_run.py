@@ -16,13 +16,12 @@ from oculomotor.errors import ConfigError
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.emulator import emulator_for, forget
 from oculomotor.hw.realtime import (
-    FrameClock,
     command_latency_s,
     parse_assignments,
     run_hw,
     unit_settings,
 )
-from oculomotor.sim.parts import BaseSink
+from oculomotor.sim.parts import BaseSink, WallClock
 
 ROOT = Path(__file__).resolve().parents[1]
 # the Fig. 4 sinusoid on the paper robot's two units, each eye on its own
@@ -132,8 +131,8 @@ def test_units_are_set_to_the_plant_and_their_command_latency():
         unit_settings(plant, Ts, 1200)
 
 
-def test_the_frame_clock_drops_frames_it_cannot_run_on_time():
-    clock = FrameClock(0.02, 10)
+def test_the_wall_clock_drops_frames_it_cannot_run_on_time():
+    clock = WallClock(0.02, 10)
     ticks = []
     for k, t in clock:
         ticks.append((k, t))

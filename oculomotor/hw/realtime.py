@@ -18,6 +18,7 @@ scenario any more), but its worker thread never stalls the other unit's commands
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import math
 import signal
@@ -32,8 +33,9 @@ from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver, PtuError
 from oculomotor.hw.unit import PtuUnit
 from oculomotor.models import kinematics as kin
+from oculomotor.pipeline import Outputs, RunPlan, RunReport
 from oculomotor.progress import STDERR, Stream, resolve
-from oculomotor.sim.parts import EyePose, SceneAt, Sink
+from oculomotor.sim.parts import EyePose, SceneAt, Sink, WallClock
 
 logger = logging.getLogger(__name__)
 
@@ -148,16 +150,48 @@ class ModelFollowingUnit:
 
 @dataclass
 class HwRun:
-    """What a real-time run did: the result (arrays over the ticks it ran), its checks and
-    summary (as ``oculomotor run`` prints), how it ended, and each unit's link figures."""
+    """What a real-time run did: its report (result, checks and summary as ``oculomotor run``
+    prints them, the summary's ``hardware`` entry: how it ended, frames, halts), each unit's
+    link figures, and the frame timing."""
 
-    result: Any
-    checks: list[Any]
-    summary: dict[str, Any]
-    ended: str  # "completed", "interrupted" or "fault: ..."
+    report: RunReport
     units: dict[str, dict[str, Any]] = field(default_factory=dict)
     late_ticks: int = 0
     max_tick_s: float = 0.0
+
+    @property
+    def result(self) -> Any:
+        return self.report.result
+
+    @property
+    def checks(self) -> list[Any]:
+        return self.report.checks
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        return self.report.summary
+
+    @property
+    def ended(self) -> str:
+        """``"completed"``, ``"interrupted"`` or ``"fault: ..."``."""
+        return self.report.ended
+
+    def table(self) -> str:
+        """The run's table, then the frames' and each unit's link figures."""
+        hw = self.summary["hardware"]
+        lines = [
+            self.report.table(),
+            f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
+            f"{hw['dropped_frames']} dropped, longest "
+            f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}",
+        ]
+        for name, st in hw["units"].items():
+            lines.append(
+                f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
+                f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
+                f"{st['timeouts']} timeouts, {st['faults']} faults"
+            )
+        return "\n".join(lines)
 
 
 def _slew(
@@ -387,38 +421,118 @@ class _TerminatedError(Exception):
     pass
 
 
-class FrameClock:
-    """Real time for real units: tick ``k`` at ``t0 + k * period`` on the monotonic clock.
+_NO_OUTPUTS = Outputs()
+_INTERRUPTS = (KeyboardInterrupt, _TerminatedError)  # they end the run as "interrupted"
 
-    Unlike :class:`~oculomotor.sim.parts.WallClock`, a frame that is already past when the
-    loop gets to it is dropped, not run late: ticks run back to back would tell the laws a
-    period went by while the units moved for a few milliseconds. ``dropped`` counts them, and
-    the tick numbers (and times ``k * period``) skip with the frames, so every tick's time is
-    the wall time it ran at."""
 
-    def __init__(self, period_s: float, n_ticks: int):
-        self.period_s = period_s
-        self.n_ticks = n_ticks
-        self.dropped = 0
-        self.late = 0
+def _check_units(scenario: Any, ptus: Mapping[str, str], duration_s: float | None) -> None:
+    names = [e.name for e in scenario.eyes]
+    missing = [n for n in names if n not in ptus]
+    if missing:
+        raise ConfigError(
+            f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
+        )
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
 
-    def __iter__(self) -> Iterator[tuple[int, float]]:
-        t0 = time.monotonic()
-        k = 0
-        while k < self.n_ticks:
-            now = time.monotonic()
-            due = t0 + k * self.period_s
-            if now > due + self.period_s:
-                skip = int((now - due) // self.period_s)
-                self.dropped += skip
-                k += skip
-                continue
-            if now < due:
-                time.sleep(due - now)
-            elif now > due + 0.25 * self.period_s:
-                self.late += 1
-            yield k, k * self.period_s
-            k += 1
+
+def _open_cameras(
+    stack: contextlib.ExitStack, cameras: Mapping[str, str], scenario: Any
+) -> dict[str, CameraSource]:
+    """A :class:`CameraSource` per eye given a camera, closed when ``stack`` closes."""
+    from oculomotor.vision.sources import open_source
+
+    cam = scenario.plant.camera
+    pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
+    sources = {}
+    for name, spec in cameras.items():
+        try:
+            src = CameraSource(open_source(spec), pinhole)
+        except ConfigError as exc:
+            raise ConfigError(f"eye '{name}', {spec!r}: {exc.detail}", key="--camera") from exc
+        stack.callback(src.close)
+        sources[name] = src
+    return sources
+
+
+def _shutdown(units: Mapping[str, PtuUnit], halted: dict[str, bool]) -> None:
+    """Halt every unit first (each has its own worker: none waits for another), then confirm
+    each halt (into ``halted``), wait for the units to be at rest and close the ports."""
+    for unit in units.values():
+        with contextlib.suppress(Exception):
+            unit.halt()
+    for name, unit in units.items():
+        try:
+            unit.driver.halt(wait=True, timeout_s=1.0)
+            halted[name] = True
+        except Exception as exc:
+            halted[name] = False
+            logger.warning("unit '%s' did not confirm its halt: %s", name, exc)
+    # a halted unit decelerates at its acceleration: close once it is at rest
+    deadline = time.monotonic() + 2.0
+    while time.monotonic() < deadline:
+        moving = False
+        for unit in units.values():
+            with contextlib.suppress(Exception):
+                moving |= any(abs(v) > 0 for _, v in unit.driver.predicted().values())
+        if not moving:
+            break
+        time.sleep(0.01)
+    for unit in units.values():
+        with contextlib.suppress(Exception):
+            unit.close()
+
+
+def _trap_sigterm(stack: contextlib.ExitStack) -> None:
+    """SIGTERM stops the run as Ctrl-C does (until ``stack`` closes)."""
+
+    def _on_term(signum: int, frame: Any) -> None:
+        raise _TerminatedError()
+
+    previous = signal.getsignal(signal.SIGTERM)
+    with contextlib.suppress(ValueError):  # not the main thread: Ctrl-C only
+        signal.signal(signal.SIGTERM, _on_term)
+    stack.callback(lambda: _restore(previous))
+
+
+def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out: Any) -> None:
+    """Slew every unit to where its run-up starts, then run them up to their start rates."""
+    from oculomotor.sim.run import start_states
+
+    if out is not None:
+        print("slewing the units to their start poses ...", file=out, flush=True)
+    ramps = _flying_starts(units, start_states(scenario))
+    period = scenario.plant.camera.period_s
+    _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, timeout_s)
+    _run_up(units, ramps)
+
+
+def _stopped(units: Mapping[str, PtuUnit], sources: Mapping[str, CameraSource]) -> str | None:
+    """Why the run stops after this frame: a unit's fault, or a camera's video ended."""
+    bad = [n for n, u in units.items() if not u.healthy]
+    if bad:
+        return "fault: " + "; ".join(f"{n}: {units[n].fault}" for n in bad)
+    if any(s.ended for s in sources.values()):
+        return "completed (a camera's video ended)"
+    return None
+
+
+def _unit_stats(units: Mapping[str, PtuUnit]) -> dict[str, dict[str, Any]]:
+    stats = {}
+    for name, unit in units.items():
+        s = unit.driver.stats
+        stats[name] = {
+            "url": unit.driver.url,
+            "link_mean_ms": round(s.mean_link_s * 1e3, 2),
+            "link_max_ms": round(s.max_link_s * 1e3, 2),
+            "commands_sent": s.commands_sent,
+            "timeouts": s.timeouts,
+            "retries": s.retries,
+            "faults": s.faults,
+            "superseded": s.superseded,
+            "clamps": s.clamps,
+        }
+    return stats
 
 
 def run_hw(
@@ -431,154 +545,61 @@ def run_hw(
     duration_s: float | None = None,
     slew_timeout_s: float = 15.0,
     sinks: Sequence[Sink] = (),
+    outputs: Outputs = _NO_OUTPUTS,
     stream: Stream = STDERR,
 ) -> HwRun:
     """Run ``scenario`` in real time with a unit per eye (``ptus``: eye -> serial address, or
     :data:`EMULATE`) and optional cameras (eye -> device index, /dev/videoN or video file).
     Every eye of the scenario needs a unit. Returns when the scenario's duration (or
     ``duration_s``) has passed, on Ctrl-C, or on a unit's fault; the units are halted and
-    closed in every case. ``sinks`` see every tick and transition (a rerun recorder, say)."""
-    from oculomotor.sim.binocular import RangeSink
-    from oculomotor.sim.metrics import check_expectations, summary
-    from oculomotor.sim.run import build_rig, result_of, scenario_laws, start_states
-    from oculomotor.sim.sinks import TraceSink, TransitionLog
-
-    names = [e.name for e in scenario.eyes]
-    missing = [n for n in names if n not in ptus]
-    if missing:
-        raise ConfigError(
-            f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
-        )
-    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
-        raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
+    closed in every case. ``sinks`` see every tick and transition; ``outputs`` are written as
+    ``oculomotor run`` writes them (a recording is kept whatever ended the run)."""
+    _check_units(scenario, ptus, duration_s)
+    plan = RunPlan(scenario, cache=cache, outputs=outputs, sinks=sinks, stream=stream)
     out = resolve(stream)
-    laws = scenario_laws(scenario, "explicit", cache, stream=stream)
-    cam = scenario.plant.camera
-    pinhole = kin.Pinhole(cam.width_px, cam.height_px, cam.fov_h_rad)
-    sources: dict[str, CameraSource] = {}
-    wall0 = time.perf_counter()
-    ended = "completed"
-    late, dropped, max_tick = 0, 0, 0.0
-    units: dict[str, PtuUnit] = {}
+    period = scenario.plant.camera.period_s
     halted: dict[str, bool] = {}
     emulated: dict[str, Any] = {}
-    previous = signal.getsignal(signal.SIGTERM)
     with contextlib.ExitStack() as stack:
-        from oculomotor.vision.sources import open_source
-
-        for name, spec in (cameras or {}).items():
-            try:
-                src = CameraSource(open_source(spec), pinhole)
-            except ConfigError as exc:
-                raise ConfigError(f"eye '{name}', {spec!r}: {exc.detail}", key="--camera") from exc
-            stack.callback(src.close)
-            sources[name] = src
+        files = stack.enter_context(plan.writing())
+        laws = plan.laws()
+        wall0 = time.perf_counter()
+        sources = _open_cameras(stack, cameras or {}, scenario)
         urls = stack.enter_context(_emulators(ptus, baud, emulated))
-        units = _open_units({n: urls[n] for n in names}, baud, scenario.plant)
-
-        def _shutdown() -> None:
-            # halt every unit first (each has its own worker: none waits for another), then
-            # confirm each halt and close the ports
-            for unit in units.values():
-                with contextlib.suppress(Exception):
-                    unit.halt()
-            for name, unit in units.items():
-                try:
-                    unit.driver.halt(wait=True, timeout_s=1.0)
-                    halted[name] = True
-                except Exception as exc:
-                    halted[name] = False
-                    logger.warning("unit '%s' did not confirm its halt: %s", name, exc)
-            # a halted unit decelerates at its acceleration: close once it is at rest
-            deadline = time.monotonic() + 2.0
-            while time.monotonic() < deadline:
-                moving = False
-                for unit in units.values():
-                    with contextlib.suppress(Exception):
-                        moving |= any(abs(v) > 0 for _, v in unit.driver.predicted().values())
-                if not moving:
-                    break
-                time.sleep(0.01)
-            for unit in units.values():
-                with contextlib.suppress(Exception):
-                    unit.close()
-
-        stack.callback(_shutdown)
-
-        def _on_term(signum: int, frame: Any) -> None:
-            raise _TerminatedError()
-
-        with contextlib.suppress(ValueError):  # not the main thread: Ctrl-C only
-            signal.signal(signal.SIGTERM, _on_term)
-        stack.callback(lambda: _restore(previous))
-        starts = start_states(scenario)
-        period = scenario.plant.camera.period_s
+        units = _open_units({e.name: urls[e.name] for e in scenario.eyes}, baud, scenario.plant)
+        stack.callback(_shutdown, units, halted)
+        _trap_sigterm(stack)
         _warm_up(scenario, laws)
-        if out is not None:
-            print("slewing the units to their start poses ...", file=out, flush=True)
-        ramps = _flying_starts(units, starts)
-        _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, slew_timeout_s)
-        _run_up(units, ramps)
+        _to_start(units, scenario, slew_timeout_s, out)
         following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
-        rig = build_rig(scenario, laws, sources=sources or None, actuators=following, stream=None)
-        n_ticks = rig.n_ticks if duration_s is None else round(duration_s / period)
-        trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
-        loop = rig.loop((trace, log, ranges, *sinks))
-        clock = FrameClock(period, n_ticks)
-        loop.begin(clock, scenario.name)  # the warm-up's saccade plans are dropped here
+        rig = plan.rig(sources=sources or None, actuators=following)
+        clock = WallClock(period, rig.n_ticks if duration_s is None else round(duration_s / period))
         if out is not None:
             print(
-                f"running {scenario.name} in real time: {n_ticks} frames at "
+                f"running {scenario.name} in real time: {clock.n_ticks} frames at "
                 f"{1 / period:g} Hz (Ctrl-C stops and halts the units)",
                 file=out,
                 flush=True,
             )
-        try:
-            for k, t in clock:
-                start = time.monotonic()
-                loop.step(k, t)
-                max_tick = max(max_tick, time.monotonic() - start)
-                bad = [n for n, u in units.items() if not u.healthy]
-                if bad:
-                    ended = "fault: " + "; ".join(f"{n}: {units[n].fault}" for n in bad)
-                    break
-                if any(s.ended for s in sources.values()):
-                    ended = "completed (a camera's video ended)"
-                    break
-        except (KeyboardInterrupt, _TerminatedError):
-            ended = "interrupted"
-        loop.finish()
-        late, dropped = clock.late, clock.dropped
-        stats = {}
-        for name, unit in units.items():
-            s = unit.driver.stats
-            stats[name] = {
-                "url": unit.driver.url,
-                "link_mean_ms": round(s.mean_link_s * 1e3, 2),
-                "link_max_ms": round(s.max_link_s * 1e3, 2),
-                "commands_sent": s.commands_sent,
-                "timeouts": s.timeouts,
-                "retries": s.retries,
-                "faults": s.faults,
-                "superseded": s.superseded,
-                "clamps": s.clamps,
-            }
-    # the ExitStack has halted and closed every unit here, whatever happened above
-    result = result_of(rig, trace, log, ranges, time.perf_counter() - wall0)
-    checks = check_expectations(scenario, result) if ended.startswith("completed") else []
-    summ = summary(scenario, result, checks)
-    summ["passed"] = bool(summ["passed"]) and ended.startswith("completed")
-    summ["hardware"] = {
-        "ended": ended,
-        "ticks": len(result.t),
-        "late_ticks": late,
-        "dropped_frames": dropped,
+        stop = functools.partial(_stopped, units, sources)
+        # the loop's start drops the warm-up's saccade plans
+        ran = plan.drive(rig, clock, files, stop=stop, interrupts=_INTERRUPTS)
+        stats = _unit_stats(units)
+    # the ExitStack has halted and closed every unit here, whatever happened above; the
+    # run's wall time counts the halts too
+    ran.result.wall_time_s = time.perf_counter() - wall0
+    max_tick = ran.max_tick_s or 0.0
+    hardware = {
+        "ended": ran.ended,
+        "ticks": len(ran.result.t),
+        "late_ticks": clock.late,
+        "dropped_frames": clock.dropped,
         "max_tick_ms": round(max_tick * 1e3, 2),
         "units": stats,
         "halted": halted,
         "emulated_units_final": emulated or None,
     }
-    return HwRun(result, checks, summ, ended, stats, late, max_tick)
+    return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, max_tick)
 
 
 def _warm_up(scenario: Any, laws: Any) -> None:

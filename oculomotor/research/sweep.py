@@ -353,27 +353,24 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
             row["error"] = spec.build_error
             row["wall_time_s"] = round(time.perf_counter() - wall0, 4)
             return row
+        from oculomotor.pipeline import RunPlan
         from oculomotor.research.metrics import research_metrics
         from oculomotor.scenario import load_scenario
-        from oculomotor.sim.metrics import check_expectations, summary
-        from oculomotor.sim.run import simulate
 
         scenario = load_scenario(spec.scenario, (*spec.values, ("scenario.seed", spec.seed)))
-        laws = _laws_for(spec, scenario)
-        result = simulate(scenario, laws=laws, stream=None)
-        checks = check_expectations(scenario, result)
-        summ = summary(scenario, result, checks)
+        report = RunPlan(scenario, laws=_laws_for(spec, scenario), stream=None).run()
+        summ = report.summary
         flat: dict[str, Any] = {}
         for k in ("passed", "sim_time_s", "eyes", "head"):
             _flat(k, summ[k], flat)
         flat["transitions"] = len(summ["transitions"])
-        for c in checks:
+        for c in report.checks:
             flat[f"expect.{c.check}.{c.eye}.passed"] = c.passed
             v = c.value
             flat[f"expect.{c.check}.{c.eye}.value"] = (
                 v if v is None or isinstance(v, bool | int | float) else str(v)
             )
-        _flat("research", research_metrics(scenario, result), flat)
+        _flat("research", research_metrics(scenario, report.result), flat)
         row.update(flat)
         row["status"] = "ok" if summ["passed"] else "failed"
     except Exception as exc:  # a failing run is a row, not a crashed sweep

@@ -165,21 +165,37 @@ class SimClock:
             yield k, k * Ts
 
 
-@dataclass(frozen=True)
 class WallClock:
-    """Real time: each tick waits for its frame time on the monotonic clock (a late frame
-    is not waited for, and the time reported is the simulated frame time ``k * period``)."""
+    """Real time for real units: tick ``k`` at ``t0 + k * period_s`` on the monotonic clock
+    (``n_ticks`` None: until the loop stops).
 
-    period_s: float
-    n_ticks: int | None = None
+    A frame that is already past when the loop gets to it is dropped, not run late: ticks run
+    back to back would tell the laws a period went by while the units moved for a few
+    milliseconds. ``dropped`` counts them, and the tick numbers (and times ``k * period_s``)
+    skip with the frames, so every tick's time is the wall time it ran at. ``late`` counts
+    the frames that ran, but more than a quarter period after their time."""
+
+    def __init__(self, period_s: float, n_ticks: int | None = None):
+        self.period_s = period_s
+        self.n_ticks = n_ticks
+        self.dropped = 0
+        self.late = 0
 
     def __iter__(self) -> Iterator[tuple[int, float]]:
         t0 = time.monotonic()
         k = 0
         while self.n_ticks is None or k < self.n_ticks:
-            wait = t0 + k * self.period_s - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
+            now = time.monotonic()
+            due = t0 + k * self.period_s
+            if now > due + self.period_s:
+                skip = int((now - due) // self.period_s)
+                self.dropped += skip
+                k += skip
+                continue
+            if now < due:
+                time.sleep(due - now)
+            elif now > due + 0.25 * self.period_s:
+                self.late += 1
             yield k, k * self.period_s
             k += 1
 

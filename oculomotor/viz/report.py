@@ -52,27 +52,26 @@ def scenario_files(target: str | Path) -> list[Path]:
 
 
 def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
-    """Run one scenario in a worker: its figure, its recording, its row."""
+    """Run one scenario in a worker: its recording, its figures, its row."""
     import oculomotor
     from oculomotor.control.cache import DiskCache
     from oculomotor.models.trajectory import Accelerate, Piecewise
-    from oculomotor.sim.metrics import check_expectations, summary
+    from oculomotor.pipeline import Outputs, RunPlan
     from oculomotor.viz.figures import plot_forward_backward, plot_run, saccade_metrics
-    from oculomotor.viz.rerun_sink import RerunSink, recording
 
     t0 = time.perf_counter()
     stem = Path(path).stem
     try:
         sc = oculomotor.load_scenario(path)
         rrd = Path(out) / f"{stem}.rrd"
-        partial = rrd.with_name(rrd.name + ".partial")
-        rec = recording(sc.name, tuple(e.name for e in sc.eyes), path=str(partial))
-        result = oculomotor.simulate(
-            sc, sinks=[RerunSink(rec)], cache=DiskCache(cache) if cache else None, stream=None
+        plan = RunPlan(
+            sc,
+            cache=DiskCache(cache) if cache else None,
+            outputs=Outputs(recording=rrd),
+            stream=None,
         )
-        rec.flush()
-        rec.disconnect()
-        os.replace(partial, rrd)
+        report = plan.run()
+        result = report.result
         accel = any(isinstance(t.azimuth, Accelerate | Piecewise) for t in sc.targets)
         png = plot_run(result, Path(out) / f"{stem}.png", target_accel=accel)
         extra = []
@@ -80,14 +79,12 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
             mounts = {e.name: e.mount for e in sc.eyes}
             fb = plot_forward_backward(result, mounts, Path(out) / f"{stem}-forward.png")
             extra.append(fb.name)
-        checks = check_expectations(sc, result)
-        summ = summary(sc, result, checks)
         return ReportRow(
             scenario=sc.name,
             source=path,
-            status="passed" if summ["passed"] else "FAILED",
-            eyes=summ["eyes"],
-            failed_checks=[f"{c.check} ({c.eye})" for c in checks if not c.passed],
+            status="passed" if report.passed else "FAILED",
+            eyes=report.summary["eyes"],
+            failed_checks=[f"{c.check} ({c.eye})" for c in report.checks if not c.passed],
             figure=png.name,
             recording=rrd.name,
             wall_time_s=time.perf_counter() - t0,
