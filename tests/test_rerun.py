@@ -93,7 +93,7 @@ def test_cli_rrd_writes_the_file_only_for_a_complete_run(tmp_path, capsys, monke
     def broken(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run, "simulate", broken)
+    monkeypatch.setattr(run, "run_rig", broken)
     other = tmp_path / "other.rrd"
     assert main(["run", scenario, "--json", "--rrd", str(other)]) == 130
     assert not other.exists() and not list(tmp_path.glob("other*"))

@@ -48,17 +48,16 @@ def test_cli_trace(tmp_path, capsys, monkeypatch):
 
     import oculomotor.sim.run as run
 
-    real = run.simulate
+    real = run.run_rig
 
-    def interrupted(*args, **kwargs):
-        sinks = kwargs["sinks"]
-        real(*args, **{**kwargs, "sinks": []})  # the trace never sees an end
+    def interrupted(rig, clock, sinks=(), **kwargs):
+        real(rig, clock, (), **kwargs)  # the trace never sees an end
         for s in sinks:
             if isinstance(s, ParquetTraceSink):
                 s.on_start(oculomotor.RunInfo("x", 1 / 30, 1, ("left",)))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run, "simulate", interrupted)
+    monkeypatch.setattr(run, "run_rig", interrupted)
     other = tmp_path / "other.parquet"
     assert main(["run", str(HEAD), "--json", "--trace", str(other)]) == 130
     assert not list(tmp_path.glob("other*"))
