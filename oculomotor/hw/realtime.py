@@ -25,7 +25,7 @@ import signal
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from oculomotor.automaton.eye import Observation
 from oculomotor.errors import ConfigError, OculomotorError
@@ -36,6 +36,9 @@ from oculomotor.models import kinematics as kin
 from oculomotor.pipeline import Outputs, RunPlan, RunReport
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.sim.parts import EyePose, SceneAt, Sink, WallClock
+
+if TYPE_CHECKING:
+    from oculomotor.sim.run import RigRun
 
 logger = logging.getLogger(__name__)
 
@@ -588,18 +591,29 @@ def run_hw(
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too
     ran.result.wall_time_s = time.perf_counter() - wall0
-    max_tick = ran.max_tick_s or 0.0
-    hardware = {
+    hardware = _hardware(ran, clock, stats, halted, emulated)
+    return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, ran.max_tick_s or 0.0)
+
+
+def _hardware(
+    ran: RigRun,
+    clock: WallClock,
+    stats: dict[str, dict[str, Any]],
+    halted: dict[str, bool],
+    emulated: dict[str, Any],
+) -> dict[str, Any]:
+    """The summary's ``hardware`` entry: how the run ended, its frames, each unit's link
+    figures and halt, the emulators' final states."""
+    return {
         "ended": ran.ended,
         "ticks": len(ran.result.t),
         "late_ticks": clock.late,
         "dropped_frames": clock.dropped,
-        "max_tick_ms": round(max_tick * 1e3, 2),
+        "max_tick_ms": round((ran.max_tick_s or 0.0) * 1e3, 2),
         "units": stats,
         "halted": halted,
         "emulated_units_final": emulated or None,
     }
-    return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, max_tick)
 
 
 def _warm_up(scenario: Any, laws: Any) -> None:
