@@ -191,37 +191,20 @@ def cmd_detect(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from oculomotor.research.sweep import parse_param, plan_sweep, run_sweep
 
-    params = [parse_param(text) for text in args.param]
-    out = args.out
-    if out is None:
-        out = Path(f"{Path(args.scenario).stem}-sweep.parquet")
     plan = plan_sweep(
         args.scenario,
-        params,
+        [parse_param(text) for text in args.param],
         args.repeat,
         backend=args.backend,
         cache=args.cache,
         unique_seeds=args.unique_seeds,
     )
-    combos = len(plan.runs) // plan.repeat
-    print(
-        f"sweep of {Path(args.scenario).name}: {combos} combination(s) x {plan.repeat} "
-        f"repeat(s) = {len(plan.runs)} runs, {len(plan.tunings)} distinct tuning(s) of the laws",
-        file=sys.stderr,
-    )
+    print(plan.describe(), file=sys.stderr)
+    out = args.out or Path(f"{Path(args.scenario).stem}-sweep.parquet")
     report = run_sweep(
         plan, out, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local
     )
-    summary = {
-        "out": str(report.out),
-        "planned": report.planned,
-        "skipped (already done)": report.skipped,
-        "ran": report.ran,
-        "failed [expect]": report.failed,
-        "errors": report.errors,
-        "wall time (s)": round(report.wall_time_s, 2),
-        "runs/s": round(report.runs_per_s, 3) if report.ran else None,
-    }
+    summary = report.summary()
     if args.json:
         print(json.dumps(summary))
     else:

@@ -195,6 +195,15 @@ class SweepPlan:
     def columns(self) -> tuple[str, ...]:
         return tuple(k for p in self.params for k in p.keys)
 
+    def describe(self) -> str:
+        """One line: the combinations, repeats, runs and distinct tunings of the laws."""
+        combos = len(self.runs) // self.repeat
+        return (
+            f"sweep of {Path(self.scenario).name}: {combos} combination(s) x {self.repeat} "
+            f"repeat(s) = {len(self.runs)} runs, {len(self.tunings)} distinct tuning(s) of the "
+            "laws"
+        )
+
 
 def _seed(base: int, repeat: int, combo: int, unique: bool) -> int:
     key = (repeat, combo) if unique else (repeat,)
@@ -542,6 +551,19 @@ class SweepReport:
     @property
     def runs_per_s(self) -> float:
         return self.ran / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def summary(self) -> dict[str, Any]:
+        """What ``oculomotor sweep`` prints (``--json``: this object)."""
+        return {
+            "out": str(self.out),
+            "planned": self.planned,
+            "skipped (already done)": self.skipped,
+            "ran": self.ran,
+            "failed [expect]": self.failed,
+            "errors": self.errors,
+            "wall time (s)": round(self.wall_time_s, 2),
+            "runs/s": round(self.runs_per_s, 3) if self.ran else None,
+        }
 
 
 def _prebuild(plan: SweepPlan, todo: Sequence[RunSpec], stream: Stream) -> dict[str, str]:
