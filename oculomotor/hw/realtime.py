@@ -1,7 +1,8 @@
 """``oculomotor hw``: a scenario's statecharts and laws in real time on PTU-D46 units.
 
-The loop is the simulator's (:func:`oculomotor.sim.run.build_rig`): the same eyes, laws,
-coordinator and sinks, with three parts swapped: a :class:`~oculomotor.hw.unit.PtuUnit` per
+The run is every command's (:class:`oculomotor.pipeline.RunPlan`: the simulator's rig, its
+checks, summary and files): the same eyes, laws, coordinator and sinks, with three parts
+swapped: a :class:`~oculomotor.hw.unit.PtuUnit` per
 eye (a driver on a serial port, a pseudo-terminal or the in-process emulator) instead of the
 simulated unit, a :class:`~oculomotor.sim.parts.WallClock` at the camera's frame rate instead
 of simulated time, and, for an eye given a camera, a :class:`CameraSource` (frames from a
