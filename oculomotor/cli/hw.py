@@ -5,10 +5,9 @@ and the hardware's (frames, late ticks, link times, faults)."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from oculomotor.cli.common import Command, json_default, recorder, summary_table
+from oculomotor.cli.common import Command
 
 
 def add_arguments(hw: argparse.ArgumentParser) -> None:
@@ -40,42 +39,22 @@ def add_arguments(hw: argparse.ArgumentParser) -> None:
 def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.hw.realtime import parse_assignments, run_hw
+    from oculomotor.pipeline import Outputs
     from oculomotor.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     eyes = [e.name for e in scenario.eyes]
-    ptus = parse_assignments(args.ptu, "--ptu", eyes)
-    cameras = parse_assignments(args.camera, "--camera", eyes)
-    with recorder(args, scenario) as rec:
-        run = run_hw(
-            scenario,
-            ptus,
-            cameras,
-            baud=args.baud,
-            cache=DiskCache(args.cache),
-            duration_s=args.duration,
-            sinks=[] if rec is None else [rec],
-        )
-    summ = run.summary
-    if args.rrd is not None:
-        summ["recording"] = str(args.rrd)
-    if args.json:
-        print(json.dumps(summ, default=json_default))
-    else:
-        print(summary_table(summ, run.checks))
-        hw = summ["hardware"]
-        print(
-            f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
-            f"{hw['dropped_frames']} dropped, longest "
-            f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}"
-        )
-        for name, st in hw["units"].items():
-            print(
-                f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
-                f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
-                f"{st['timeouts']} timeouts, {st['faults']} faults"
-            )
-    return 0 if summ["passed"] else 1
+    run = run_hw(
+        scenario,
+        parse_assignments(args.ptu, "--ptu", eyes),
+        parse_assignments(args.camera, "--camera", eyes),
+        baud=args.baud,
+        cache=DiskCache(args.cache),
+        duration_s=args.duration,
+        outputs=Outputs(recording=args.rrd, spawn=args.spawn),
+    )
+    print(run.report.json() if args.json else run.table())
+    return run.report.exit_code
 
 
 COMMAND = Command(

@@ -195,6 +195,15 @@ class SweepPlan:
     def columns(self) -> tuple[str, ...]:
         return tuple(k for p in self.params for k in p.keys)
 
+    def describe(self) -> str:
+        """One line: the combinations, repeats, runs and distinct tunings of the laws."""
+        combos = len(self.runs) // self.repeat
+        return (
+            f"sweep of {Path(self.scenario).name}: {combos} combination(s) x {self.repeat} "
+            f"repeat(s) = {len(self.runs)} runs, {len(self.tunings)} distinct tuning(s) of the "
+            "laws"
+        )
+
 
 def _seed(base: int, repeat: int, combo: int, unique: bool) -> int:
     key = (repeat, combo) if unique else (repeat,)
@@ -353,27 +362,24 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
             row["error"] = spec.build_error
             row["wall_time_s"] = round(time.perf_counter() - wall0, 4)
             return row
+        from oculomotor.pipeline import RunPlan
         from oculomotor.research.metrics import research_metrics
         from oculomotor.scenario import load_scenario
-        from oculomotor.sim.metrics import check_expectations, summary
-        from oculomotor.sim.run import simulate
 
         scenario = load_scenario(spec.scenario, (*spec.values, ("scenario.seed", spec.seed)))
-        laws = _laws_for(spec, scenario)
-        result = simulate(scenario, laws=laws, stream=None)
-        checks = check_expectations(scenario, result)
-        summ = summary(scenario, result, checks)
+        report = RunPlan(scenario, laws=_laws_for(spec, scenario), stream=None).run()
+        summ = report.summary
         flat: dict[str, Any] = {}
         for k in ("passed", "sim_time_s", "eyes", "head"):
             _flat(k, summ[k], flat)
         flat["transitions"] = len(summ["transitions"])
-        for c in checks:
+        for c in report.checks:
             flat[f"expect.{c.check}.{c.eye}.passed"] = c.passed
             v = c.value
             flat[f"expect.{c.check}.{c.eye}.value"] = (
                 v if v is None or isinstance(v, bool | int | float) else str(v)
             )
-        _flat("research", research_metrics(scenario, result), flat)
+        _flat("research", research_metrics(scenario, report.result), flat)
         row.update(flat)
         row["status"] = "ok" if summ["passed"] else "failed"
     except Exception as exc:  # a failing run is a row, not a crashed sweep
@@ -545,6 +551,19 @@ class SweepReport:
     @property
     def runs_per_s(self) -> float:
         return self.ran / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def summary(self) -> dict[str, Any]:
+        """What ``oculomotor sweep`` prints (``--json``: this object)."""
+        return {
+            "out": str(self.out),
+            "planned": self.planned,
+            "skipped (already done)": self.skipped,
+            "ran": self.ran,
+            "failed [expect]": self.failed,
+            "errors": self.errors,
+            "wall time (s)": round(self.wall_time_s, 2),
+            "runs/s": round(self.runs_per_s, 3) if self.ran else None,
+        }
 
 
 def _prebuild(plan: SweepPlan, todo: Sequence[RunSpec], stream: Stream) -> dict[str, str]:
