@@ -333,19 +333,10 @@ class Detector:
         pts = pts[keep]
         if len(pts) < 8:
             return None
-        A = np.column_stack([pts, np.ones(len(pts))])
-        b = -(pts**2).sum(axis=1)
-        sol, *_ = np.linalg.lstsq(A, b, rcond=None)
-        u, v = -0.5 * float(sol[0]), -0.5 * float(sol[1])
-        r_sq = u * u + v * v - float(sol[2])
-        if not r_sq > 0.0:
+        circle = _fit_circle(pts)
+        if circle is None:
             return None
-        r_fit = math.sqrt(r_sq)
-        dist = np.hypot(pts[:, 0] - u, pts[:, 1] - v)
-        residual = float(np.sqrt(np.mean((dist - r_fit) ** 2)))
-        angles = np.sort(np.arctan2(pts[:, 1] - v, pts[:, 0] - u))
-        gaps = np.diff(np.concatenate([angles, angles[:1] + 2.0 * math.pi]))
-        arc_deg = math.degrees(2.0 * math.pi - float(gaps.max()))
+        u, v, r_fit, residual, arc_deg = circle
         # boundary pixel centres lie where the coverage is `cut`, that far inside the edge
         cut = min(1.0, max(0.0, (contrast + core_grey - self.threshold) / contrast))
         radius = r_fit + cut
@@ -378,6 +369,25 @@ class Detector:
             model_err=model_err,
             arc_deg=arc_deg,
         )
+
+
+def _fit_circle(pts: NDArray[np.float64]) -> tuple[float, float, float, float, float] | None:
+    """The least-squares circle through ``pts`` ``(n, 2)`` (Kasa's fit): ``(u, v, radius,
+    RMS residual, arc spanned in degrees)``, or ``None`` for an imaginary radius."""
+    A = np.column_stack([pts, np.ones(len(pts))])
+    b = -(pts**2).sum(axis=1)
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    u, v = -0.5 * float(sol[0]), -0.5 * float(sol[1])
+    r_sq = u * u + v * v - float(sol[2])
+    if not r_sq > 0.0:
+        return None
+    r_fit = math.sqrt(r_sq)
+    dist = np.hypot(pts[:, 0] - u, pts[:, 1] - v)
+    residual = float(np.sqrt(np.mean((dist - r_fit) ** 2)))
+    angles = np.sort(np.arctan2(pts[:, 1] - v, pts[:, 0] - u))
+    gaps = np.diff(np.concatenate([angles, angles[:1] + 2.0 * math.pi]))
+    arc_deg = math.degrees(2.0 * math.pi - float(gaps.max()))
+    return u, v, r_fit, residual, arc_deg
 
 
 @numba.njit(cache=True, nogil=True)
@@ -578,29 +588,14 @@ def _fill_blob(
 
 
 @numba.njit(cache=True, nogil=True)
-def _find_candidates(
-    gray: np.ndarray,
-    words: np.ndarray,
-    dark_max: int,
-    lo: float,
-    hi: float,
-    max_candidates: int,
-    pad: int,
-    margin: float,
-) -> np.ndarray:
-    """Every candidate blob of ``gray`` measured, one row each (see :data:`_ROW`).
-
-    1. Cells of :data:`_CELL_W` x :data:`_CELL_H` pixels that hold a dark pixel
-       (``<= dark_max``) are marked (8 pixels at a time in ``words``, ``gray`` as 64-bit
-       words, unless it is empty) and grouped, 8-connected.  A blob's pixels lie in one
-       group's cells.
-    2. In each group's box the dark runs are joined into blobs; a blob belongs to the group
-       of its first pixel's cell (so a blob is taken once, by its own group).  Its box
-       ``(bx, by, bw, bh)`` must pass the size tests: at most ``hi`` long; unless it touches
-       the frame's edge, at least ``lo`` and at most ``1.8`` times its width plus 2.
-    3. The ``max_candidates`` largest boxes are measured by :func:`_fit_window` in their
-       windows (the box plus ``pad``, inside the frame), the blob filled (holes too).
-    """
+def _blob_boxes(
+    gray: np.ndarray, words: np.ndarray, dark_max: int, lo: float, hi: float
+) -> tuple[
+    list[tuple[int, int, int, int, int, bool, int, int]], list[tuple[np.ndarray, np.ndarray]]
+]:
+    """Steps 1 and 2 of :func:`_find_candidates`: the blobs that pass the size tests, each
+    ``(area, bx, by, bw, bh, border, group, first run)`` in the order found, and each
+    group's dark runs and their blobs (from :func:`_dark_runs`)."""
     h, w = gray.shape
     cells = np.zeros((-(-h // _CELL_H), -(-w // _CELL_W)), np.int32)
     marked = np.zeros(cells.shape[0], np.bool_)
@@ -609,7 +604,7 @@ def _find_candidates(
     else:
         _mark_dark_cells_slow(gray, dark_max, cells, marked)
     groups = _group_cells(cells, marked)
-    found = []  # (area, bx, by, bw, bh, border, group, first run)
+    found = []
     group_runs = []
     for g in range(groups.shape[0]):
         x0, y0 = _CELL_W * groups[g, 0], _CELL_H * groups[g, 1]
@@ -636,6 +631,35 @@ def _find_candidates(
             if not border and (big < lo or big > 1.8 * min(bw, bh) + 2):
                 continue
             found.append((bw * bh, bx0, by0, bw, bh, border, g, k))
+    return found, group_runs
+
+
+@numba.njit(cache=True, nogil=True)
+def _find_candidates(
+    gray: np.ndarray,
+    words: np.ndarray,
+    dark_max: int,
+    lo: float,
+    hi: float,
+    max_candidates: int,
+    pad: int,
+    margin: float,
+) -> np.ndarray:
+    """Every candidate blob of ``gray`` measured, one row each (see :data:`_ROW`).
+
+    1. Cells of :data:`_CELL_W` x :data:`_CELL_H` pixels that hold a dark pixel
+       (``<= dark_max``) are marked (8 pixels at a time in ``words``, ``gray`` as 64-bit
+       words, unless it is empty) and grouped, 8-connected.  A blob's pixels lie in one
+       group's cells.
+    2. In each group's box the dark runs are joined into blobs; a blob belongs to the group
+       of its first pixel's cell (so a blob is taken once, by its own group).  Its box
+       ``(bx, by, bw, bh)`` must pass the size tests: at most ``hi`` long; unless it touches
+       the frame's edge, at least ``lo`` and at most ``1.8`` times its width plus 2.
+    3. The ``max_candidates`` largest boxes are measured by :func:`_fit_window` in their
+       windows (the box plus ``pad``, inside the frame), the blob filled (holes too).
+    """
+    h, w = gray.shape
+    found, group_runs = _blob_boxes(gray, words, dark_max, lo, hi)
     # the largest boxes first (a stable sort: ties keep the order found)
     n = len(found)
     order = np.argsort(np.array([-f[0] for f in found], dtype=np.int64), kind="mergesort")
@@ -649,17 +673,16 @@ def _find_candidates(
         x1, y1 = min(w, bx + bw + pad), min(h, by + bh + pad)
         filled = np.zeros((y1 - y0 + 2 * _PAD, x1 - x0 + 2 * _PAD), np.uint8)
         _fill_blob(runs, blob, first, (bx, by, bw, bh), filled, x0 - _PAD, y0 - _PAD)
-        status, fill, a, b, c, core, contrast, u, v, radius, compact, e2, e3, e4, spill = (
-            _fit_window(
-                gray, x0, y0, filled, dark_max, (bx - x0, by - y0, bw, bh), not border, margin
-            )
+        fit = _fit_window(
+            gray, x0, y0, filled, dark_max, (bx - x0, by - y0, bw, bh), not border, margin
         )
         row = out[i]
-        row[0], row[1], row[2], row[3], row[4] = status, bx, by, bw, bh
+        row[0], row[1], row[2], row[3], row[4] = fit.status, bx, by, bw, bh
         row[5], row[6], row[7], row[8], row[9] = border, x0, y0, x1, y1
-        row[10], row[11], row[12], row[13], row[14] = ky, kx, fill, a, b
-        row[15], row[16], row[17], row[18], row[19] = c, core, contrast, u, v
-        row[20], row[21], row[22], row[23], row[24], row[25] = radius, compact, e2, e3, e4, spill
+        row[10], row[11], row[12], row[13], row[14] = ky, kx, fit.fill, fit.a, fit.b
+        row[15], row[16], row[17], row[18], row[19] = fit.c, fit.core, fit.contrast, fit.u, fit.v
+        row[20], row[21], row[22] = fit.radius, fit.compact, fit.e2
+        row[23], row[24], row[25] = fit.e3, fit.e4, fit.spill
     return out
 
 
@@ -698,64 +721,47 @@ def _plane_fit(
 _PAD = 3  # the masks' margin in _fit_window (the 7 x 7 dilation reaches 3 px)
 
 
+class _Fit(NamedTuple):
+    """What :func:`_fit_window` made of a candidate (lengths in pixels, coordinates its
+    window's, pixel centres at ``+ 0.5``); a field not reached by its ``status`` is 0."""
+
+    status: int  # _FIT_NONE, _FIT_PARTIAL or _FIT_DISC
+    fill: float  # the blob's pixels over its filled pixels (1: no light hole)
+    a: float  # the background plane a + b x + c y
+    b: float
+    c: float
+    core: float  # the mean grey of the blob's core
+    contrast: float  # the plane at the box's centre less the core
+    # from here on _FIT_DISC only
+    u: float  # the centre
+    v: float
+    radius: float
+    compact: float  # 2 pi E[rho^2] / area
+    e2: float  # the normalised complex moments |E[a z^k]| / E[a |z|^k], k = 2, 3, 4
+    e3: float
+    e4: float
+    spill: float  # the blob's fraction of dark pixels past the disc's edge
+
+
+@numba.njit(cache=True, nogil=True)
+def _no_fit() -> _Fit:
+    return _Fit(_FIT_NONE, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 @numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _fit_window(
-    gray: np.ndarray,
-    x0: int,
-    y0: int,
-    fil: np.ndarray,
-    dark_max: int,
-    box: tuple[int, int, int, int],
-    whole: bool,
-    margin: float,
-) -> tuple[
-    int,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-]:
-    """One candidate in its window, of ``gray`` from ``(x0, y0)`` on and as large as ``fil``
-    less its margin of :data:`_PAD` pixels (coordinates: the window's, pixel centres at
-    ``+ 0.5``): ``(status, fill, a, b, c, core, contrast, u, v, radius, compact, e2, e3, e4,
-    spill)``.
-
-    ``fil`` (0/1) is the blob filled (holes too), ``box`` its box ``(bx, by, bw, bh)``; the
-    blob is its pixels ``<= dark_max``; ``inner`` is ``fil`` dilated by OpenCV's 5 x 5
-    ellipse (the blob and 2 px around it) and the ring is ``inner`` dilated by the 7 x 7
-    ellipse (3 px more), less ``inner`` and the dark pixels.  The background is the plane
-    ``a + b x + c y`` fitted to the ring (least squares, then once more without residuals
-    beyond three robust standard deviations and 3 grey levels); ``core`` is the mean grey of
-    the blob's pixels whose 3 x 3 neighbours (in the window) are all blob pixels (the darkest
-    when there are none), ``contrast`` the plane at the box's centre less that.  Status
-    :data:`_FIT_NONE`: no blob, a ring of fewer than 6 pixels, a singular fit, no contrast,
-    or (a whole blob) coverage adding up to a pixel or less or without spread;
-    :data:`_FIT_PARTIAL`: ``whole`` is false and all up to ``contrast`` is filled in;
-    :data:`_FIT_DISC`: all is.
-
-    Masks are uint8 0/1 with the margin, so that the loops need no bounds tests.  Indices
-    are loop variables plus constants >= 0, or run over row slices from 0: numba then drops
-    its negative-index tests, and vectorises (a tenth of the time or less).
-    """
-    fail = (_FIT_NONE, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+def _window_masks(
+    gray: np.ndarray, x0: int, y0: int, fil: np.ndarray, dark_max: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, int]:
+    """The window of ``gray`` (``roi``, without margin), its dark pixels and the blob's (with
+    the margin; ``blob`` is set outside the window, for the core's erosion), how many pixels
+    are filled and how many are the blob's, and the blob's darkest grey (255 if none)."""
     hy, wx = fil.shape
     ny, nx = hy - 2 * _PAD, wx - 2 * _PAD  # the indices below take _PAD = 3 as read
-    bx, by, bw, bh = box
     roi = np.empty((ny, nx), np.uint8)
     for y in range(ny):
         roi[y] = gray[y0 + y, x0 : x0 + nx]
     dark = np.zeros((hy, wx), np.uint8)
-    blob = np.ones((hy, wx), np.uint8)  # outside the window: set (for the core's erosion)
+    blob = np.ones((hy, wx), np.uint8)
     n_filled = 0
     n_blob = 0
     darkest = 255
@@ -770,10 +776,14 @@ def _fit_window(
             n_filled += f
             n_blob += b
             darkest = min(darkest, g if b else 255)
-    if n_blob == 0:
-        return fail
-    fill = n_blob / n_filled
-    # inner = fil dilated by the 5 x 5 ellipse: rows -1..1 of width 5, column 0 of height 5
+    return roi, dark, blob, n_filled, n_blob, darkest
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _inner_mask(fil: np.ndarray) -> np.ndarray:
+    """``fil`` dilated by the 5 x 5 ellipse: rows -1..1 of width 5, column 0 of height 5."""
+    hy, wx = fil.shape
+    ny, nx = hy - 2 * _PAD, wx - 2 * _PAD
     h2 = np.zeros((hy, wx), np.uint8)
     for y in range(hy):
         for x in range(wx - 4):
@@ -783,8 +793,18 @@ def _fit_window(
         for x in range(nx):
             i = h2[y + 2, x + 3] | h2[y + 3, x + 3] | h2[y + 4, x + 3]
             inner[y + 3, x + 3] = i | fil[y + 1, x + 3] | fil[y + 5, x + 3]
-    # the ring: inner dilated by the 7 x 7 ellipse (rows -1..1 of width 7, rows -2..2 of
-    # width 5, column 0 of height 7), less inner and the dark pixels
+    return inner
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _ring_points(
+    roi: np.ndarray, dark: np.ndarray, inner: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The background ring's pixels ``(x, y, grey)`` (the first ``n`` of each array):
+    ``inner`` dilated by the 7 x 7 ellipse (rows -1..1 of width 7, rows -2..2 of width 5,
+    column 0 of height 7), less ``inner`` and the dark pixels."""
+    hy, wx = inner.shape
+    ny, nx = roi.shape
     h2i = np.zeros((hy, wx), np.uint8)
     h3i = np.zeros((hy, wx), np.uint8)
     for y in range(hy):
@@ -806,9 +826,17 @@ def _fit_window(
                 ring_y[n_ring] = y + 0.5
                 ring_g[n_ring] = roi[y, x]
                 n_ring += 1
-    if n_ring < 6:
-        return fail
-    # the background plane, in centred coordinates (well-conditioned normal equations)
+    return ring_x, ring_y, ring_g, n_ring
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _background_plane(
+    ring_x: np.ndarray, ring_y: np.ndarray, ring_g: np.ndarray, n_ring: int
+) -> tuple[bool, float, float, float]:
+    """The plane ``a + b x + c y`` fitted to the first ``n_ring`` ring points (least squares,
+    then once more without residuals beyond three robust standard deviations and 3 grey
+    levels); not ``ok`` on a singular fit.  ``ring_x`` and ``ring_y`` are centred in place."""
+    # in centred coordinates: well-conditioned normal equations
     mx = ring_x[:n_ring].mean()
     my = ring_y[:n_ring].mean()
     ring_x[:n_ring] -= mx
@@ -816,7 +844,7 @@ def _fit_window(
     keep = np.ones(n_ring, dtype=np.bool_)
     ok, a, b, c = _plane_fit(ring_x, ring_y, ring_g, keep, n_ring)
     if not ok:
-        return fail
+        return False, a, b, c
     res = np.empty(n_ring)
     for k in range(n_ring):
         res[k] = abs(ring_g[k] - (a + b * ring_x[k] + c * ring_y[k]))
@@ -828,10 +856,21 @@ def _fit_window(
     if 6 <= n_keep < n_ring:
         ok, a, b, c = _plane_fit(ring_x, ring_y, ring_g, keep, n_ring)
         if not ok:
-            return fail
+            return False, a, b, c
     a -= b * mx + c * my
-    # the core: the blob (in its box) eroded by a 3 x 3 square (rows of 3, then columns;
-    # outside the window all is set)
+    return True, a, b, c
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _core_grey(
+    roi: np.ndarray, blob: np.ndarray, box: tuple[int, int, int, int], darkest: int
+) -> float:
+    """The mean grey of the blob's pixels whose 3 x 3 neighbours are all blob pixels: the
+    blob (in its box) eroded by a 3 x 3 square, rows of 3 then columns, outside the window
+    all set; ``darkest`` when none are."""
+    hy, wx = blob.shape
+    ny = hy - 2 * _PAD
+    bx, by, bw, bh = box
     rows = np.ones((hy, wx), np.uint8)
     for y in range(max(0, by - 1), min(ny, by + bh + 1)):
         src = blob[y + 3]
@@ -847,16 +886,23 @@ def _fit_window(
             e = up[bx + i + 3] & mid[bx + i + 3] & down[bx + i + 3]
             total += e * g_row[bx + i]
             count += e
-    core = total / count if count else float(darkest)
-    contrast = a + b * (bx + 0.5 * bw) + c * (by + 0.5 * bh) - core
-    if contrast <= 0.0:
-        return fail
-    if not whole:
-        return (_FIT_PARTIAL, fill, a, b, c, core, contrast, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    # the fraction of each pixel the disc covers, grey = (1 - f) bg + f core, over inner
-    # (in the box, 2 px wider)
-    ia, ib = max(0, bx - 2), min(nx, bx + bw + 2)
-    ja, jb = max(0, by - 2), min(ny, by + bh + 2)
+    return total / count if count else float(darkest)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _coverage(
+    roi: np.ndarray,
+    inner: np.ndarray,
+    bounds: tuple[int, int, int, int],
+    plane: tuple[float, float, float],
+    core: float,
+) -> tuple[np.ndarray, float, float, float]:
+    """The fraction of each pixel the disc covers, ``grey = (1 - f) bg + f core``, over
+    ``inner`` within ``bounds = (ia, ib, ja, jb)`` (columns, rows); and its sums
+    ``(sum f, sum f x, sum f y)``."""
+    ny, nx = roi.shape
+    ia, ib, ja, jb = bounds
+    a, b, c = plane
     cover = np.zeros((ny, nx))
     s0 = sx = sy = 0.0
     for y in range(ja, jb):
@@ -873,11 +919,23 @@ def _fit_window(
             s0 += f
             sx += f * xc
             sy += f * yc
-    if s0 <= 1.0:
-        return fail
-    area, u, v = s0, sx / s0, sy / s0
-    # refine in a circular window reaching just past the partly covered pixels, so that
-    # little of the surroundings (clutter, a curved background) counts
+    return cover, s0, sx, sy
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _refine_centre(
+    cover: np.ndarray,
+    bounds: tuple[int, int, int, int],
+    area: float,
+    u: float,
+    v: float,
+    margin: float,
+) -> tuple[bool, float, float, float, float, float, float]:
+    """Area and centre refined three times in a circular window reaching ``margin`` past
+    the radius, so that little of the surroundings (clutter, a curved background) counts:
+    ``(ok, area, u, v, cu, cv, lim)``, the last window centred at ``(cu, cv)`` with squared
+    reach ``lim``; not ``ok`` when a window covers a pixel or less."""
+    ia, ib, ja, jb = bounds
     cu, cv, lim = u, v, 0.0
     for _ in range(3):
         reach = math.sqrt(area / math.pi) + margin
@@ -895,9 +953,24 @@ def _fit_window(
                 sx += f * xc
                 sy += f * yc
         if s0 <= 1.0:
-            return fail
+            return False, area, u, v, cu, cv, lim
         area, u, v = s0, sx / s0, sy / s0
-    # moments of the last window about the centre, z = (x - u) + i (y - v)
+    return True, area, u, v, cu, cv, lim
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _moments(
+    cover: np.ndarray,
+    bounds: tuple[int, int, int, int],
+    u: float,
+    v: float,
+    window: tuple[float, float, float],
+) -> tuple[float, float, float, float]:
+    """Moments of the coverage in ``window = (cu, cv, lim)`` (centre, squared reach) about
+    the centre ``(u, v)``, ``z = (x - u) + i (y - v)``: ``(sum f |z|^2, e2, e3, e4)``, ``ek``
+    the normalised complex moment ``|sum f z^k| / sum |f| |z|^k``."""
+    ia, ib, ja, jb = bounds
+    cu, cv, lim = window
     m2 = z2r = z2i = z3r = z3i = z4r = z4i = d2 = d3 = d4 = 0.0
     reach = math.sqrt(lim)
     for y in range(max(ja, int(cv - reach)), min(jb, int(cv + reach) + 1)):
@@ -923,16 +996,21 @@ def _fit_window(
             d2 += af * r2
             d3 += af * r2 * math.sqrt(r2)
             d4 += af * r2 * r2
-    if m2 <= 0.0:
-        return fail
-    radius = math.sqrt(area / math.pi)
-    # a pixel is a box: its own spread adds 1/6 px^2 to E[rho^2] of what it samples
-    compact = 2.0 * math.pi * (m2 / area - 1.0 / 6.0) / area
     e2 = math.hypot(z2r, z2i) / max(d2, 1e-12)
     e3 = math.hypot(z3r, z3i) / max(d3, 1e-12)
     e4 = math.hypot(z4r, z4i) / max(d4, 1e-12)
-    # dark pixels beyond the disc's edge: corners of a square, arms of an irregular blob
-    lim = (radius + margin) ** 2
+    return m2, e2, e3, e4
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _spill(
+    blob: np.ndarray, box: tuple[int, int, int, int], disc: tuple[float, float, float]
+) -> int:
+    """How many of the blob's pixels lie beyond ``disc = (u, v, reach)``: corners of a
+    square, arms of an irregular blob."""
+    bx, by, bw, bh = box
+    u, v, reach = disc
+    lim = reach**2
     beyond = 0
     for y in range(by, by + bh):
         yc = y + 0.5
@@ -940,8 +1018,76 @@ def _fit_window(
         for i in range(bw):
             xc = bx + i + 0.5
             beyond += src[i] & ((xc - u) * (xc - u) + (yc - v) * (yc - v) > lim)
-    spill = beyond / n_blob
-    return (_FIT_DISC, fill, a, b, c, core, contrast, u, v, radius, compact, e2, e3, e4, spill)
+    return beyond
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _fit_window(
+    gray: np.ndarray,
+    x0: int,
+    y0: int,
+    fil: np.ndarray,
+    dark_max: int,
+    box: tuple[int, int, int, int],
+    whole: bool,
+    margin: float,
+) -> _Fit:
+    """One candidate in its window, of ``gray`` from ``(x0, y0)`` on and as large as ``fil``
+    less its margin of :data:`_PAD` pixels (coordinates: the window's, pixel centres at
+    ``+ 0.5``).
+
+    ``fil`` (0/1) is the blob filled (holes too), ``box`` its box ``(bx, by, bw, bh)``; the
+    blob is its pixels ``<= dark_max``; ``inner`` is ``fil`` dilated by OpenCV's 5 x 5
+    ellipse (the blob and 2 px around it) and the ring is ``inner`` dilated by the 7 x 7
+    ellipse (3 px more), less ``inner`` and the dark pixels.  The background is the plane
+    fitted to the ring (:func:`_background_plane`); ``core`` is the mean grey of the blob's
+    core (:func:`_core_grey`), ``contrast`` the plane at the box's centre less that.  Status
+    :data:`_FIT_NONE`: no blob, a ring of fewer than 6 pixels, a singular fit, no contrast,
+    or (a whole blob) coverage adding up to a pixel or less or without spread;
+    :data:`_FIT_PARTIAL`: ``whole`` is false and all up to ``contrast`` is filled in;
+    :data:`_FIT_DISC`: all is.
+
+    Masks are uint8 0/1 with the margin, so that the loops need no bounds tests.  Indices
+    are loop variables plus constants >= 0, or run over row slices from 0: numba then drops
+    its negative-index tests, and vectorises (a tenth of the time or less).
+    """
+    bx, by, bw, bh = box
+    roi, dark, blob, n_filled, n_blob, darkest = _window_masks(gray, x0, y0, fil, dark_max)
+    if n_blob == 0:
+        return _no_fit()
+    fill = n_blob / n_filled
+    inner = _inner_mask(fil)
+    ring_x, ring_y, ring_g, n_ring = _ring_points(roi, dark, inner)
+    if n_ring < 6:
+        return _no_fit()
+    ok, a, b, c = _background_plane(ring_x, ring_y, ring_g, n_ring)
+    if not ok:
+        return _no_fit()
+    core = _core_grey(roi, blob, box, darkest)
+    contrast = a + b * (bx + 0.5 * bw) + c * (by + 0.5 * bh) - core
+    if contrast <= 0.0:
+        return _no_fit()
+    if not whole:
+        return _Fit(
+            _FIT_PARTIAL, fill, a, b, c, core, contrast, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        )
+    ny, nx = roi.shape
+    # the coverage is taken over inner in the box, 2 px wider
+    bounds = (max(0, bx - 2), min(nx, bx + bw + 2), max(0, by - 2), min(ny, by + bh + 2))
+    cover, s0, sx, sy = _coverage(roi, inner, bounds, (a, b, c), core)
+    if s0 <= 1.0:
+        return _no_fit()
+    ok, area, u, v, cu, cv, lim = _refine_centre(cover, bounds, s0, sx / s0, sy / s0, margin)
+    if not ok:
+        return _no_fit()
+    m2, e2, e3, e4 = _moments(cover, bounds, u, v, (cu, cv, lim))
+    if m2 <= 0.0:
+        return _no_fit()
+    radius = math.sqrt(area / math.pi)
+    # a pixel is a box: its own spread adds 1/6 px^2 to E[rho^2] of what it samples
+    compact = 2.0 * math.pi * (m2 / area - 1.0 / 6.0) / area
+    spill = _spill(blob, box, (u, v, radius + margin)) / n_blob
+    return _Fit(_FIT_DISC, fill, a, b, c, core, contrast, u, v, radius, compact, e2, e3, e4, spill)
 
 
 def _visible_fraction(u: float, v: float, r: float, w: int, h: int) -> float:
