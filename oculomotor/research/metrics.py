@@ -667,51 +667,27 @@ def _r(x: float | None, nd: int = 6) -> float | None:
     return None if x is None else round(float(x), nd)
 
 
-def research_metrics(
-    scenario: Scenario, result: SimResult, n_grid: int = DEFAULT_GRID
-) -> dict[str, Any]:
-    """Every metric of this module as one FLAT dict of scalars (floats, ints, bools, None),
-    stable snake_case keys; ``<eye>`` is each eye's :func:`key_suffix` (per-eye keys exist for
-    every eye of the result). Times in s, angles in deg, solid angles in sr, fractions in
-    [0, 1]; None: not defined for this run.
+def _run_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+    """Run: ``sim_time_s``, ``ticks_n``, ``eyes_n``, ``targets_n``."""
+    return {
+        "sim_time_s": _r(result.sim_time_s),
+        "ticks_n": len(result.t),
+        "eyes_n": len(result.eyes),
+        "targets_n": len(scenario.targets),
+    }
 
-    Run: ``sim_time_s``, ``ticks_n``, ``eyes_n``, ``targets_n``.
 
-    Detection (:func:`detection_times`; the primary target, ``targets[0]``):
+def _detection_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+    """Detection (:func:`detection_times`; the primary target, ``targets[0]``):
     ``target_detectable`` (bool: detectable at some tick), ``target_detectable_s`` (first
     detectable), ``target_in_view_s`` (first in some eye's image), ``target_detected_s``
     (first detected), ``detection_latency_s`` (detected - detectable), ``in_view_latency_s``
     (in view - detectable), ``detected_by`` (str, the eye). Over all targets:
     ``targets_detectable_n``, ``targets_detected_n``, ``detection_latency_s_max`` (the
-    largest latency of the detected targets).
-
-    Coverage (:func:`visual_coverage`; for ``union`` and each ``<eye>``):
-    ``coverage_per_s_<x>``, ``coverage_cumulative_<x>``, ``coverage_instant_<x>``,
-    ``field_of_regard_sr_<x>``; and ``coverage_windows_n``, ``coverage_grid_n``.
-
-    Binocular (:func:`binocular_overlap`, the first two eyes; None with one eye):
-    ``binocular_overlap_mean``, ``binocular_overlap_scan_mean``, ``binocular_scan_ticks``,
-    ``binocular_target_both_fraction``, ``binocular_visible_both_fraction``.
-
-    Main sequence (:func:`main_sequence`): ``saccades_n`` (every saccade of the table),
-    ``saccades_n_<eye>``, ``main_sequence_n`` (finished saccades, used by the fits),
-    ``saccade_amplitude_mean_deg``, ``saccade_duration_mean_s``,
-    ``saccade_peak_speed_mean_deg_s``, ``main_sequence_intercept_ms``,
-    ``main_sequence_slope_ms_per_deg``, ``main_sequence_duration_r2``,
-    ``main_sequence_vmax_deg_s``, ``main_sequence_c_deg``.
-
-    Inter-saccade intervals (:func:`saccade_intervals`; pooled without a suffix, and per
-    ``<eye>``): ``isi_n``, ``isi_mean_s``, ``isi_median_s``, ``isi_min_s``, ``isi_cv``.
-    """
-    t = result.t
-    out: dict[str, Any] = {
-        "sim_time_s": _r(result.sim_time_s),
-        "ticks_n": len(t),
-        "eyes_n": len(result.eyes),
-        "targets_n": len(scenario.targets),
-    }
+    largest latency of the detected targets)."""
     det = detection_times(scenario, result)
     first = det[0] if det else None
+    out: dict[str, Any] = {}
     out["target_detectable"] = bool(first.detectable) if first else False
     out["target_detectable_s"] = _r(first.detectable_s) if first else None
     out["target_in_view_s"] = _r(first.in_view_s) if first else None
@@ -723,26 +699,44 @@ def research_metrics(
     out["targets_detectable_n"] = sum(d.detectable for d in det)
     out["targets_detected_n"] = sum(d.detected_s is not None for d in det)
     out["detection_latency_s_max"] = _r(max(lat)) if lat else None
+    return out
 
-    p = _footprint_pass(scenario, result, n_grid)
-    cov = _coverage(p, len(t))
-    out["coverage_grid_n"] = n_grid
-    out["coverage_windows_n"] = cov.windows
+
+def _coverage_metrics(cov: Coverage, n_grid: int) -> dict[str, Any]:
+    """Coverage (:func:`visual_coverage`; for ``union`` and each ``<eye>``):
+    ``coverage_per_s_<x>``, ``coverage_cumulative_<x>``, ``coverage_instant_<x>``,
+    ``field_of_regard_sr_<x>``; and ``coverage_windows_n``, ``coverage_grid_n``."""
+    out: dict[str, Any] = {"coverage_grid_n": n_grid, "coverage_windows_n": cov.windows}
     for sfx, c in [("union", cov.union)] + [(key_suffix(k), v) for k, v in cov.eyes.items()]:
         out[f"coverage_per_s_{sfx}"] = _r(c.per_s)
         out[f"coverage_cumulative_{sfx}"] = _r(c.cumulative)
         out[f"coverage_instant_{sfx}"] = _r(c.instant)
         out[f"field_of_regard_sr_{sfx}"] = _r(c.field_of_regard_sr)
+    return out
 
-    bino = _binocular(scenario, result, p)
-    out["binocular_overlap_mean"] = _r(bino.mean) if bino else None
-    out["binocular_overlap_scan_mean"] = _r(bino.scan_mean) if bino else None
-    out["binocular_scan_ticks"] = bino.scan_ticks if bino else None
-    out["binocular_target_both_fraction"] = _r(bino.target_both_fraction) if bino else None
-    out["binocular_visible_both_fraction"] = _r(bino.visible_both_fraction) if bino else None
 
+def _binocular_metrics(bino: BinocularOverlap | None) -> dict[str, Any]:
+    """Binocular (:func:`binocular_overlap`, the first two eyes; None with one eye):
+    ``binocular_overlap_mean``, ``binocular_overlap_scan_mean``, ``binocular_scan_ticks``,
+    ``binocular_target_both_fraction``, ``binocular_visible_both_fraction``."""
+    return {
+        "binocular_overlap_mean": _r(bino.mean) if bino else None,
+        "binocular_overlap_scan_mean": _r(bino.scan_mean) if bino else None,
+        "binocular_scan_ticks": bino.scan_ticks if bino else None,
+        "binocular_target_both_fraction": _r(bino.target_both_fraction) if bino else None,
+        "binocular_visible_both_fraction": _r(bino.visible_both_fraction) if bino else None,
+    }
+
+
+def _saccade_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+    """Main sequence (:func:`main_sequence`): ``saccades_n`` (every saccade of the table),
+    ``saccades_n_<eye>``, ``main_sequence_n`` (finished saccades, used by the fits),
+    ``saccade_amplitude_mean_deg``, ``saccade_duration_mean_s``,
+    ``saccade_peak_speed_mean_deg_s``, ``main_sequence_intercept_ms``,
+    ``main_sequence_slope_ms_per_deg``, ``main_sequence_duration_r2``,
+    ``main_sequence_vmax_deg_s``, ``main_sequence_c_deg``."""
     table = saccade_table(result)
-    out["saccades_n"] = len(table)
+    out: dict[str, Any] = {"saccades_n": len(table)}
     for name in result.eyes:
         out[f"saccades_n_{key_suffix(name)}"] = sum(r["eye"] == name for r in table)
     ms = main_sequence(scenario, result)
@@ -755,14 +749,44 @@ def research_metrics(
     out["main_sequence_duration_r2"] = _r(ms.duration_r2)
     out["main_sequence_vmax_deg_s"] = _r(ms.vmax_deg_s)
     out["main_sequence_c_deg"] = _r(ms.c_deg)
+    return out
 
+
+def _interval_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+    """Inter-saccade intervals (:func:`saccade_intervals`; pooled without a suffix, and per
+    ``<eye>``): ``isi_n``, ``isi_mean_s``, ``isi_median_s``, ``isi_min_s``, ``isi_cv``."""
     per, pooled = saccade_intervals(scenario, result)
+    out: dict[str, Any] = {}
     for sfx, s in [("", pooled)] + [(f"_{key_suffix(k)}", v) for k, v in per.items()]:
         out[f"isi_n{sfx}"] = s.n
         out[f"isi_mean_s{sfx}"] = _r(s.mean_s)
         out[f"isi_median_s{sfx}"] = _r(s.median_s)
         out[f"isi_min_s{sfx}"] = _r(s.min_s)
         out[f"isi_cv{sfx}"] = _r(s.cv)
+    return out
+
+
+def research_metrics(
+    scenario: Scenario, result: SimResult, n_grid: int = DEFAULT_GRID
+) -> dict[str, Any]:
+    """Every metric of this module as one FLAT dict of scalars (floats, ints, bools, None),
+    stable snake_case keys; ``<eye>`` is each eye's :func:`key_suffix` (per-eye keys exist for
+    every eye of the result). Times in s, angles in deg, solid angles in sr, fractions in
+    [0, 1]; None: not defined for this run.
+
+    The keys, family by family in this order: run (:func:`_run_metrics`), detection
+    (:func:`_detection_metrics`), coverage (:func:`_coverage_metrics`), binocular
+    (:func:`_binocular_metrics`), main sequence (:func:`_saccade_metrics`) and inter-saccade
+    intervals (:func:`_interval_metrics`); each family's docstring names its keys.
+    """
+    out = _run_metrics(scenario, result)
+    out.update(_detection_metrics(scenario, result))
+    # coverage and binocular overlap share one pass over the eyes' footprints
+    p = _footprint_pass(scenario, result, n_grid)
+    out.update(_coverage_metrics(_coverage(p, len(result.t)), n_grid))
+    out.update(_binocular_metrics(_binocular(scenario, result, p)))
+    out.update(_saccade_metrics(scenario, result))
+    out.update(_interval_metrics(scenario, result))
     return out
 
 
