@@ -448,7 +448,6 @@ class Emulator:
 
     def _axis_command(self, ax: _Axis, cmd: Cmd, value: int | None, t: float) -> str:
         name = ax.axis.label
-        m = ax.motion
         if value is None:
             return self._axis_query(ax, cmd, t)
         if cmd in (Cmd.POSITION, Cmd.OFFSET):
@@ -467,23 +466,7 @@ class Emulator:
                 self._move(ax, target, t)
             return "*"
         if cmd is Cmd.SPEED:
-            if self._velocity_mode:
-                if abs(value) > ax.upper:
-                    return f"! Maximum allowable {name} speed is {ax.upper}"
-                ax.vel_cmd = value
-                m.command_velocity(t, float(value), ax.accel)
-                return "*"
-            if value < 0:
-                return "! Illegal argument"
-            if value > ax.upper:
-                return f"! Maximum allowable {name} speed is {ax.upper}"
-            if value < ax.lower:
-                return f"! Minimum allowable {name} speed is {ax.lower}"
-            ax.move_speed = value
-            m.advance(t)
-            if m.end_position is not None:  # a move under way takes the new speed
-                self._move(ax, round(m.end_position), t)
-            return "*"
+            return self._axis_speed(ax, value, t)
         if cmd is Cmd.ACCEL:
             if value < 1:
                 return "! Illegal argument"
@@ -507,6 +490,28 @@ class Emulator:
             ax.lower = value
             return "*"
         return "! Illegal argument"  # a query-only command given a value
+
+    def _axis_speed(self, ax: _Axis, value: int, t: float) -> str:
+        """``PS``/``TS`` with a value: the velocity (velocity mode) or the move speed."""
+        name = ax.axis.label
+        m = ax.motion
+        if self._velocity_mode:
+            if abs(value) > ax.upper:
+                return f"! Maximum allowable {name} speed is {ax.upper}"
+            ax.vel_cmd = value
+            m.command_velocity(t, float(value), ax.accel)
+            return "*"
+        if value < 0:
+            return "! Illegal argument"
+        if value > ax.upper:
+            return f"! Maximum allowable {name} speed is {ax.upper}"
+        if value < ax.lower:
+            return f"! Minimum allowable {name} speed is {ax.lower}"
+        ax.move_speed = value
+        m.advance(t)
+        if m.end_position is not None:  # a move under way takes the new speed
+            self._move(ax, round(m.end_position), t)
+        return "*"
 
     def _axis_query(self, ax: _Axis, cmd: Cmd, t: float) -> str:
         name = ax.axis.label

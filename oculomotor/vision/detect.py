@@ -1034,18 +1034,11 @@ def _fit_window(
 ) -> _Fit:
     """One candidate in its window, of ``gray`` from ``(x0, y0)`` on and as large as ``fil``
     less its margin of :data:`_PAD` pixels (coordinates: the window's, pixel centres at
-    ``+ 0.5``).
-
-    ``fil`` (0/1) is the blob filled (holes too), ``box`` its box ``(bx, by, bw, bh)``; the
-    blob is its pixels ``<= dark_max``; ``inner`` is ``fil`` dilated by OpenCV's 5 x 5
-    ellipse (the blob and 2 px around it) and the ring is ``inner`` dilated by the 7 x 7
-    ellipse (3 px more), less ``inner`` and the dark pixels.  The background is the plane
-    fitted to the ring (:func:`_background_plane`); ``core`` is the mean grey of the blob's
-    core (:func:`_core_grey`), ``contrast`` the plane at the box's centre less that.  Status
-    :data:`_FIT_NONE`: no blob, a ring of fewer than 6 pixels, a singular fit, no contrast,
-    or (a whole blob) coverage adding up to a pixel or less or without spread;
-    :data:`_FIT_PARTIAL`: ``whole`` is false and all up to ``contrast`` is filled in;
-    :data:`_FIT_DISC`: all is.
+    ``+ 0.5``); ``fil`` (0/1) is the blob filled (holes too), ``box`` its box ``(bx, by, bw,
+    bh)``, the blob its pixels ``<= dark_max``.  Status :data:`_FIT_NONE`: no blob, a ring of
+    fewer than 6 pixels, a singular fit, no contrast, or (a whole blob) coverage adding up to
+    a pixel or less or without spread; :data:`_FIT_PARTIAL`: ``whole`` is false and all up to
+    ``contrast`` is filled in; :data:`_FIT_DISC`: all is.
 
     Masks are uint8 0/1 with the margin, so that the loops need no bounds tests.  Indices
     are loop variables plus constants >= 0, or run over row slices from 0: numba then drops

@@ -48,6 +48,27 @@ def _height_in(n_eyes: int, target_accel: bool) -> float:
     return 3.2 * n_eyes + 0.8 + (1.6 if target_accel else 0.0)
 
 
+def _mode_strip(strip: Any, t: np.ndarray, modes: np.ndarray, dt: float) -> None:
+    """The mode of each tick as a coloured strip under an eye's angle plot, with its legend."""
+    from matplotlib.colors import ListedColormap
+
+    cmap = ListedColormap([MODE_COLOURS[m] for m in Mode])
+    strip.imshow(
+        modes[None, :],
+        aspect="auto",
+        cmap=cmap,
+        vmin=-0.5,
+        vmax=len(Mode) - 0.5,
+        extent=(t[0], t[-1] + dt, 0, 1),
+        interpolation="nearest",
+    )
+    for m in Mode:
+        strip.plot([], [], "s", color=MODE_COLOURS[m], label=m.label)
+    strip.set_yticks([])
+    strip.set_ylim(0, 1)
+    strip.legend(loc="upper right", bbox_to_anchor=(1, -0.35), fontsize=7, ncol=4, frameon=False)
+
+
 def plot_run(
     result: SimResult, path: str | Path, *, axis: str = "pan", target_accel: bool = False
 ) -> Path:
@@ -58,7 +79,6 @@ def plot_run(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
 
     if axis not in ("pan", "tilt"):
         raise ValueError(f"axis must be 'pan' or 'tilt', got {axis!r}")
@@ -98,24 +118,7 @@ def plot_run(
         ax.set_title(f"{result.scenario} - eye '{name}'", fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
-        cmap = ListedColormap([MODE_COLOURS[m] for m in Mode])
-        dt = result.period_s
-        strip.imshow(
-            tr.mode[None, :],
-            aspect="auto",
-            cmap=cmap,
-            vmin=-0.5,
-            vmax=len(Mode) - 0.5,
-            extent=(t[0], t[-1] + dt, 0, 1),
-            interpolation="nearest",
-        )
-        for m in Mode:
-            strip.plot([], [], "s", color=MODE_COLOURS[m], label=m.label)
-        strip.set_yticks([])
-        strip.set_ylim(0, 1)
-        strip.legend(
-            loc="upper right", bbox_to_anchor=(1, -0.35), fontsize=7, ncol=4, frameon=False
-        )
+        _mode_strip(strip, t, tr.mode, result.period_s)
     axes[-1].set_xlabel("time (s)")
     return _save(fig, path)
 

@@ -251,24 +251,7 @@ class RerunSink(BaseSink):
                     columns=rr.Scalars.columns(scalars=np.asarray(cols[f"horizon/{ax}"])),
                 )
             if "pose" in cols:
-                pose = np.asarray(cols["pose"], dtype=float)
-                q = camera_quaternions(self._mount(eye).rest_rad, pose[:, 0], pose[:, 1])
-                rec.send_columns(
-                    f"world/{eye}/camera",
-                    indexes=index,
-                    columns=rr.Transform3D.columns(quaternion=q),
-                )
-                ok = [i for i, v in enumerate(cols["sight"]) if v is not None]
-                if ok:
-                    rec.send_columns(
-                        f"world/{eye}/sight",
-                        indexes=self._index(
-                            [cols["tick"][i] for i in ok], [cols["time"][i] for i in ok]
-                        ),
-                        columns=rr.LineStrips3D.columns(
-                            strips=[[cols["sight"][i]] for i in ok]
-                        ).partition([1] * len(ok)),
-                    )
+                self._send_pose(eye, cols, index)
         world = self._cols.get("__world__")
         if world and world["points"] and world["points"][0]:
             n = len(world["points"][0])
@@ -277,6 +260,26 @@ class RerunSink(BaseSink):
                 "world/targets",
                 indexes=self._index(world["tick"], world["time"]),
                 columns=rr.Points3D.columns(positions=flat).partition([n] * len(world["tick"])),
+            )
+
+    def _send_pose(self, eye: str, cols: dict[str, list[Any]], index: list[rr.TimeColumn]) -> None:
+        """``eye``'s camera pose and line of sight, as columns."""
+        rec = self.rec
+        pose = np.asarray(cols["pose"], dtype=float)
+        q = camera_quaternions(self._mount(eye).rest_rad, pose[:, 0], pose[:, 1])
+        rec.send_columns(
+            f"world/{eye}/camera",
+            indexes=index,
+            columns=rr.Transform3D.columns(quaternion=q),
+        )
+        ok = [i for i, v in enumerate(cols["sight"]) if v is not None]
+        if ok:
+            rec.send_columns(
+                f"world/{eye}/sight",
+                indexes=self._index([cols["tick"][i] for i in ok], [cols["time"][i] for i in ok]),
+                columns=rr.LineStrips3D.columns(strips=[[cols["sight"][i]] for i in ok]).partition(
+                    [1] * len(ok)
+                ),
             )
 
     def _mount(self, eye: str) -> Mount:
