@@ -487,6 +487,76 @@ _SHAPE_CODES = {"disc": _DISC, "ring": _RING, "square": _SQUARE}
 
 
 @numba.njit(cache=True, nogil=True)
+def _draw_shape(shape: np.ndarray, clean: np.ndarray) -> None:
+    """Draw one row of :func:`_draw_frame`'s ``shapes`` over ``clean`` in its window."""
+    sub = _SUPERSAMPLE
+    kind = int(shape[0])
+    x0, y0, x1, y1 = int(shape[1]), int(shape[2]), int(shape[3]), int(shape[4])
+    u, v, r, angle = shape[5], shape[6], shape[7], shape[8]
+    level = np.float32(shape[9])
+    hole = _RING_INNER_RATIO * r if kind == _RING else -1.0
+    # the square's sub-samples in float32, as _square_coverage takes them
+    cs, sn = np.float32(math.cos(angle)), np.float32(math.sin(angle))
+    uf, vf, rf = np.float32(u), np.float32(v), np.float32(r)
+    for j in range(y1 - y0):
+        row = clean[y0 + j, x0:x1]
+        dy = y0 + j + 0.5 - v
+        for i in range(x1 - x0):
+            dx = x0 + i + 0.5 - u
+            if kind == _SQUARE:
+                inside = 0
+                for sj in range(sub):
+                    py = np.float32(y0 + j) + np.float32((sj + 0.5) / sub) - vf
+                    for si in range(sub):
+                        px = np.float32(x0 + i) + np.float32((si + 0.5) / sub) - uf
+                        xr = cs * px + sn * py
+                        yr = -sn * px + cs * py
+                        inside += int(abs(xr) <= rf and abs(yr) <= rf)
+                a = inside / (sub * sub)
+            else:
+                d = math.sqrt(dx * dx + dy * dy)
+                a = min(max(r + 0.5 - d, 0.0), 1.0)
+                if hole > 0.0:
+                    a -= min(max(hole + 0.5 - d, 0.0), 1.0)
+            row[i] += np.float32(a) * (level - row[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_noise(
+    shapes: np.ndarray,
+    pick: np.ndarray,
+    clean: np.ndarray,
+    field: np.ndarray,
+    noisy: bool,
+    margin: int,
+    frame: np.ndarray,
+) -> None:
+    """Every window of ``shapes``, ``margin`` wider, into ``frame`` as ``round(clean +
+    noise)`` clipped to 0-255 (see :func:`_draw_frame`)."""
+    h, w = clean.shape
+    n = shapes.shape[0]
+    fh, fw = field.shape
+    for k in range(n):
+        x0 = max(0, int(shapes[k, 1]) - margin)
+        y0 = max(0, int(shapes[k, 2]) - margin)
+        x1 = min(w, int(shapes[k, 3]) + margin)
+        y1 = min(h, int(shapes[k, 4]) + margin)
+        nx = x1 - x0
+        oy = int(pick[2 * k] * (fh - (y1 - y0) + 1))
+        ox = int(pick[2 * k + 1] * (fw - nx + 1))
+        for j in range(y1 - y0):
+            src = clean[y0 + j, x0:x1]
+            dst = frame[y0 + j, x0:x1]
+            if noisy:
+                add = field[oy + j, ox : ox + nx]
+                for i in range(nx):
+                    dst[i] = np.uint8(min(max(np.rint(src[i] + add[i]), 0.0), 255.0))
+            else:
+                for i in range(nx):
+                    dst[i] = np.uint8(min(max(np.rint(src[i]), 0.0), 255.0))
+
+
+@numba.njit(cache=True, nogil=True)
 def _draw_frame(
     shapes: np.ndarray,
     pick: np.ndarray,
@@ -511,59 +581,10 @@ def _draw_frame(
     side ``2 r`` turned by ``angle`` the share of :data:`_SUPERSAMPLE` squared sub-samples
     inside it (as :func:`_square_coverage`).  Rows are taken as slices, indexed from 0:
     numba then spares the negative-index tests (three times faster)."""
-    h, w = clean.shape
-    n = shapes.shape[0]
-    sub = _SUPERSAMPLE
-    for k in range(n):
-        kind = int(shapes[k, 0])
-        x0, y0, x1, y1 = int(shapes[k, 1]), int(shapes[k, 2]), int(shapes[k, 3]), int(shapes[k, 4])
-        u, v, r, angle = shapes[k, 5], shapes[k, 6], shapes[k, 7], shapes[k, 8]
-        level = np.float32(shapes[k, 9])
-        hole = _RING_INNER_RATIO * r if kind == _RING else -1.0
-        # the square's sub-samples in float32, as _square_coverage takes them
-        cs, sn = np.float32(math.cos(angle)), np.float32(math.sin(angle))
-        uf, vf, rf = np.float32(u), np.float32(v), np.float32(r)
-        for j in range(y1 - y0):
-            row = clean[y0 + j, x0:x1]
-            dy = y0 + j + 0.5 - v
-            for i in range(x1 - x0):
-                dx = x0 + i + 0.5 - u
-                if kind == _SQUARE:
-                    inside = 0
-                    for sj in range(sub):
-                        py = np.float32(y0 + j) + np.float32((sj + 0.5) / sub) - vf
-                        for si in range(sub):
-                            px = np.float32(x0 + i) + np.float32((si + 0.5) / sub) - uf
-                            xr = cs * px + sn * py
-                            yr = -sn * px + cs * py
-                            inside += int(abs(xr) <= rf and abs(yr) <= rf)
-                    a = inside / (sub * sub)
-                else:
-                    d = math.sqrt(dx * dx + dy * dy)
-                    a = min(max(r + 0.5 - d, 0.0), 1.0)
-                    if hole > 0.0:
-                        a -= min(max(hole + 0.5 - d, 0.0), 1.0)
-                row[i] += np.float32(a) * (level - row[i])
-    fh, fw = field.shape
-    for k in range(n):
-        x0 = max(0, int(shapes[k, 1]) - margin)
-        y0 = max(0, int(shapes[k, 2]) - margin)
-        x1 = min(w, int(shapes[k, 3]) + margin)
-        y1 = min(h, int(shapes[k, 4]) + margin)
-        nx = x1 - x0
-        oy = int(pick[2 * k] * (fh - (y1 - y0) + 1))
-        ox = int(pick[2 * k + 1] * (fw - nx + 1))
-        for j in range(y1 - y0):
-            src = clean[y0 + j, x0:x1]
-            dst = frame[y0 + j, x0:x1]
-            if noisy:
-                add = field[oy + j, ox : ox + nx]
-                for i in range(nx):
-                    dst[i] = np.uint8(min(max(np.rint(src[i] + add[i]), 0.0), 255.0))
-            else:
-                for i in range(nx):
-                    dst[i] = np.uint8(min(max(np.rint(src[i]), 0.0), 255.0))
-    for k in range(n):
+    for k in range(shapes.shape[0]):
+        _draw_shape(shapes[k], clean)
+    _add_noise(shapes, pick, clean, field, noisy, margin, frame)
+    for k in range(shapes.shape[0]):
         x0, y0, x1, y1 = int(shapes[k, 1]), int(shapes[k, 2]), int(shapes[k, 3]), int(shapes[k, 4])
         for j in range(y1 - y0):
             clean[y0 + j, x0:x1] = bg[y0 + j, x0:x1]
