@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.law import AxisLaws, Law, LawInfo
+from oculomotor.control.law import AxisLaws, Law, LawInfo, UnitLaws
 from oculomotor.sim.config import Scenario
 from oculomotor.sim.parts import BaseSink, Tick
 from oculomotor.sim.run import scenario_laws, simulate
@@ -85,32 +85,16 @@ def time_calls(
     return out
 
 
-def run_bench(
-    scenario: Scenario,
-    *,
-    max_calls: int = 400,
-    cache: DiskCache | None = None,
-    peers: bool = True,
-    head_scenario: Scenario | None = None,
-) -> dict[str, Any]:
-    """Explicit and online laws of ``scenario``'s behaviour side by side (and the do-mpc peer
-    for the pursuit when it is installed and ``peers``)."""
-    explicit = scenario_laws(scenario, "explicit", cache)
-    online = scenario_laws(scenario, "online")
-    recorded = explicit.replace_laws(lambda axis, kind, law: Recording(law))
-    timer = TickTimer(tuple(a.saccade for a in explicit.axes))
-    simulate(scenario, laws=recorded, sinks=(timer,))
-    ticks = timer.intervals
-    frame_ticks = timer.frame_intervals()
-    throughput = {}
-    for name, laws in (("explicit", explicit), ("online-highs", online)):
-        t0 = time.perf_counter()
-        result = simulate(scenario, laws=laws)
-        throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
-    head = _head_bench(head_scenario or default_head_scenario(), cache)
-    saccades = _saccade_bench(cache)
+def _law_rows(
+    recorded: UnitLaws,
+    explicit: UnitLaws,
+    online: UnitLaws,
+    peer: Callable[[np.ndarray], Any] | None,
+    max_calls: int,
+) -> list[dict[str, Any]]:
+    """One row per law and backend: each law timed on (up to ``max_calls`` of) the
+    parameters it was called with in the recorded run."""
     rows: list[dict[str, Any]] = []
-    peer = _peer_pursuit(online.pan) if peers else None
     pairs = zip(("pan", "tilt"), recorded.axes, explicit.axes, online.axes, strict=True)
     for axis, r, e, o in pairs:
         for kind in ("pursuit", "saccade"):
@@ -137,8 +121,11 @@ def run_bench(
                         "p99_us": round(p99, 1),
                     }
                 )
-    t50, t99 = percentiles_us(ticks)
-    f50, f99 = percentiles_us(frame_ticks or ticks)
+    return rows
+
+
+def _ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each other backend's percentiles over the explicit law's, law by law."""
     ratios = []
     by_law: dict[str, dict[str, dict[str, Any]]] = {}
     for row in rows:
@@ -156,6 +143,38 @@ def run_bench(
                         "p99_ratio": round(o_["p99_us"] / ex["p99_us"], 1),
                     }
                 )
+    return ratios
+
+
+def run_bench(
+    scenario: Scenario,
+    *,
+    max_calls: int = 400,
+    cache: DiskCache | None = None,
+    peers: bool = True,
+    head_scenario: Scenario | None = None,
+) -> dict[str, Any]:
+    """Explicit and online laws of ``scenario``'s behaviour side by side (and the do-mpc peer
+    for the pursuit when it is installed and ``peers``)."""
+    explicit = scenario_laws(scenario, "explicit", cache)
+    online = scenario_laws(scenario, "online")
+    recorded = explicit.replace_laws(lambda axis, kind, law: Recording(law))
+    timer = TickTimer(tuple(a.saccade for a in explicit.axes))
+    simulate(scenario, laws=recorded, sinks=(timer,))
+    ticks = timer.intervals
+    frame_ticks = timer.frame_intervals()
+    throughput = {}
+    for name, laws in (("explicit", explicit), ("online-highs", online)):
+        t0 = time.perf_counter()
+        result = simulate(scenario, laws=laws)
+        throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
+    head = _head_bench(head_scenario or default_head_scenario(), cache)
+    saccades = _saccade_bench(cache)
+    peer = _peer_pursuit(online.pan) if peers else None
+    rows = _law_rows(recorded, explicit, online, peer, max_calls)
+    t50, t99 = percentiles_us(ticks)
+    f50, f99 = percentiles_us(frame_ticks or ticks)
+    ratios = _ratios(rows)
     vision = _vision_bench(scenario, cache)
     return {
         "scenario": scenario.name,
@@ -336,38 +355,10 @@ def _peer_pursuit(axis_laws: AxisLaws) -> Callable[[np.ndarray], Any] | None:
     return DoMpcPursuit(problem)
 
 
-def format_bench(res: dict[str, Any]) -> str:
-    lines = [
-        f"bench on scenario {res['scenario']}",
-        f"  {'law':<16}{'backend':<22}{'calls':>7}{'p50 us':>10}{'p99 us':>10}",
-    ]
-    for r in res["laws"]:
-        lines.append(
-            f"  {r['law']:<16}{r['backend']:<22}{r['calls']:>7}"
-            f"{r['p50_us']:>10.1f}{r['p99_us']:>10.1f}"
-        )
-    for q in res["ratios"]:
-        label = f"{q['versus']} / explicit"
-        lines.append(
-            f"  {q['law']:<16}{label:<22}{'':>7}{q['p50_ratio']:>9.1f}x{q['p99_ratio']:>9.1f}x"
-        )
-    t = res["tick"]
-    lines.append(
-        f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"
-        f" plant): p50 {t['p50_us']:.0f} us, p99 {t['p99_us']:.0f} us; without the "
-        f"{t['onset_ticks']} ticks that planned a saccade: p50 {t['without_onset_p50_us']:.0f}"
-        f" us, p99 {t['without_onset_p99_us']:.0f} us"
-    )
-    lines.append(
-        f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s explicit,"
-        f" {res['sim_ticks_per_s_online']:.0f} online; peer: {res['peer']}"
-    )
-    h = res["head_tick"]
-    lines.append(
-        f"  head tick, {h['eyes']} eyes ({res['head_scenario']}, control only): p50 "
-        f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
-        f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
-    )
+def _format_extras(res: dict[str, Any]) -> list[str]:
+    """The lines of the parts of a bench that may be missing: detection, the rendered run,
+    the saccade law per frame and its onsets."""
+    lines: list[str] = []
     d = res.get("detection")
     if d:
         lines.append(
@@ -400,6 +391,42 @@ def format_bench(res: dict[str, Any]) -> str:
                 f"  saccade onset (one minimum-time plan), {label}: {o['plans']} plans, "
                 f"p50 {o['p50_ms']:.2f} ms, p99 {o['p99_ms']:.2f} ms, max {o['max_ms']:.2f} ms"
             )
+    return lines
+
+
+def format_bench(res: dict[str, Any]) -> str:
+    lines = [
+        f"bench on scenario {res['scenario']}",
+        f"  {'law':<16}{'backend':<22}{'calls':>7}{'p50 us':>10}{'p99 us':>10}",
+    ]
+    for r in res["laws"]:
+        lines.append(
+            f"  {r['law']:<16}{r['backend']:<22}{r['calls']:>7}"
+            f"{r['p50_us']:>10.1f}{r['p99_us']:>10.1f}"
+        )
+    for q in res["ratios"]:
+        label = f"{q['versus']} / explicit"
+        lines.append(
+            f"  {q['law']:<16}{label:<22}{'':>7}{q['p50_ratio']:>9.1f}x{q['p99_ratio']:>9.1f}x"
+        )
+    t = res["tick"]
+    lines.append(
+        f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"
+        f" plant): p50 {t['p50_us']:.0f} us, p99 {t['p99_us']:.0f} us; without the "
+        f"{t['onset_ticks']} ticks that planned a saccade: p50 {t['without_onset_p50_us']:.0f}"
+        f" us, p99 {t['without_onset_p99_us']:.0f} us"
+    )
+    lines.append(
+        f"  simulation throughput: {res['sim_ticks_per_s']:.0f} eye-ticks/s explicit,"
+        f" {res['sim_ticks_per_s_online']:.0f} online; peer: {res['peer']}"
+    )
+    h = res["head_tick"]
+    lines.append(
+        f"  head tick, {h['eyes']} eyes ({res['head_scenario']}, control only): p50 "
+        f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
+        f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
+    )
+    lines += _format_extras(res)
     return "\n".join(lines)
 
 
