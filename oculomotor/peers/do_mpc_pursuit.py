@@ -52,6 +52,7 @@ import numpy as np
 
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.pursuit import PursuitProblem
+from oculomotor.models.plant import TrackingModel
 
 try:
     with warnings.catch_warnings():
@@ -97,31 +98,17 @@ class DoMpcPursuit:
 
     @staticmethod
     def _build(problem: PursuitProblem, nlpsol_opts: dict[str, Any]) -> Any:
-        m, tuning, cons = problem.model, problem.tuning, problem.constraints
+        m, tuning = problem.model, problem.tuning
         N = tuning.horizon
         vmax = tuning.v_max_rad_s2
 
-        model = do_mpc.model.Model("discrete")
-        for name in STATE_NAMES:
-            model.set_variable("_x", name)
-        model.set_variable("_u", "u")
-        model.set_variable("_p", "v")
-        model.set_variable("_tvp", "terminal")
-
-        def successor() -> Any:
-            x = ca.vertcat(*(model.x[name] for name in STATE_NAMES))
-            return ca.mtimes(ca.DM(m.A), x) + ca.DM(m.B) * model.u["u"] + ca.DM(m.E) * model.p["v"]
-
-        x_next = successor()
-        for i, name in enumerate(STATE_NAMES):
-            model.set_rhs(name, x_next[i])
-        model.setup()
+        model = _discrete_model(m)
         # After setup, expressions must use the model's own symbols (model.x, model.u, ...).
         xs = [model.x[name] for name in STATE_NAMES]
         x = ca.vertcat(*xs)
         u = model.u["u"]
         terminal = model.tvp["terminal"]
-        x_next = successor()
+        x_next = _successor(model, m)
 
         mpc = do_mpc.controller.MPC(model)
         mpc.settings.n_horizon = N
@@ -147,55 +134,7 @@ class DoMpcPursuit:
         mpc.set_objective(mterm=ca.DM(0), lterm=lterm)
         mpc.set_rterm(u=0.0)
 
-        # Input bounds, tightened by the pure input rows D u <= c.
-        u_lo, u_hi = -m.axis.input_bound, m.axis.input_bound
-        lo = np.full(4, -np.inf)
-        hi = np.full(4, np.inf)
-        state_rows: list[int] = []
-        mixed_rows: list[int] = []
-        for i in range(cons.C.shape[0]):
-            Ci, Di, ci = cons.C[i], float(cons.D[i]), float(cons.c[i])
-            nz = np.flatnonzero(Ci)
-            if Di == 0.0 and nz.size == 0:
-                continue  # 0 <= c: nothing to say
-            if Di != 0.0 and nz.size == 0:
-                if Di > 0:
-                    u_hi = min(u_hi, ci / Di)
-                else:
-                    u_lo = max(u_lo, ci / Di)
-            elif Di != 0.0:
-                mixed_rows.append(i)
-            elif nz.size == 1:
-                j = int(nz[0])
-                if Ci[j] > 0:
-                    hi[j] = min(hi[j], ci / Ci[j])
-                else:
-                    lo[j] = max(lo[j], ci / Ci[j])
-            else:
-                state_rows.append(i)
-        mpc.bounds["lower", "_u", "u"] = u_lo
-        mpc.bounds["upper", "_u", "u"] = u_hi
-        for j, name in enumerate(STATE_NAMES):
-            if np.isfinite(lo[j]):
-                mpc.bounds["lower", "_x", name] = lo[j]
-            if np.isfinite(hi[j]):
-                mpc.bounds["upper", "_x", name] = hi[j]
-
-        if mixed_rows:
-            Cm = ca.DM(cons.C[mixed_rows])
-            Dm = ca.DM(cons.D[mixed_rows])
-            mpc.set_nl_cons(
-                "mixed", ca.mtimes(Cm, x) + Dm * u, ub=np.asarray(cons.c[mixed_rows], dtype=float)
-            )
-        if state_rows:
-            Cs = ca.DM(cons.C[state_rows])
-            mpc.set_nl_cons(
-                "state", ca.mtimes(Cs, x_next), ub=np.asarray(cons.c[state_rows], dtype=float)
-            )
-        # Terminal polytope on the successor of the last stage, switched on by the tvp.
-        H, h = problem.terminal.polytope.H, problem.terminal.polytope.h
-        term = terminal * (ca.mtimes(ca.DM(H), x_next) - ca.DM(h)) - (1 - terminal)
-        mpc.set_nl_cons("terminal", term, ub=np.zeros(H.shape[0]))
+        _constrain(mpc, problem, (x, u, x_next, terminal))
 
         tvp = mpc.get_tvp_template()
         tvp["_tvp", :, "terminal"] = 0.0
@@ -224,3 +163,95 @@ class DoMpcPursuit:
         infeasible = stats.get("return_status") == "Infeasible_Problem_Detected"
         status = LawStatus.INFEASIBLE if infeasible else LawStatus.FAILED
         return 0.0, LawInfo(status, self.horizon, np.inf)
+
+
+def _successor(model: Any, m: TrackingModel) -> Any:
+    """``A x + B u + E v`` in ``model``'s symbols."""
+    x = ca.vertcat(*(model.x[name] for name in STATE_NAMES))
+    return ca.mtimes(ca.DM(m.A), x) + ca.DM(m.B) * model.u["u"] + ca.DM(m.E) * model.p["v"]
+
+
+def _discrete_model(m: TrackingModel) -> Any:
+    """The axis model ``m`` as a set-up do-mpc discrete model: states, the input ``u``, the
+    uncertain parameter ``v`` (the target's acceleration) and the tvp ``terminal``."""
+    model = do_mpc.model.Model("discrete")
+    for name in STATE_NAMES:
+        model.set_variable("_x", name)
+    model.set_variable("_u", "u")
+    model.set_variable("_p", "v")
+    model.set_variable("_tvp", "terminal")
+    x_next = _successor(model, m)
+    for i, name in enumerate(STATE_NAMES):
+        model.set_rhs(name, x_next[i])
+    model.setup()
+    return model
+
+
+def _split_rows(
+    problem: PursuitProblem,
+) -> tuple[float, float, np.ndarray, np.ndarray, list[int], list[int]]:
+    """The rows ``C x + D u <= c`` of ``problem``'s constraints sorted by what do-mpc can
+    take: ``(u_lo, u_hi, lo, hi, state_rows, mixed_rows)``, the input bounds tightened by the
+    pure input rows, box bounds ``lo <= x <= hi`` (4,) from the rows on one state, and the
+    indices of the rows on several states and of those mixing state and input (nonlinear
+    constraints)."""
+    cons, input_bound = problem.constraints, problem.model.axis.input_bound
+    u_lo, u_hi = -input_bound, input_bound
+    lo = np.full(4, -np.inf)
+    hi = np.full(4, np.inf)
+    state_rows: list[int] = []
+    mixed_rows: list[int] = []
+    for i in range(cons.C.shape[0]):
+        Ci, Di, ci = cons.C[i], float(cons.D[i]), float(cons.c[i])
+        nz = np.flatnonzero(Ci)
+        if Di == 0.0 and nz.size == 0:
+            continue  # 0 <= c: nothing to say
+        if Di != 0.0 and nz.size == 0:
+            if Di > 0:
+                u_hi = min(u_hi, ci / Di)
+            else:
+                u_lo = max(u_lo, ci / Di)
+        elif Di != 0.0:
+            mixed_rows.append(i)
+        elif nz.size == 1:
+            j = int(nz[0])
+            if Ci[j] > 0:
+                hi[j] = min(hi[j], ci / Ci[j])
+            else:
+                lo[j] = max(lo[j], ci / Ci[j])
+        else:
+            state_rows.append(i)
+    return u_lo, u_hi, lo, hi, state_rows, mixed_rows
+
+
+def _constrain(mpc: Any, problem: PursuitProblem, symbols: tuple[Any, Any, Any, Any]) -> None:
+    """Set ``problem``'s constraints on ``mpc``: bounds where do-mpc takes them, the other
+    rows as nonlinear constraints, and the terminal set; ``symbols`` are the model's ``(x, u,
+    x_next, terminal)``."""
+    x, u, x_next, terminal = symbols
+    cons = problem.constraints
+    # Input bounds, tightened by the pure input rows D u <= c.
+    u_lo, u_hi, lo, hi, state_rows, mixed_rows = _split_rows(problem)
+    mpc.bounds["lower", "_u", "u"] = u_lo
+    mpc.bounds["upper", "_u", "u"] = u_hi
+    for j, name in enumerate(STATE_NAMES):
+        if np.isfinite(lo[j]):
+            mpc.bounds["lower", "_x", name] = lo[j]
+        if np.isfinite(hi[j]):
+            mpc.bounds["upper", "_x", name] = hi[j]
+
+    if mixed_rows:
+        Cm = ca.DM(cons.C[mixed_rows])
+        Dm = ca.DM(cons.D[mixed_rows])
+        mpc.set_nl_cons(
+            "mixed", ca.mtimes(Cm, x) + Dm * u, ub=np.asarray(cons.c[mixed_rows], dtype=float)
+        )
+    if state_rows:
+        Cs = ca.DM(cons.C[state_rows])
+        mpc.set_nl_cons(
+            "state", ca.mtimes(Cs, x_next), ub=np.asarray(cons.c[state_rows], dtype=float)
+        )
+    # Terminal polytope on the successor of the last stage, switched on by the tvp.
+    H, h = problem.terminal.polytope.H, problem.terminal.polytope.h
+    term = terminal * (ca.mtimes(ca.DM(H), x_next) - ca.DM(h)) - (1 - terminal)
+    mpc.set_nl_cons("terminal", term, ub=np.zeros(H.shape[0]))
