@@ -109,6 +109,32 @@ def _stat(values: Sequence[float | None], fn: Any) -> float | None:
 
 
 # ---------------------------------------------------------------- (a) search
+def _search_row(policy: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Study (a)'s row of ``policy``: its runs' detections, coverage and overlap."""
+    mine = [r for r in rows if r["head.behavior"] == policy and r["status"] != "error"]
+    lat = [r.get("research.detection_latency_s") for r in mine]
+    found = sum(v is not None for v in lat)
+    return {
+        "policy": policy.removeprefix("paper-"),
+        "runs": len(mine),
+        "found": found,
+        "latency_median_s": _stat(lat, np.median),
+        "latency_mean_s": _stat(lat, np.mean),
+        "latency_max_s": _stat(lat, np.max),
+        "coverage_per_s": _stat([r.get("research.coverage_per_s_union") for r in mine], np.mean),
+        "coverage_cumulative": _stat(
+            [r.get("research.coverage_cumulative_union") for r in mine], np.mean
+        ),
+        "overlap_scan": _stat(
+            [r.get("research.binocular_overlap_scan_mean") for r in mine], np.mean
+        ),
+        "scan_correlation": _stat(
+            [r.get("head.scan_forward_backward_correlation") for r in mine], np.mean
+        ),
+        "_latencies": [v for v in lat if v is not None],
+    }
+
+
 def search_study(
     out: str | os.PathLike[str],
     *,
@@ -132,34 +158,7 @@ def search_study(
         plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
     )
     rows = _rows(parquet)
-    table = []
-    for policy in POLICIES:
-        mine = [r for r in rows if r["head.behavior"] == policy and r["status"] != "error"]
-        lat = [r.get("research.detection_latency_s") for r in mine]
-        found = sum(v is not None for v in lat)
-        table.append(
-            {
-                "policy": policy.removeprefix("paper-"),
-                "runs": len(mine),
-                "found": found,
-                "latency_median_s": _stat(lat, np.median),
-                "latency_mean_s": _stat(lat, np.mean),
-                "latency_max_s": _stat(lat, np.max),
-                "coverage_per_s": _stat(
-                    [r.get("research.coverage_per_s_union") for r in mine], np.mean
-                ),
-                "coverage_cumulative": _stat(
-                    [r.get("research.coverage_cumulative_union") for r in mine], np.mean
-                ),
-                "overlap_scan": _stat(
-                    [r.get("research.binocular_overlap_scan_mean") for r in mine], np.mean
-                ),
-                "scan_correlation": _stat(
-                    [r.get("head.scan_forward_backward_correlation") for r in mine], np.mean
-                ),
-                "_latencies": [v for v in lat if v is not None],
-            }
-        )
+    table = [_search_row(policy, rows) for policy in POLICIES]
     md = _markdown(
         table,
         [
@@ -221,6 +220,35 @@ def _plot_search(table: Sequence[dict[str, Any]], path: Path) -> None:
 
 
 # ---------------------------------------------------------------- (b) acceleration
+def _acceleration_row(vm: float, ua: int, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Study (b)'s row of pursuit bound ``vm`` (deg/s^2) and unit acceleration ``ua``
+    (steps/s^2): whether its laws were built, and the largest target accelerations tracked."""
+    step_deg = 185.1428 / 3600.0
+    mine = [
+        r
+        for r in rows
+        if r["behavior.pursuit.v_max_deg_s2"] == vm and r["plant.axes.pan.max_accel_steps_s2"] == ua
+    ]
+    errors = [r for r in mine if r["status"] == "error"]
+    ok = sorted(
+        (r for r in mine if r["status"] != "error"),
+        key=lambda r: r["targets[0].azimuth.acceleration_deg_s2"],
+    )
+    pursuit = [
+        r["targets[0].azimuth.acceleration_deg_s2"]
+        for r in ok
+        if r["eyes.left.saccades"] == 0 and r["eyes.left.in_window_fraction"] >= 1.0
+    ]
+    kept = [r["targets[0].azimuth.acceleration_deg_s2"] for r in ok if not r["eyes.left.lost"]]
+    return {
+        "v_max_deg_s2": vm,
+        "unit_accel_deg_s2": round(ua * step_deg, 1),
+        "laws": "built" if ok else ("cannot be built" if errors else "-"),
+        "pursuit_alone_max_deg_s2": _largest_prefix(ok, pursuit),
+        "not_lost_max_deg_s2": _largest_prefix(ok, kept),
+    }
+
+
 def acceleration_study(
     out: str | os.PathLike[str],
     *,
@@ -246,38 +274,9 @@ def acceleration_study(
         plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
     )
     rows = _rows(parquet)
-    step_deg = 185.1428 / 3600.0
-    table = []
-    for vm in v_max:
-        for ua in unit_accel_steps_s2:
-            mine = [
-                r
-                for r in rows
-                if r["behavior.pursuit.v_max_deg_s2"] == float(vm)
-                and r["plant.axes.pan.max_accel_steps_s2"] == int(ua)
-            ]
-            errors = [r for r in mine if r["status"] == "error"]
-            ok = sorted(
-                (r for r in mine if r["status"] != "error"),
-                key=lambda r: r["targets[0].azimuth.acceleration_deg_s2"],
-            )
-            pursuit = [
-                r["targets[0].azimuth.acceleration_deg_s2"]
-                for r in ok
-                if r["eyes.left.saccades"] == 0 and r["eyes.left.in_window_fraction"] >= 1.0
-            ]
-            kept = [
-                r["targets[0].azimuth.acceleration_deg_s2"] for r in ok if not r["eyes.left.lost"]
-            ]
-            table.append(
-                {
-                    "v_max_deg_s2": float(vm),
-                    "unit_accel_deg_s2": round(ua * step_deg, 1),
-                    "laws": "built" if ok else ("cannot be built" if errors else "-"),
-                    "pursuit_alone_max_deg_s2": _largest_prefix(ok, pursuit),
-                    "not_lost_max_deg_s2": _largest_prefix(ok, kept),
-                }
-            )
+    table = [
+        _acceleration_row(float(vm), int(ua), rows) for vm in v_max for ua in unit_accel_steps_s2
+    ]
     md = _markdown(
         table,
         [

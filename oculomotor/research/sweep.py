@@ -50,7 +50,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -213,18 +213,9 @@ def _run_id(scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def plan_sweep(
-    scenario_path: str | os.PathLike[str],
-    params: Sequence[Param],
-    repeat: int = 1,
-    *,
-    backend: str = "explicit",
-    cache: str | os.PathLike[str] | None = None,
-    unique_seeds: bool = False,
-) -> SweepPlan:
-    """Every run of a sweep, each combination loaded (so checked) once; nothing runs."""
-    from oculomotor.scenario import load_scenario
-
+def _check_plan(params: Sequence[Param], repeat: int, backend: str) -> None:
+    """:func:`plan_sweep`'s swept keys, ``repeat`` and ``backend`` checked (ConfigError naming
+    the option)."""
     if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
         raise ConfigError(f"expected an integer >= 1, got {repeat!r}", key="--repeat")
     if backend not in BACKENDS:
@@ -239,6 +230,32 @@ def plan_sweep(
             "scenario.seed as a swept key",
             key="--param scenario.seed",
         )
+
+
+def _backends(backend: str, ticks: dict[str, int]) -> dict[str, str]:
+    """Each tuning's backend: ``backend``, or with ``"auto"`` explicit laws for a tuning run
+    for :data:`AUTO_EXPLICIT_TICKS` eye-ticks or more (building them pays) and online else."""
+    return {
+        law: backend
+        if backend != "auto"
+        else ("explicit" if ticks[law] >= AUTO_EXPLICIT_TICKS else "online")
+        for law in ticks
+    }
+
+
+def plan_sweep(
+    scenario_path: str | os.PathLike[str],
+    params: Sequence[Param],
+    repeat: int = 1,
+    *,
+    backend: str = "explicit",
+    cache: str | os.PathLike[str] | None = None,
+    unique_seeds: bool = False,
+) -> SweepPlan:
+    """Every run of a sweep, each combination loaded (so checked) once; nothing runs."""
+    from oculomotor.scenario import load_scenario
+
+    _check_plan(params, repeat, backend)
     path = Path(scenario_path)
     base = load_scenario(path)  # the file itself must be good before its values are varied
     scenario = str(path.resolve())
@@ -264,12 +281,7 @@ def plan_sweep(
         n_ticks = round(sc.duration_s * sc.plant.camera.frame_rate_hz) * len(sc.eyes)
         ticks[law] = ticks.get(law, 0) + repeat * n_ticks
         loaded.append((ci, values, law, sc))
-    chosen = {
-        law: backend
-        if backend != "auto"
-        else ("explicit" if ticks[law] >= AUTO_EXPLICIT_TICKS else "online")
-        for law in tunings
-    }
+    chosen = _backends(backend, ticks)
     for ci, values, law, _sc in loaded:
         for r in range(repeat):
             seed = _seed(base.seed, r, ci, unique_seeds)
@@ -570,6 +582,58 @@ def _prebuild(plan: SweepPlan, todo: Sequence[RunSpec], stream: Stream) -> dict[
     return status
 
 
+def _check_run(
+    out: str | os.PathLike[str], workers: int | None, scheduler: str | None, dask_local: int | None
+) -> Path:
+    """:func:`run_sweep`'s options checked (ConfigError naming the option); ``out`` as a path."""
+    out = Path(out)
+    if out.suffix != ".parquet":
+        raise ConfigError(f"expected a .parquet file, got {str(out)!r}", key="--out")
+    if not out.parent.is_dir():
+        raise ConfigError(f"expected an existing folder, got {str(out.parent)!r}", key="--out")
+    if scheduler is not None and dask_local is not None:
+        raise ConfigError("expected --scheduler or --dask-local, got both", key="--scheduler")
+    for name, n in (("--workers", workers), ("--dask-local", dask_local)):
+        if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
+            raise ConfigError(f"expected an integer >= 1, got {n!r}", key=name)
+    return out
+
+
+def _collect(
+    rows: Iterable[dict[str, Any]],
+    out: Path,
+    planned: int,
+    n_todo: int,
+    term: TextIO | None,
+    on_row: Callable[[dict[str, Any]], None] | None,
+) -> list[dict[str, Any]]:
+    """The rows of the runs as they come, each appended to ``out``'s partial file at once,
+    with a progress bar over the ``planned`` runs on ``term`` (none if None)."""
+    from tqdm import tqdm
+
+    new: list[dict[str, Any]] = []
+    bar = tqdm(
+        total=planned,
+        initial=planned - n_todo,
+        desc="  sweep",
+        unit=" runs",
+        file=term,
+        disable=term is None,
+        dynamic_ncols=True,
+    )
+    with _partial(out).open("a") as part, bar:
+        for row in rows:
+            new.append(row)
+            part.write(json.dumps(row, default=str) + "\n")
+            part.flush()
+            bar.update(1)
+            if row["status"] == "error":
+                bar.write(f"  run {row['run_id']} error: {row['error']}", file=term)
+            if on_row is not None:
+                on_row(row)
+    return new
+
+
 def run_sweep(
     plan: SweepPlan,
     out: str | os.PathLike[str],
@@ -581,18 +645,7 @@ def run_sweep(
     on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> SweepReport:
     """Run the plan's runs not yet in ``out`` (see the module) and write ``out``."""
-    from tqdm import tqdm
-
-    out = Path(out)
-    if out.suffix != ".parquet":
-        raise ConfigError(f"expected a .parquet file, got {str(out)!r}", key="--out")
-    if not out.parent.is_dir():
-        raise ConfigError(f"expected an existing folder, got {str(out.parent)!r}", key="--out")
-    if scheduler is not None and dask_local is not None:
-        raise ConfigError("expected --scheduler or --dask-local, got both", key="--scheduler")
-    for name, n in (("--workers", workers), ("--dask-local", dask_local)):
-        if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
-            raise ConfigError(f"expected an integer >= 1, got {n!r}", key=name)
+    out = _check_run(out, workers, scheduler, dask_local)
     wall0 = time.perf_counter()
     old = read_rows(out)
     done = {r["run_id"] for r in old}
@@ -613,25 +666,7 @@ def run_sweep(
             rows = (run_spec(s) for s in todo)
         else:
             rows = _process_pool(todo, workers or os.cpu_count() or 1)
-        bar = tqdm(
-            total=len(plan.runs),
-            initial=len(plan.runs) - len(todo),
-            desc="  sweep",
-            unit=" runs",
-            file=term,
-            disable=term is None,
-            dynamic_ncols=True,
-        )
-        with _partial(out).open("a") as part, bar:
-            for row in rows:
-                new.append(row)
-                part.write(json.dumps(row, default=str) + "\n")
-                part.flush()
-                bar.update(1)
-                if row["status"] == "error":
-                    bar.write(f"  run {row['run_id']} error: {row['error']}", file=term)
-                if on_row is not None:
-                    on_row(row)
+        new = _collect(rows, out, len(plan.runs), len(todo), term, on_row)
     by_id = {r["run_id"]: r for r in (*old, *new)}
     order = {s.run_id: s.index for s in plan.runs}
     rows_all = sorted(by_id.values(), key=lambda r: order.get(r["run_id"], 1 << 30))
