@@ -330,30 +330,45 @@ class Explorer:
         for i in range(A.shape[0]):
             if reg.on_domain[i]:
                 continue
-            others = np.arange(A.shape[0]) != i
-            Q = null_basis(A[i])
-            o = b[i] * A[i]
-            G, g, ok = restrict(A[others], b[others], o, Q)
-            if not ok:
-                continue
-            # centre and radius from the facet's vertices (their mean is in its relative
-            # interior; the ball there is a lower bound of the Chebyshev ball); an LP when
-            # that ball is too small to tell
-            Vy = None
-            yc, rho = None, -np.inf
-            if V is not None and slack is not None:
-                Vi = V[slack[i] <= 1e-9]
-                if Vi.shape[0] >= d:
-                    Vy = (Vi - o) @ Q
-                    yc = Vy.mean(axis=0)
-                    rho = float(np.min(g - G @ yc, initial=1.0))
-            if yc is None or rho < R_PIECE:
-                yc, rho = chebyshev(G, g, self.counter)
-                Vy = None
-            if yc is None or rho < R_PIECE:
-                continue
-            reg.facets.append(Facet(i, o, Q, G, g, yc, min(rho, 1.0), Vy))
+            facet = self._facet(A, b, i, V, slack)
+            if facet is not None:
+                reg.facets.append(facet)
         return reg
+
+    def _facet(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        i: int,
+        V: np.ndarray | None,
+        slack: np.ndarray | None,
+    ) -> Facet | None:
+        """Facet ``i`` of the region ``A x <= b`` (vertices ``V`` with their ``slack``
+        ``(m, k)``, if known) in its own coordinates, or None if it is too thin to cross."""
+        d = A.shape[1]
+        others = np.arange(A.shape[0]) != i
+        Q = null_basis(A[i])
+        o = b[i] * A[i]
+        G, g, ok = restrict(A[others], b[others], o, Q)
+        if not ok:
+            return None
+        # centre and radius from the facet's vertices (their mean is in its relative
+        # interior; the ball there is a lower bound of the Chebyshev ball); an LP when
+        # that ball is too small to tell
+        Vy = None
+        yc, rho = None, -np.inf
+        if V is not None and slack is not None:
+            Vi = V[slack[i] <= 1e-9]
+            if Vi.shape[0] >= d:
+                Vy = (Vi - o) @ Q
+                yc = Vy.mean(axis=0)
+                rho = float(np.min(g - G @ yc, initial=1.0))
+        if yc is None or rho < R_PIECE:
+            yc, rho = chebyshev(G, g, self.counter)
+            Vy = None
+        if yc is None or rho < R_PIECE:
+            return None
+        return Facet(i, o, Q, G, g, yc, min(rho, 1.0), Vy)
 
     def _add(self, reg: CReg) -> int:
         rid = len(self.regions)
@@ -560,16 +575,11 @@ class Explorer:
         met: list[int] = []  # regions found beyond that made no progress
         while plan:
             y, step, lat = plan.pop(0)
-            if y is None:
-                y = piece.centre
-                if lat > 0.0 and y.size:
-                    u = self.rng.normal(size=y.size)
-                    y = y + lat * piece.radius * self.rng.uniform() * u / np.linalg.norm(u)
+            y = self._jitter(piece, lat) if y is None else y
             xc = f.origin + f.Q @ y
             x = xc + step * n
             if not self.red.in_domain(x):
-                red = self.red
-                if np.any((red.P @ n > 1e-9) & (red.P @ xc >= red.q - 1e-9)):
+                if self._leaves_domain(xc, n):
                     return  # the piece lies on the boundary of the domain
                 continue
             hits = [h for h in self.locate(x, 1e-10) if h != piece.region]
@@ -613,8 +623,25 @@ class Explorer:
                 plan.insert(0, (ya, min(STEPS[0], th / 2.0), 0.0))
                 if not np.isfinite(th):
                     plan.insert(1, (ya, STEPS[3], 0.0))
-        # last resort: the known regions that touch the piece itself (a region thinner than
-        # every step may lie between it and the regions met)
+        self._last_resort(piece, f, met)
+
+    def _jitter(self, piece: Piece, lat: float) -> np.ndarray:
+        """The piece's centre moved a random ``lat`` share of its radius or less, in a random
+        direction (none when ``lat`` is 0)."""
+        y = piece.centre
+        if lat > 0.0 and y.size:
+            u = self.rng.normal(size=y.size)
+            y = y + lat * piece.radius * self.rng.uniform() * u / np.linalg.norm(u)
+        return y
+
+    def _leaves_domain(self, xc: np.ndarray, n: np.ndarray) -> bool:
+        """Whether ``xc`` lies on a face of the domain that the direction ``n`` leaves by."""
+        red = self.red
+        return bool(np.any((red.P @ n > 1e-9) & (red.P @ xc >= red.q - 1e-9)))
+
+    def _last_resort(self, piece: Piece, f: Facet, met: list[int]) -> None:
+        """The known regions that touch ``piece`` itself, other than those ``met`` (a region
+        thinner than every step may lie between it and the regions met)."""
         V = piece.V if piece.V is not None else vertices(piece.G, piece.g, piece.centre)
         probes = [piece.centre] + (
             [] if V is None else [v + t * (piece.centre - v) for v in V for t in (0.05, 0.3)]
