@@ -20,7 +20,9 @@ The driver is this facade over cooperating parts, each with one job:
   from the wire time, one retry of an idempotent exchange;
 * :mod:`.ptu_init` - the settings asked for and the init sequence, and what it reads back;
 * :mod:`.motion` - the pose predicted from the commands, and the software limit check;
-* :mod:`.worker` - the thread that runs the jobs in turn, and fault handling and recovery;
+* :mod:`.worker` - the thread that runs the jobs in turn (requests, the latest velocity pair,
+  polls);
+* :mod:`.recovery` - what a fault does: halt, the fault state, re-init and reconnect;
 * :mod:`.faults` - the typed errors.
 """
 
@@ -159,7 +161,7 @@ class PtuDriver:
     @property
     def last_error(self) -> PtuError | None:
         """The last fault met (kept after recovery)."""
-        return self._worker.last_error
+        return self._worker.recovery.last_error
 
     @property
     def char_s(self) -> float:
@@ -169,13 +171,13 @@ class PtuDriver:
     def healthy(self) -> bool:
         with self._cv:
             w = self._worker
-            return w.fault is None and w.link.port is not None and not w.closed
+            return w.recovery.fault is None and w.link.port is not None and not w.closed
 
     @property
     def fault(self) -> PtuError | None:
         """The fault in force (None once the driver has recovered)."""
         with self._cv:
-            return self._worker.fault
+            return self._worker.recovery.fault
 
     @property
     def stats(self) -> LinkStats:

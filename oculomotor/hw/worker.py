@@ -1,11 +1,10 @@
 """The thread that owns a PTU-D46's line: it runs the driver's requests one at a time, sends
-the latest velocity pair, polls when the link has time to spare, and handles faults.
+the latest velocity pair, and polls the position when the link has time to spare.
 
-Faults (a timeout, an ``!`` reply, garbage, a limit notice, a lost port) halt the unit (``H``)
-and make the driver unhealthy (:attr:`PtuWorker.fault`); the worker then recovers by itself
-(the whole init again), reopening the port with a bounded exponential back-off after a
-disconnect. A relative move is never sent twice: after a timeout its effect is unknown and
-the position is re-read.
+Every job runs under :meth:`~oculomotor.hw.recovery.Recovery.guard`, which halts the unit
+and schedules a recovery when one fails; the recovery's jobs (reconnect, re-init) come before
+anything else the worker would do next. A relative move is never sent twice: after a timeout
+its effect is unknown and the position is re-read.
 
 Everything here runs on the worker thread except :meth:`PtuWorker.submit`,
 :meth:`PtuWorker.offer_velocity` and :meth:`PtuWorker.stop`, which the driver calls from the
@@ -15,7 +14,6 @@ caller's; the state they share is guarded by one lock, ``cv``.
 from __future__ import annotations
 
 import functools
-import logging
 import math
 import threading
 import time
@@ -24,15 +22,13 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from typing import Any, TypeVar
 
-import serial
-
 from oculomotor.hw.d46 import Axis, Cmd, wire_time_s
-from oculomotor.hw.faults import PtuDisconnected, PtuError, PtuLimitError, reply_int
+from oculomotor.hw.faults import PtuDisconnected, PtuLimitError, reply_int
 from oculomotor.hw.link import Command, LinkStats, PtuLink
 from oculomotor.hw.motion import MotionModel
 from oculomotor.hw.ptu_init import AXES, AxisInfo, Setting, init_unit
+from oculomotor.hw.recovery import Recovery
 
-log = logging.getLogger("oculomotor.hw")
 T = TypeVar("T")
 
 
@@ -61,32 +57,25 @@ class PtuWorker:
         self.poll_interval_s = poll_interval_s
         self.lookahead_s = lookahead_s
         self.limit_margin_steps = limit_margin_steps
-        self.backoff_s = backoff_s
         self.cv = lock
         self.stats = stats
         self.motion = MotionModel()
         self.info: dict[Axis, AxisInfo] = {}
         self.version = ""
-        self.fault: PtuError | None = None
-        self.last_error: PtuError | None = None
+        self.recovery = Recovery(link, self, backoff_s=backoff_s, lock=lock, stats=stats)
         self.closed = False
-        self._need_recover = False
-        self._recover_failures = 0
-        self._backoff = backoff_s[0]
-        self._next_connect = 0.0
         self._stopping = False
         self._requests: deque[tuple[Callable[[], Any], Future[Any]]] = deque()
         self._pending: tuple[int, int] | None = None
         self._last_apply = 0.0
         self._apply_period = 1.0 / 30.0
         self._next_poll = math.inf
-        self._connected_once = False
         self._thread = threading.Thread(target=self._run, name=f"ptu-{self.name}", daemon=True)
 
     # ------------------------------------------------------------ called by the driver
     def start(self) -> Future[None]:
         first: Future[None] = Future()
-        self._requests.append((self._connect, first))
+        self._requests.append((self.recovery.connect, first))
         self._thread.start()
         return first
 
@@ -162,7 +151,7 @@ class PtuWorker:
             if not fut.set_running_or_notify_cancel():
                 continue
             try:
-                fut.set_result(self._guard(fn))
+                fut.set_result(self.recovery.guard(fn))
             except BaseException as e:
                 fut.set_exception(e)
 
@@ -171,17 +160,18 @@ class PtuWorker:
         velocity pair or a poll, in that order; None after waiting a little for one."""
         if self._requests:
             return self._requests.popleft()
+        rec = self.recovery
         if self.link.port is None:
-            if not self._connected_once:  # the constructor's init failed
+            if not rec.connected_once:  # the constructor's init failed
                 self.cv.wait(0.05)
                 return None
-            delay = self._next_connect - time.monotonic()
+            delay = rec.next_connect - time.monotonic()
             if delay > 0:
                 self.cv.wait(min(delay, 0.05))
                 return None
-            return (self._connect, Future())
-        if self._need_recover:
-            return (self._recover, Future())
+            return (rec.connect, Future())
+        if rec.need_recover:
+            return (rec.recover, Future())
         if self._pending is not None:
             pair, self._pending = self._pending, None
             return (functools.partial(self.do_velocity, pair), Future())
@@ -190,74 +180,10 @@ class PtuWorker:
         self.cv.wait(0.01)
         return None
 
-    def _guard(self, fn: Callable[[], T]) -> T:
-        try:
-            return fn()
-        except PtuDisconnected as e:
-            self._on_disconnect(e)
-            raise
-        except PtuError as e:
-            self._on_fault(e)
-            raise
-        except (serial.SerialException, OSError) as e:
-            err = PtuDisconnected(f"{self.name}: port I/O failed: {e}")
-            self._on_disconnect(err)
-            raise err from e
-
-    # ------------------------------------------------------------ faults
-    def _note_error(self, e: PtuError) -> None:
-        with self.cv:
-            self.fault = e
-            self.last_error = e
-            self.stats.faults += 1
-            self.stats.errors = [*self.stats.errors[-19:], f"{type(e).__name__}: {e}"]
-        log.warning("%s: %s: %s", self.name, type(e).__name__, e)
-
-    def _on_fault(self, e: PtuError) -> None:
-        if self.link.port is not None:  # halt first, then tell
-            self._send_halt_best_effort()
-        self._note_error(e)
-        with self.cv:
-            self._need_recover = True
-            self._pending = None
-
-    def _on_disconnect(self, e: PtuError) -> None:
-        if self.link.port is not None:
-            self._send_halt_best_effort()
-        self.link.close()
-        self._note_error(e)
-        with self.cv:
-            self._need_recover = True
-            self._pending = None
-            self._next_connect = time.monotonic() + self._backoff
-            self._backoff = min(self._backoff * 2, self.backoff_s[1])
-
-    def _send_halt_best_effort(self) -> None:
-        try:
-            self.link.write_halt()
-            with self.cv:
-                self.stats.halts_sent += 1
-                self.stats.commands_sent += 1
-                t = time.monotonic() + wire_time_s(2, self.link.baudrate)
-                accel = {a: self.info[a].accel if self.info else 2000 for a in AXES}
-                self.motion.halted(t, accel)
-        except Exception as e:  # the port may be the fault
-            log.debug("%s: halt after a fault failed: %s", self.name, e)
-
-    # ------------------------------------------------------------ connect, init, recover
-    def _connect(self) -> None:
-        self.link.open()
-        self._init()
-        with self.cv:
-            if self._connected_once:
-                self.stats.reconnects += 1
-            self._connected_once = True
-            self._backoff = self.backoff_s[0]
-            self._need_recover = False
-            self._recover_failures = 0
-            self.fault = None
-
-    def _init(self) -> None:
+    # ------------------------------------------------------------ the unit, to its recovery
+    def init(self) -> None:
+        """The init sequence (:func:`~oculomotor.hw.ptu_init.init_unit`), then the
+        prediction restarted from the position read at rest."""
         config = init_unit(self.link, self.mode, self.settings, self._halted_at_init)
         with self.cv:
             self.info = config.info
@@ -266,6 +192,15 @@ class PtuWorker:
         self._resync()
         if self.poll_interval_s is not None:
             self._next_poll = time.monotonic() + self.poll_interval_s
+
+    def halt_written(self, t: float) -> None:
+        """A halt takes effect at ``t``: the axes brake (at 2000 steps/s^2 before an init)."""
+        accel = {a: self.info[a].accel if self.info else 2000 for a in AXES}
+        self.motion.halted(t, accel)
+
+    def drop_pending(self) -> None:
+        """Forget the velocity pair not yet sent (after a fault)."""
+        self._pending = None
 
     def _halted_at_init(self) -> None:
         with self.cv:
@@ -279,26 +214,6 @@ class PtuWorker:
             self.stats.resyncs += 1
             for i, a in enumerate(AXES):
                 self.motion.restart(a, float(reply_int(r[i], "PP/TP")), eff[i], self.info[a])
-
-    def _recover(self) -> None:
-        """After a fault: the whole init again (a power-cycled unit is back to echo on and
-        verbose), which halts, waits for rest and re-reads the position."""
-        try:
-            self._init()
-        except PtuDisconnected:
-            raise
-        except PtuError:
-            with self.cv:
-                self._recover_failures += 1
-                failures = self._recover_failures
-            if failures >= 3:  # the link is dead: reopen it (with back-off)
-                raise PtuDisconnected(f"{self.name}: {failures} recoveries failed") from None
-            raise
-        with self.cv:
-            self._need_recover = False
-            self._recover_failures = 0
-            self.stats.recoveries += 1
-            self.fault = None
 
     # ------------------------------------------------------------ jobs
     def do_halt(self) -> None:
@@ -336,7 +251,7 @@ class PtuWorker:
 
     def _poll_allowed(self) -> bool:
         now = time.monotonic()
-        if now < self._next_poll or self.link.port is None or self.fault is not None:
+        if now < self._next_poll or self.link.port is None or self.recovery.fault is not None:
             return False
         cost = wire_time_s(6 + 2 * 9, self.link.baudrate) + 0.005
         if self._last_apply and now - self._last_apply < 1.0:
