@@ -17,7 +17,7 @@ import numbers
 import re
 from dataclasses import dataclass, field
 
-from oculomotor.errors import ConfigError
+from oculomotor.errors import ConfigError, EncodeError, ReplyError
 
 #: the byte that ends each command the driver sends (the unit also takes CR)
 DELIMITER = b" "
@@ -25,14 +25,6 @@ DELIMITER = b" "
 BITS_PER_CHAR = 10
 #: the largest magnitude a numeric argument may have (the firmware's field width)
 MAX_ARGUMENT = 9_999_999
-
-
-class EncodeError(ConfigError, ValueError):
-    """A command cannot be encoded: an argument is missing, extra, or of the wrong kind."""
-
-
-class ReplyError(ValueError):
-    """A line is not a reply of the unit (no ``*`` / ``!`` marker)."""
 
 
 class Axis(enum.Enum):

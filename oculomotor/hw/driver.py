@@ -31,7 +31,14 @@ from typing import Any, TypeVar
 
 import serial
 
-from oculomotor.errors import OculomotorError
+from oculomotor.errors import (
+    PtuDisconnected,
+    PtuError,
+    PtuLimitError,
+    PtuProtocolError,
+    PtuTimeout,
+    ReplyError,
+)
 from oculomotor.hw.d46 import (
     Axis,
     AxisMotion,
@@ -39,7 +46,6 @@ from oculomotor.hw.d46 import (
     Kind,
     LineSplitter,
     Reply,
-    ReplyError,
     Resolution,
     encode,
     parse_reply,
@@ -52,32 +58,6 @@ if "oculomotor.hw" not in serial.protocol_handler_packages:
 log = logging.getLogger("oculomotor.hw")
 T = TypeVar("T")
 AXES = (Axis.PAN, Axis.TILT)
-
-
-# ---------------------------------------------------------------- errors
-class PtuError(OculomotorError):
-    """Anything that went wrong talking to a pan-tilt unit."""
-
-
-class PtuTimeout(PtuError):  # noqa: N818 - the name the project asked for
-    """No (complete) reply within the bounded time."""
-
-
-class PtuProtocolError(PtuError):
-    """An ``!`` reply, garbage, or a reply that does not match its command (``reply`` is the
-    parsed ``!`` reply, None for garbage)."""
-
-    def __init__(self, message: str, reply: Reply | None = None):
-        super().__init__(message)
-        self.reply = reply
-
-
-class PtuLimitError(PtuProtocolError):
-    """A position limit: the unit refused a position, or stopped an axis at a limit."""
-
-
-class PtuDisconnected(PtuError):  # noqa: N818 - the name the project asked for
-    """The port is gone (cannot be opened, or its I/O failed) or the driver is closed."""
 
 
 # ---------------------------------------------------------------- records

@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from oculomotor.automaton.eye import Observation
-from oculomotor.errors import ConfigError, OculomotorError
+from oculomotor.errors import ConfigError, HardwareError, PtuError
 from oculomotor.hw.d46 import Axis
-from oculomotor.hw.driver import PtuDriver, PtuError
+from oculomotor.hw.driver import PtuDriver
 from oculomotor.hw.unit import PtuUnit
 from oculomotor.models import kinematics as kin
 from oculomotor.progress import STDERR, Stream, resolve
@@ -49,10 +49,6 @@ __all__ = [
 EMULATE = "emulate"  # --ptu left=emulate: an emulated unit on a pseudo-terminal
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
-
-
-class HardwareError(OculomotorError):
-    """A unit failed during a real-time run (the run stopped; every unit was halted)."""
 
 
 def parse_assignments(text: str | None, option: str, eyes: list[str]) -> dict[str, str]:

@@ -1,0 +1,243 @@
+"""What a run is: head, behaviour, eyes, targets, duration, seed, expectations."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from oculomotor import values as v
+from oculomotor.automaton.config import Behavior
+from oculomotor.errors import ConfigError
+from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
+from oculomotor.models.trajectory import Target
+from oculomotor.values import CameraKind, StartMode
+
+MIN_CLEARANCE_M = 0.01  # a target never comes nearer an eye than this
+MIN_TICKS = 3  # the metrics difference the target's angle (np.gradient needs two samples)
+MAX_DURATION_S = 4 * 3600.0  # the trace is kept in memory: ~0.5 KB per eye and tick
+
+
+@dataclass(frozen=True)
+class EyeSpec:
+    """One eye of a scenario: its name, mount (``position_m`` : (3,) in the head frame, X
+    forward, Y left, Z up; ``rest_rad``: the head-frame azimuth and elevation its unit
+    faces at pan = tilt = 0), how it starts and its initial pose (unit frame)."""
+
+    name: str
+    position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: StartMode = StartMode.ON_TARGET
+    pan_rad: float = 0.0
+    tilt_rad: float = 0.0
+    rest_rad: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        v.EYE_NAME.check(self.name)
+        if not self.name:
+            raise ConfigError("expected a non-empty string, got ''", key=v.EYE_NAME.key)
+        v.EYE_START.check(self.start)
+        v.EYE_PAN.check(self.pan_rad)
+        v.EYE_TILT.check(self.tilt_rad)
+        self.mount  # noqa: B018 -- checks position_m and rest_deg
+
+    @property
+    def mount(self) -> Mount:
+        return Mount(self.position_m, self.rest_rad)
+
+
+@dataclass(frozen=True)
+class CameraMode:
+    """How the eyes measure: ``kind`` of source; for ``ideal``, Gaussian noise on the image
+    errors (rad, per axis); for ``rendered``, the frames' background (kind, mean grey level,
+    contrast), the sensor noise (grey levels), the number of distractors placed around the
+    head and the detector's minimum confidence (:mod:`oculomotor.vision`)."""
+
+    kind: CameraKind = CameraKind.IDEAL
+    noise_rad: float = 0.0
+    background: str = "texture"
+    background_level: float = 170.0
+    background_contrast: float = 60.0
+    sensor_noise: float = 2.0
+    distractors: int = 0
+    min_confidence: float = 0.5
+
+    def __post_init__(self) -> None:
+        v.CAMERA_KIND.check(self.kind)
+        v.CAMERA_NOISE.check(self.noise_rad)
+        v.CAMERA_BACKGROUND.check(self.background)
+        v.CAMERA_BACKGROUND_LEVEL.check(self.background_level)
+        v.CAMERA_BACKGROUND_CONTRAST.check(self.background_contrast)
+        v.CAMERA_SENSOR_NOISE.check(self.sensor_noise)
+        v.CAMERA_DISTRACTORS.check(self.distractors)
+        v.CAMERA_MIN_CONFIDENCE.check(self.min_confidence)
+        v.check_grey_range(
+            self.background,
+            self.background_level,
+            self.background_contrast,
+            key=v.CAMERA_BACKGROUND_LEVEL.key,
+        )
+
+
+class Check(enum.Enum):
+    """Expectation kinds of a scenario's ``[expect]`` table, checked per eye."""
+
+    MAX_SACCADES = "max_saccades"
+    MIN_SACCADES = "min_saccades"
+    MIN_IN_WINDOW_FRACTION = "min_in_window_fraction"
+    LOST = "lost"  # bool: the target is (true) / is not (false) lost at some point
+    FINAL_MODE = "final_mode"
+    MIN_SACCADE_RATE_HZ = "min_saccade_rate_hz"
+    MAX_SACCADE_RATE_HZ = "max_saccade_rate_hz"
+    SACCADES_NEAR_DIRECTION_CHANGES_S = "saccades_near_direction_changes_s"
+    SACCADES_REACQUIRE = "saccades_reacquire"  # bool: every saccade ends back in pursuit
+    LOST_AFTER_SACCADE = "lost_after_saccade"  # int k: target lost after the k-th saccade
+    MAX_SACCADE_OVERSHOOT_DEG = "max_saccade_overshoot_deg"  # the camera past the target
+    MAX_SACCADE_DURATION_S = "max_saccade_duration_s"
+    # head checks (two eyes or more; reported once, for eye "head")
+    MAX_TIME_TO_FIRST_DETECTION_S = "max_time_to_first_detection_s"
+    MIN_TIME_SYNCHRONOUS_S = "min_time_synchronous_s"
+    MAX_SCAN_CORRELATION = "max_scan_correlation"  # forward/backward components while both scan
+    MIN_SCAN_CORRELATION = "min_scan_correlation"
+    SYNCHRONOUS_SACCADES_TOGETHER = "synchronous_saccades_together"  # bool: lags 0
+    MAX_RANGE_RMSE_M = "max_range_rmse_m"
+    FINAL_COORDINATION = "final_coordination"
+
+
+HEAD_CHECKS = frozenset(
+    (
+        Check.MAX_TIME_TO_FIRST_DETECTION_S,
+        Check.MIN_TIME_SYNCHRONOUS_S,
+        Check.MAX_SCAN_CORRELATION,
+        Check.MIN_SCAN_CORRELATION,
+        Check.SYNCHRONOUS_SACCADES_TOGETHER,
+        Check.MAX_RANGE_RMSE_M,
+        Check.FINAL_COORDINATION,
+    )
+)
+
+
+# each check's limit, declared in oculomotor.values (the key's name is the check's value)
+LIMITS: dict[Check, v.Value] = {Check(x.name): x for x in v.EXPECT}
+if set(LIMITS) != set(Check):
+    raise RuntimeError("oculomotor.values.EXPECT must declare every Check exactly once")
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """One ``[expect]`` check and its limit (checked when built, as a file's would be)."""
+
+    check: Check
+    limit: Any
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.check, Check):
+            raise ConfigError(
+                f"expected one of {[c.value for c in Check]}, got {self.check!r}", key="expect"
+            )
+        LIMITS[self.check].check(self.limit)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    duration_s: float
+    seed: int
+    plant: EyePlant  # every eye's unit and camera
+    behavior: Behavior
+    eyes: tuple[EyeSpec, ...]
+    targets: tuple[Target, ...]
+    camera: CameraMode = CameraMode()
+    expectations: tuple[Expectation, ...] = ()
+    description: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        v.SCENARIO_NAME.check(self.name)
+        if not isinstance(self.plant, EyePlant):
+            raise ConfigError(f"expected an EyePlant, got {self.plant!r}", key="head.plant")
+        if not isinstance(self.behavior, Behavior):
+            raise ConfigError(f"expected a Behavior, got {self.behavior!r}", key="head.behavior")
+        v.SEED.check(self.seed)
+        period = self.plant.camera.period_s
+        d = float(v.DURATION.check(self.duration_s))
+        lo, hi = MIN_TICKS * period, MAX_DURATION_S
+        if not lo <= d <= hi:
+            raise ConfigError(
+                f"expected a duration in [{lo:g}, {hi:g}] s (at least {MIN_TICKS} frames of "
+                f"{period:g} s, at most {hi / 3600:g} h), got {d:g}",
+                key="scenario.duration_s",
+            )
+        if not isinstance(self.camera, CameraMode):
+            raise ConfigError(f"expected a CameraMode, got {self.camera!r}", key="camera")
+        if not self.targets:
+            raise ConfigError("expected at least one target", key="targets")
+        reach = max((math.hypot(*e.position_m) for e in self.eyes), default=0.0)
+        nyquist = 0.5 / period
+        for i, target in enumerate(self.targets):
+            if not isinstance(target, Target):
+                raise ConfigError(f"expected a Target, got {target!r}", key=f"targets[{i}]")
+            if target.range_m < reach + MIN_CLEARANCE_M:
+                raise ConfigError(
+                    f"expected a range of at least {reach + MIN_CLEARANCE_M:g} m (the farthest "
+                    f"eye is {reach:g} m from the head centre; the target must stay "
+                    f"{MIN_CLEARANCE_M:g} m clear of it), got {target.range_m:g}",
+                    key=f"targets[{i}].range_m",
+                )
+            if target.radius_m >= target.range_m - reach:
+                raise ConfigError(
+                    f"expected a radius below the target's clearance from the farthest eye "
+                    f"({target.range_m - reach:g} m), got {target.radius_m:g}",
+                    key=f"targets[{i}].radius_m",
+                )
+            for axis in ("azimuth", "elevation"):
+                f = getattr(getattr(target, axis), "frequency_hz", None)
+                if f is not None and f > nyquist:
+                    raise ConfigError(
+                        f"expected a frequency of at most {nyquist:g} Hz (half the camera's "
+                        f"frame rate: faster motion is aliased), got {f:g}",
+                        key=f"targets[{i}].{axis}.frequency_hz",
+                    )
+        for i, spec in enumerate(self.eyes):
+            if not isinstance(spec, EyeSpec):
+                raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
+        by_check = {e.check: e.limit for e in self.expectations}
+        heads = sorted(e.check.value for e in self.expectations if e.check in HEAD_CHECKS)
+        if heads and len(self.eyes) < 2:
+            raise ConfigError(
+                f"expected two eyes or more for the head checks {heads}, got {len(self.eyes)}",
+                key=f"expect.{heads[0]}",
+            )
+        for low, high in (
+            (Check.MIN_SACCADES, Check.MAX_SACCADES),
+            (Check.MIN_SACCADE_RATE_HZ, Check.MAX_SACCADE_RATE_HZ),
+            (Check.MIN_SCAN_CORRELATION, Check.MAX_SCAN_CORRELATION),
+        ):
+            if low in by_check and high in by_check and by_check[low] > by_check[high]:
+                raise ConfigError(
+                    f"expected {low.value} <= {high.value} (= {by_check[high]:g}), got "
+                    f"{by_check[low]:g}",
+                    key=f"expect.{low.value}",
+                )
+        head = self.build_head()  # one eye at least, unique names, valid mounts
+        for i, spec in enumerate(self.eyes):
+            for axis_name, attr in (("pan", "pan_rad"), ("tilt", "tilt_rad")):
+                axis = getattr(self.plant, axis_name)
+                angle = getattr(spec, attr)
+                if not axis.angle_min_rad <= angle <= axis.angle_max_rad:
+                    lo, hi = math.degrees(axis.angle_min_rad), math.degrees(axis.angle_max_rad)
+                    raise ConfigError(
+                        f"expected an angle inside the plant's {axis_name} range [{lo:.1f}, "
+                        f"{hi:.1f}] deg, got {math.degrees(angle):g}",
+                        key=f"head.eyes[{i}].{axis_name}_deg",
+                    )
+        del head
+
+    def build_head(self) -> Head:
+        """The head (rig) of this scenario: every eye on the scenario's plant, at its mount."""
+        return Head(tuple(HeadEye(e.name, self.plant, e.mount) for e in self.eyes))
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng(self.seed)
