@@ -18,7 +18,7 @@ import numpy as np
 
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import AxisLaws, Law, LawInfo
-from oculomotor.sim.config import Scenario
+from oculomotor.scenario.model import Scenario
 from oculomotor.sim.parts import BaseSink, Tick
 from oculomotor.sim.run import scenario_laws, simulate
 
@@ -287,7 +287,7 @@ def _vision_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 3) ->
     ``runs`` each, warm laws)."""
     import dataclasses
 
-    from oculomotor.sim.config import CameraKind
+    from oculomotor.scenario.model import CameraKind
     from oculomotor.vision.detect import bench_detection
 
     det = bench_detection(frames=300)

@@ -183,7 +183,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.control.laws import EYE_KINDS, LawKind, compile_explicit, format_reports
     from oculomotor.scenario import check_file, load_plant, resolve_reference
-    from oculomotor.sim.config import Scenario
+    from oculomotor.scenario.model import Scenario
 
     obj = check_file(args.file)
     if isinstance(obj, Scenario):

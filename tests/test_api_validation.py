@@ -17,7 +17,7 @@ from oculomotor.automaton.config import FixationCycle, RangeCover
 import oculomotor
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, Mount
-from oculomotor.sim.config import Check, EyeSpec, Expectation, StartMode
+from oculomotor.scenario.model import Check, EyeSpec, Expectation, StartMode
 
 ROOT = Path(__file__).resolve().parents[1]
 SC = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.10hz.toml")
@@ -83,7 +83,7 @@ CASES = {
     "scan overlap": (lambda: RangeCover(overlap=1.5), "scan.overlap"),
     "scan fixation nan": (
         lambda: FixationCycle(((NAN, 0.0),)),
-        "scan.fixations_deg[0]",
+        "scan.fixations_deg[0][0]",  # the element, as a file names it
     ),
     "load None": (lambda: oculomotor.load_scenario(None), "path"),  # type: ignore[arg-type]
     "load 3": (lambda: oculomotor.load_scenario(3), "path"),  # type: ignore[arg-type]

@@ -20,7 +20,7 @@ from oculomotor.scenario import (
     load_scenario,
     resolve_reference,
 )
-from oculomotor.sim.config import Check, StartMode
+from oculomotor.scenario.model import Check, StartMode
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANT = ROOT / "plants" / "ptu-d46-17.5.toml"

@@ -11,7 +11,7 @@ from oculomotor.automaton.config import Behavior
 from oculomotor.models.head import EyePlant
 from oculomotor.models.plant import AxisKind
 from oculomotor.scenario import check_file
-from oculomotor.sim.config import Scenario
+from oculomotor.scenario.model import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"plants": EyePlant, "behaviors": Behavior, "scenarios": Scenario}

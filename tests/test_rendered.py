@@ -69,7 +69,7 @@ def test_scan_moves_process_no_frame(default_law_cache):
     sc = dataclasses.replace(
         sc,
         duration_s=4.0,
-        camera=dataclasses.replace(sc.camera, kind=oculomotor.sim.config.CameraKind.RENDERED),
+        camera=dataclasses.replace(sc.camera, kind=oculomotor.scenario.model.CameraKind.RENDERED),
     )
     sources = rendered_sources(sc)
     res = oculomotor.simulate(sc, sources=sources, stream=None)

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
-from oculomotor.automaton.scan import UnitView, cover_centres
+from oculomotor import values as v
+from oculomotor.automaton.scan import AnyScanPolicy, UnitView, cover_centres
 from oculomotor.control.tuning import PursuitTuning, SaccadeTuning
-from oculomotor.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -31,14 +29,13 @@ class EstimatorTuning:
     accel_horizon_s: float = 0.2
 
     def __post_init__(self) -> None:
-        keys = ("jerk_psd", "meas_var_rad2", "init_rate_var", "init_accel_var", "jump_rad")
-        for key in (*keys, "accel_horizon_s"):
-            val = getattr(self, key)
-            if not (isinstance(val, (int, float)) and val > 0):
-                raise ConfigError(f"expected a positive number, got {val!r}", key=key)
-        c = self.coast_frames
-        if isinstance(c, bool) or not isinstance(c, int) or c < 0:
-            raise ConfigError(f"expected an integer >= 0, got {c!r}", key="coast_frames")
+        v.JERK_PSD.check(self.jerk_psd)
+        v.MEAS_STD.check(self.meas_var_rad2)
+        v.INIT_RATE_STD.check(self.init_rate_var)
+        v.INIT_ACCEL_STD.check(self.init_accel_var)
+        v.JUMP.check(self.jump_rad)
+        v.COAST_FRAMES.check(self.coast_frames)
+        v.ACCEL_HORIZON.check(self.accel_horizon_s)
 
 
 @dataclass(frozen=True)
@@ -53,21 +50,8 @@ class FixationCycle:
     dwell_s: float = 0.5
 
     def __post_init__(self) -> None:
-        if not self.fixations:
-            raise ConfigError("expected at least one fixation", key="scan.fixations_deg")
-        for i, fix in enumerate(self.fixations):
-            ok = len(fix) == 2 and all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                for v in fix
-            )
-            if not ok:
-                raise ConfigError(
-                    f"expected a pair of finite angles [pan, tilt], got {fix!r}",
-                    key=f"scan.fixations_deg[{i}]",
-                )
-        d = self.dwell_s
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < math.inf:
-            raise ConfigError(f"expected a finite number >= 0, got {d!r}", key="scan.dwell_s")
+        v.SCAN_FIXATIONS.check(self.fixations)
+        v.SCAN_DWELL.check(self.dwell_s)
 
     def fixation(self, eye: str, index: int) -> tuple[float, float]:
         return self.fixations[index % len(self.fixations)]
@@ -85,12 +69,8 @@ class RangeCover:
     dwell_s: float = 0.5
 
     def __post_init__(self) -> None:
-        o = self.overlap
-        if isinstance(o, bool) or not isinstance(o, int | float) or not 0 <= o <= 0.9:
-            raise ConfigError(f"expected a fraction in [0, 0.9], got {o!r}", key="scan.overlap")
-        d = self.dwell_s
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < math.inf:
-            raise ConfigError(f"expected a finite number >= 0, got {d!r}", key="scan.dwell_s")
+        v.SCAN_OVERLAP.check(self.overlap)
+        v.SCAN_DWELL.check(self.dwell_s)
 
     def for_unit(self, view: UnitView) -> FixationCycle:
         pans = cover_centres(*view.pan_range, view.fov_h, self.overlap)
@@ -105,6 +85,26 @@ class RangeCover:
 
 
 @dataclass(frozen=True)
+class CoordinationTuning:
+    """How the head coordinates its eyes (``[coordination]`` in a behaviour file).
+
+    ``handover_range_m``: where along the tracking eye's line of sight another eye is sent
+    before any binocular range is known; ``handover_retry_s``: how often a scanning eye is
+    re-aimed at the target the other eye tracks; ``enabled``: False runs the eyes uncoupled
+    (no hand-over, no synchronous saccades; the scan policy still couples their fixations).
+    """
+
+    handover_range_m: float = 2.0
+    handover_retry_s: float = 0.25
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        v.HANDOVER_RANGE.check(self.handover_range_m)
+        v.HANDOVER_RETRY.check(self.handover_retry_s)
+        v.COORDINATION_ENABLED.check(self.enabled)
+
+
+@dataclass(frozen=True)
 class Behavior:
     """How one eye behaves (both axes share the tunings)."""
 
@@ -112,24 +112,14 @@ class Behavior:
     pursuit: PursuitTuning
     saccade: SaccadeTuning
     estimator: EstimatorTuning
-    scan: Any  # a ScanPolicy, or a head policy (for_head); any such object from Python
+    scan: AnyScanPolicy  # an eye's policy, one bound to its unit, or one for the whole head
     reacquire_frames: int = 3
     reacquire_radius_rad: float = 0.05
     saccade_timeout_s: float = 3.0
-    coordination: Any = None  # CoordinationTuning (None: its defaults)
+    coordination: CoordinationTuning | None = None  # None: its defaults
     source: str = ""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.reacquire_frames, int) and self.reacquire_frames >= 1):
-            raise ConfigError(
-                f"expected an integer >= 1, got {self.reacquire_frames!r}",
-                key="reacquire.frames",
-            )
-        if not self.reacquire_radius_rad > 0:
-            raise ConfigError(
-                f"expected > 0, got {self.reacquire_radius_rad!r}", key="reacquire.radius_deg"
-            )
-        if not self.saccade_timeout_s > 0:
-            raise ConfigError(
-                f"expected > 0, got {self.saccade_timeout_s!r}", key="saccade.timeout_s"
-            )
+        v.REACQUIRE_FRAMES.check(self.reacquire_frames)
+        v.REACQUIRE_RADIUS.check(self.reacquire_radius_rad)
+        v.SACCADE_TIMEOUT.check(self.saccade_timeout_s)

@@ -30,10 +30,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from oculomotor.automaton.chart import Event, HeadEvent, Mode, Region, Transition, head_chart
+from oculomotor.automaton.config import CoordinationTuning
 from oculomotor.automaton.eye import Command, Eye, EyeState, Observation
 from oculomotor.automaton.head_scan import gaze
 from oculomotor.errors import ConfigError, SimulationError
@@ -42,33 +42,6 @@ from oculomotor.sim.binocular import Ray, triangulate
 from oculomotor.sim.parts import unit_angles
 
 HEAD = "head"  # the ``eye`` of the coordinator's transition records
-
-
-@dataclass(frozen=True)
-class CoordinationTuning:
-    """How the head coordinates its eyes (``[coordination]`` in a behaviour file).
-
-    ``handover_range_m``: where along the tracking eye's line of sight another eye is sent
-    before any binocular range is known; ``handover_retry_s``: how often a scanning eye is
-    re-aimed at the target the other eye tracks; ``enabled``: False runs the eyes uncoupled
-    (no hand-over, no synchronous saccades; the scan policy still couples their fixations).
-    """
-
-    handover_range_m: float = 2.0
-    handover_retry_s: float = 0.25
-    enabled: bool = True
-
-    def __post_init__(self) -> None:
-        for key in ("handover_range_m", "handover_retry_s"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
-                raise ConfigError(
-                    f"expected a positive finite number, got {v!r}", key=f"coordination.{key}"
-                )
-        if not isinstance(self.enabled, bool):
-            raise ConfigError(
-                f"expected true or false, got {self.enabled!r}", key="coordination.enabled"
-            )
 
 
 class HeadCoordinator:

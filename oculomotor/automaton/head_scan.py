@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from oculomotor import values as v
 from oculomotor.automaton.config import FixationCycle
 from oculomotor.automaton.scan import ScanPolicy, UnitView, cover_centres
 from oculomotor.errors import ConfigError
@@ -60,16 +61,6 @@ def gaze(pan_rad: float, tilt_rad: float) -> tuple[float, float, float]:
 def forward_component(mount: Mount, pan_rad: float, tilt_rad: float) -> float:
     """The head-frame forward (X) component of the eye's line of sight, in [-1, 1]."""
     return mount.to_head(gaze(pan_rad, tilt_rad))[0]
-
-
-def _check_fraction(value: Any, key: str, lo: float = 0.0, hi: float = 1.0) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not lo <= value <= hi:
-        raise ConfigError(f"expected a number in [{lo:g}, {hi:g}], got {value!r}", key=key)
-
-
-def _check_dwell(d: Any) -> None:
-    if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < math.inf:
-        raise ConfigError(f"expected a finite number >= 0, got {d!r}", key="scan.dwell_s")
 
 
 def _grid(unit: UnitView, overlap: float) -> list[tuple[float, float]]:
@@ -153,9 +144,9 @@ class ChameleonScan:
     yoked = False
 
     def __post_init__(self) -> None:
-        _check_fraction(self.opposite_probability, "scan.opposite_probability")
-        _check_fraction(self.overlap, "scan.overlap", 0.0, 0.9)
-        _check_dwell(self.dwell_s)
+        v.SCAN_OPPOSITE.check(self.opposite_probability)
+        v.SCAN_OVERLAP.check(self.overlap)
+        v.SCAN_DWELL.check(self.dwell_s)
 
     def for_head(self, view: HeadView, seed: int = 0) -> dict[str, ScanPolicy]:
         shared = _ChameleonShared(np.random.default_rng(seed))
@@ -180,8 +171,8 @@ class YokedScan:
     yoked = True
 
     def __post_init__(self) -> None:
-        _check_fraction(self.overlap, "scan.overlap", 0.0, 0.9)
-        _check_dwell(self.dwell_s)
+        v.SCAN_OVERLAP.check(self.overlap)
+        v.SCAN_DWELL.check(self.dwell_s)
 
     def for_head(self, view: HeadView, seed: int = 0) -> dict[str, ScanPolicy]:
         u = view.units
@@ -242,11 +233,9 @@ class ConjugateScan:
     yoked = True
 
     def __post_init__(self) -> None:
-        d = self.distance_m
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 < d < math.inf:
-            raise ConfigError(f"expected a positive distance, got {d!r}", key="scan.distance_m")
-        _check_fraction(self.overlap, "scan.overlap", 0.0, 0.9)
-        _check_dwell(self.dwell_s)
+        v.SCAN_DISTANCE.check(self.distance_m)
+        v.SCAN_OVERLAP.check(self.overlap)
+        v.SCAN_DWELL.check(self.dwell_s)
 
     def fixation_points(self, view: HeadView) -> np.ndarray:
         """The head-frame fixation points (n, 3), in the order they are visited."""

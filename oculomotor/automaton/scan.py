@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
 
 from oculomotor.errors import ConfigError
+
+if TYPE_CHECKING:  # head_scan builds on this module
+    from oculomotor.automaton.head_scan import HeadView
 
 
 @runtime_checkable
@@ -38,6 +41,21 @@ class UnitView(NamedTuple):
     tilt_range: tuple[float, float]
     fov_h: float
     fov_v: float
+
+
+class UnitScanPolicy(Protocol):
+    """A policy that depends on the unit it scans with (ranges, field of view)."""
+
+    def for_unit(self, view: UnitView) -> ScanPolicy: ...
+
+
+class HeadScanPolicy(Protocol):
+    """A policy that couples the eyes of a head: one :class:`ScanPolicy` per eye."""
+
+    def for_head(self, view: HeadView, seed: int = 0) -> dict[str, ScanPolicy]: ...
+
+
+AnyScanPolicy = ScanPolicy | UnitScanPolicy | HeadScanPolicy  # what a Behavior's scan holds
 
 
 def bind_policy(

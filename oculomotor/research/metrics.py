@@ -2,7 +2,7 @@
 the saccadic main sequence and inter-saccade intervals.
 
 Every public function is a pure function of ``(scenario, result)`` (the
-:class:`~oculomotor.sim.config.Scenario` that was run and its
+:class:`~oculomotor.scenario.model.Scenario` that was run and its
 :class:`~oculomotor.sim.result.SimResult`) and returns a record of plain floats, ints, bools and
 None (``as_dict()`` gives a JSON/Parquet-ready dict); :func:`research_metrics` bundles them into
 one flat dict, one Parquet row per run.
@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from oculomotor.automaton.chart import Event, Mode
 from oculomotor.models.head import Mount
 from oculomotor.models.kinematics import Pinhole
-from oculomotor.sim.config import Scenario
+from oculomotor.scenario.model import Scenario
 from oculomotor.sim.metrics import saccade_table
 from oculomotor.sim.result import SimResult
 

@@ -93,7 +93,7 @@ quantities; an optional key left out takes the dataclass default::
     handover_retry_s = 0.25        # how often a scanning eye is re-aimed at the tracked target
     enabled = true                 # false: no hand-over, no synchronous saccades
 
-Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the file's path)::
+Scenario file (-> :class:`~oculomotor.scenario.model.Scenario`, ``source`` = the file's path)::
 
     [scenario]
     name = "sinusoid-0.10hz"       # required
@@ -149,7 +149,7 @@ Scenario file (-> :class:`~oculomotor.sim.config.Scenario`, ``source`` = the fil
     #   piecewise   start_deg, start_speed_deg_s,
     #               segments = [[duration_s, accel_deg_s2], ...]   (durations >= 0)
 
-    [expect]                       # optional; each key is an oculomotor.sim.config.Check
+    [expect]                       # optional; each key is an oculomotor.scenario.model.Check
     max_saccades = 0               # integer >= 0
     min_saccades = 1               # integer >= 0, <= max_saccades
     min_in_window_fraction = 0.9   # number in [0, 1]
@@ -175,8 +175,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from oculomotor.automaton.config import Behavior, EstimatorTuning, FixationCycle, RangeCover
-from oculomotor.automaton.head import CoordinationTuning
+from oculomotor.automaton.config import (
+    Behavior,
+    CoordinationTuning,
+    EstimatorTuning,
+    FixationCycle,
+    RangeCover,
+)
 from oculomotor.automaton.head_scan import HEAD_POLICIES
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
@@ -193,15 +198,7 @@ from oculomotor.models.trajectory import (
     Still,
     Target,
 )
-from oculomotor.scenario.overrides import Override, apply_overrides, parse_overrides
-from oculomotor.scenario.paths import resolve_reference
-from oculomotor.scenario.schema import (
-    FILE_KINDS,
-    OMIT,
-    Section,
-    Validator,
-)
-from oculomotor.sim.config import (
+from oculomotor.scenario.model import (
     CameraKind,
     CameraMode,
     Check,
@@ -209,6 +206,14 @@ from oculomotor.sim.config import (
     EyeSpec,
     Scenario,
     StartMode,
+)
+from oculomotor.scenario.overrides import Override, apply_overrides, parse_overrides
+from oculomotor.scenario.paths import resolve_reference
+from oculomotor.scenario.schema import (
+    FILE_KINDS,
+    OMIT,
+    Section,
+    Validator,
 )
 
 __all__ = ["check_file", "load_behavior", "load_plant", "load_scenario", "resolve_reference"]

@@ -12,15 +12,27 @@ builds the objects from the sections.
 
 from __future__ import annotations
 
-import difflib
-import enum
-import math
 import re
 from dataclasses import dataclass
 from typing import Any
 
+from oculomotor import values as v
 from oculomotor.errors import ConfigError
-from oculomotor.sim.config import Check
+from oculomotor.values import (
+    ARCSEC,
+    DEG,
+    NONNEG,
+    POS,
+    RESOLUTION_KEY,
+    STEPS,
+    Kind,
+    Unit,
+    Value,
+    bound_text,
+    check_scalar,
+    describe,
+    suggest,
+)
 
 
 class _Omit:
@@ -29,33 +41,6 @@ class _Omit:
 
 
 OMIT: Any = _Omit()  # an optional key the file leaves out: the built object's default applies
-
-
-class Kind(enum.Enum):
-    """FLOAT accepts an int (a bool is not a number); NUMBERS is an array of numbers (of
-    Field.length when set); ROWS an array of arrays of Field.width numbers; TABLES [[name]]."""
-
-    INT, FLOAT, STR, BOOL, NUMBERS, ROWS, TABLE, TABLES = range(8)
-
-
-@dataclass(frozen=True)
-class Unit:
-    """How a file value becomes an SI value: ``value * factor``, squared when ``square`` (a
-    standard deviation read as a variance); ``value * resolution`` when ``steps`` (motor steps,
-    the resolution coming from the sibling key ``resolution_arcsec``)."""
-
-    factor: float = 1.0
-    square: bool = False
-    steps: bool = False
-
-
-RAD_PER_DEG = math.pi / 180.0
-DEG = Unit(RAD_PER_DEG)  # deg, deg/s and deg/s^2 alike
-DEG2 = Unit(RAD_PER_DEG**2)
-STD_DEG = Unit(RAD_PER_DEG, square=True)
-ARCSEC = Unit(RAD_PER_DEG / 3600.0)
-STEPS = Unit(steps=True)
-RESOLUTION_KEY = "resolution_arcsec"
 
 
 @dataclass(frozen=True)
@@ -90,13 +75,32 @@ class Field:
     allow_inf: bool = False
     table: Table | None = None
 
+    @classmethod
+    def of(
+        cls, value: Value, attr: str | None = None, *, required: bool = False, **kw: Any
+    ) -> Field:
+        """The file key of a declared :class:`~oculomotor.values.Value` (its name, kind,
+        unit, bounds and choices), built into the object's keyword ``attr``."""
+        return cls(
+            value.name,
+            value.kind,
+            required=required,
+            attr=attr,
+            unit=value.unit,
+            column_units=value.column_units,
+            minimum=value.minimum,
+            exclusive=value.exclusive,
+            maximum=value.maximum,
+            length=value.length,
+            width=value.width,
+            min_items=value.min_items,
+            choices=value.choices,
+            allow_inf=value.allow_inf,
+            **kw,
+        )
+
     def bound(self) -> str:
-        lo, hi = self.minimum, self.maximum
-        if lo is not None and hi is not None:
-            return f" in [{lo:g}, {hi:g}]"
-        if lo is not None:
-            return f" {'>' if self.exclusive else '>='} {lo:g}"
-        return f" <= {hi:g}" if hi is not None else ""
+        return bound_text(self.minimum, self.maximum, self.exclusive)
 
     def expected(self) -> str:
         """What this key takes, in words."""
@@ -131,25 +135,8 @@ class Table:
     exactly_one: tuple[tuple[str, ...], ...] = ()  # groups of keys of which exactly one is given
 
 
-def describe(value: Any) -> str:
-    """A value as read from TOML, with its type: ``str 'abc'``, ``bool true``, ``int 3``."""
-    if isinstance(value, bool):
-        return f"bool {'true' if value else 'false'}"
-    if isinstance(value, dict):
-        return f"table with keys {list(value)}"
-    name = {int: "int", float: "float", str: "str", list: "array"}.get(type(value))
-    text = repr(value)
-    text = text if len(text) <= 60 else text[:57] + "..."
-    return f"{name or type(value).__name__} {text}"
-
-
 def join(path: str, key: str) -> str:
     return f"{path}{key}" if not path or key.startswith("[") else f"{path}.{key}"
-
-
-def suggest(word: str, options: list[str]) -> str:
-    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
-    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 @dataclass
@@ -249,29 +236,12 @@ class Validator:
                 return self.table(f.table or Table(()), {} if f.default is OMIT else f.default, key)
             return f.default
         got = f"expected {f.expected()}, got {describe(raw)}"
-        if f.kind is Kind.INT:
-            if isinstance(raw, bool) or not isinstance(raw, int):
-                raise self.fail(key, got)
-            self.bounds(f, raw, key)
-            return raw
-        if f.kind is Kind.FLOAT:
-            return self.number(f, raw, key, f.expected())
-        if f.kind is Kind.STR:
-            if not isinstance(raw, str):
-                raise self.fail(key, got)
-            if f.choices and raw not in f.choices:
-                raise self.fail(key, got + suggest(raw, list(f.choices)))
-            return raw
-        if f.kind is Kind.BOOL:
-            if not isinstance(raw, bool):
-                raise self.fail(key, got)
-            return raw
+        if f.kind in (Kind.INT, Kind.FLOAT, Kind.STR, Kind.BOOL):
+            return check_scalar(f, raw, key, self.file)
         if f.kind is Kind.NUMBERS:
             if not isinstance(raw, list) or (f.length is not None and len(raw) != f.length):
                 raise self.fail(key, got)
-            out = [
-                self.number(f, v, f"{key}[{i}]", f"a number{f.bound()}") for i, v in enumerate(raw)
-            ]
+            out = [check_scalar(f, x, f"{key}[{i}]", self.file) for i, x in enumerate(raw)]
             if f.ordered and not out[0] < out[1]:
                 raise self.fail(key, f"expected [min, max] with min < max, got {describe(raw)}")
             return out
@@ -284,23 +254,6 @@ class Validator:
         if len(raw) < f.min_items:
             raise self.fail(key, f"expected at least {f.min_items} [[{key}]] table(s), got none")
         return [self.table(f.table or Table(()), t, f"{key}[{i}]") for i, t in enumerate(raw)]
-
-    def number(self, f: Field, raw: Any, key: str, expected: str) -> float:
-        if f.allow_inf and raw == "inf":
-            return math.inf
-        if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise self.fail(key, f"expected {expected}, got {describe(raw)}")
-        out = float(raw)
-        if math.isnan(out) or (math.isinf(out) and not (f.allow_inf and out > 0)):
-            raise self.fail(key, f"expected a finite number, got {describe(raw)}")
-        self.bounds(f, raw, key)
-        return out
-
-    def bounds(self, f: Field, value: float, key: str) -> None:
-        lo, hi = f.minimum, f.maximum
-        low = lo is not None and (value <= lo if f.exclusive else value < lo)
-        if low or (hi is not None and value > hi):
-            raise self.fail(key, f"expected a value{f.bound()}, got {describe(value)}")
 
     def rows(self, f: Field, raw: Any, key: str) -> list[list[float]]:
         if not isinstance(raw, list):
@@ -351,8 +304,7 @@ FLT, INT, STR, BOOL, NUMS, ROWS, TAB = (
     Kind.ROWS,
     Kind.TABLE,
 )
-POS: dict[str, Any] = {"minimum": 0.0, "exclusive": True}
-NONNEG: dict[str, Any] = {"minimum": 0.0}
+of = Field.of
 
 
 def req(name: str, kind: Kind, attr: str | None = None, **kw: Any) -> Field:
@@ -448,59 +400,31 @@ SACCADE = Table(
         opt("fallback_r", FLT, "fallback_r", **NONNEG),
         opt("fallback_horizon", INT, "fallback_horizon", minimum=0),
         _NORM,
-        opt("timeout_s", FLT, aliases=("saccade_timeout_s",), **POS),
+        of(v.SACCADE_TIMEOUT, aliases=("saccade_timeout_s",)),
     )
 )
 ESTIMATOR = Table(
     (
-        opt("jerk_psd_deg2_s5", FLT, "jerk_psd", unit=DEG2, **POS),
-        opt("meas_std_deg", FLT, "meas_var_rad2", unit=STD_DEG, **POS),
-        opt("init_rate_std_deg_s", FLT, "init_rate_var", unit=STD_DEG, **POS),
-        opt("init_accel_std_deg_s2", FLT, "init_accel_var", unit=STD_DEG, **POS),
-        opt("jump_deg", FLT, "jump_rad", unit=DEG, **POS),
-        opt("coast_frames", INT, "coast_frames", minimum=0),
-        opt("accel_horizon_s", FLT, "accel_horizon_s", allow_inf=True, **POS),
+        of(v.JERK_PSD, "jerk_psd"),
+        of(v.MEAS_STD, "meas_var_rad2"),
+        of(v.INIT_RATE_STD, "init_rate_var"),
+        of(v.INIT_ACCEL_STD, "init_accel_var"),
+        of(v.JUMP, "jump_rad"),
+        of(v.COAST_FRAMES, "coast_frames"),
+        of(v.ACCEL_HORIZON, "accel_horizon_s"),
     )
 )
+_OVERLAP = of(v.SCAN_OVERLAP, "overlap")
 SCAN = Table(
-    (
-        opt(
-            "policy",
-            STR,
-            choices=("fixations", "cover", "chameleon", "human", "owl"),
-            default="fixations",
-        ),
-        opt("dwell_s", FLT, "dwell_s", **NONNEG),
-    ),
+    (of(v.SCAN_POLICY, default="fixations"), of(v.SCAN_DWELL, "dwell_s")),
     variant=Variant(
         "policy",
         {
-            "fixations": (
-                req(
-                    "fixations_deg",
-                    ROWS,
-                    "fixations",
-                    width=2,
-                    min_items=1,
-                    column_units=(DEG, DEG),
-                ),
-            ),
-            "cover": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
-            "chameleon": (
-                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
-                opt(
-                    "opposite_probability",
-                    FLT,
-                    "opposite_probability",
-                    minimum=0.0,
-                    maximum=1.0,
-                ),
-            ),
-            "human": (
-                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
-                opt("distance_m", FLT, "distance_m", **POS),
-            ),
-            "owl": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
+            "fixations": (of(v.SCAN_FIXATIONS, "fixations", required=True),),
+            "cover": (_OVERLAP,),
+            "chameleon": (_OVERLAP, of(v.SCAN_OPPOSITE, "opposite_probability")),
+            "human": (_OVERLAP, of(v.SCAN_DISTANCE, "distance_m")),
+            "owl": (_OVERLAP,),
         },
     ),
 )
@@ -515,8 +439,8 @@ BEHAVIOR_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("frames", INT, "reacquire_frames", minimum=1),
-                    opt("radius_deg", FLT, "reacquire_radius_rad", unit=DEG, **POS),
+                    of(v.REACQUIRE_FRAMES, "reacquire_frames"),
+                    of(v.REACQUIRE_RADIUS, "reacquire_radius_rad"),
                 )
             ),
         ),
@@ -526,9 +450,9 @@ BEHAVIOR_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("handover_range_m", FLT, "handover_range_m", **POS),
-                    opt("handover_retry_s", FLT, "handover_retry_s", **POS),
-                    opt("enabled", BOOL, "enabled"),
+                    of(v.HANDOVER_RANGE, "handover_range_m"),
+                    of(v.HANDOVER_RETRY, "handover_retry_s"),
+                    of(v.COORDINATION_ENABLED, "enabled"),
                 )
             ),
         ),
@@ -586,48 +510,21 @@ TARGET = Table(
 )
 EYE = Table(
     (
-        req("name", STR, "name"),
-        opt("position_m", NUMS, "position_m", length=3),
-        opt("start", STR, "start", choices=("on_target", "scan")),
-        opt("pan_deg", FLT, "pan_rad", unit=DEG),
-        opt("tilt_deg", FLT, "tilt_rad", unit=DEG),
-        opt("rest_deg", NUMS, "rest_rad", length=2, unit=DEG),
+        of(v.EYE_NAME, "name", required=True),
+        of(v.EYE_POSITION, "position_m"),
+        of(v.EYE_START, "start"),
+        of(v.EYE_PAN, "pan_rad"),
+        of(v.EYE_TILT, "tilt_rad"),
+        of(v.EYE_REST, "rest_rad"),
     )
 )
-FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
-EXPECT_FIELDS: dict[Check, Field] = {
-    Check.MAX_SACCADES: opt("max_saccades", INT, minimum=0),
-    Check.MIN_SACCADES: opt("min_saccades", INT, minimum=0),
-    Check.MIN_IN_WINDOW_FRACTION: opt("min_in_window_fraction", FLT, minimum=0.0, maximum=1.0),
-    Check.LOST: opt("lost", BOOL),
-    Check.FINAL_MODE: opt("final_mode", STR, choices=FINAL_MODES),
-    Check.MIN_SACCADE_RATE_HZ: opt("min_saccade_rate_hz", FLT, **NONNEG),
-    Check.MAX_SACCADE_RATE_HZ: opt("max_saccade_rate_hz", FLT, **NONNEG),
-    Check.SACCADES_NEAR_DIRECTION_CHANGES_S: opt("saccades_near_direction_changes_s", FLT, **POS),
-    Check.SACCADES_REACQUIRE: opt("saccades_reacquire", BOOL),
-    Check.LOST_AFTER_SACCADE: opt("lost_after_saccade", INT, minimum=1),
-    Check.MAX_SACCADE_OVERSHOOT_DEG: opt("max_saccade_overshoot_deg", FLT, **NONNEG),
-    Check.MAX_SACCADE_DURATION_S: opt("max_saccade_duration_s", FLT, **NONNEG),
-    Check.MAX_TIME_TO_FIRST_DETECTION_S: opt("max_time_to_first_detection_s", FLT, **NONNEG),
-    Check.MIN_TIME_SYNCHRONOUS_S: opt("min_time_synchronous_s", FLT, **NONNEG),
-    Check.MAX_SCAN_CORRELATION: opt("max_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Check.MIN_SCAN_CORRELATION: opt("min_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Check.SYNCHRONOUS_SACCADES_TOGETHER: opt("synchronous_saccades_together", BOOL),
-    Check.MAX_RANGE_RMSE_M: opt("max_range_rmse_m", FLT, **NONNEG),
-    Check.FINAL_COORDINATION: opt(
-        "final_coordination", STR, choices=("independent", "synchronous")
-    ),
-}
-if set(EXPECT_FIELDS) != set(Check) or any(c.value != f.name for c, f in EXPECT_FIELDS.items()):
-    raise RuntimeError("EXPECT_FIELDS must cover oculomotor.sim.config.Check exactly")
+EXPECT_FIELDS = tuple(of(x) for x in v.EXPECT)  # the Scenario's Check of each is its name
 SCENARIO_FILE = Table(
     (
         req(
             "scenario",
             TAB,
-            table=_meta(
-                req("duration_s", FLT, **POS), req("seed", INT, minimum=0), opt("base", STR)
-            ),
+            table=_meta(of(v.DURATION, required=True), of(v.SEED, required=True), opt("base", STR)),
         ),
         req(
             "head",
@@ -645,31 +542,20 @@ SCENARIO_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("kind", STR, "kind", choices=("ideal", "rendered")),
-                    opt("noise_deg", FLT, "noise_rad", unit=DEG, **NONNEG),
+                    of(v.CAMERA_KIND, "kind"),
+                    of(v.CAMERA_NOISE, "noise_rad"),
                     # rendered frames (kind = "rendered")
-                    opt(
-                        "background",
-                        STR,
-                        "background",
-                        choices=("uniform", "gradient", "texture", "clutter"),
-                    ),
-                    opt("background_level", FLT, "background_level", minimum=0.0, maximum=255.0),
-                    opt(
-                        "background_contrast",
-                        FLT,
-                        "background_contrast",
-                        minimum=0.0,
-                        maximum=255.0,
-                    ),
-                    opt("sensor_noise", FLT, "sensor_noise", minimum=0.0, maximum=64.0),
-                    opt("distractors", INT, "distractors", minimum=0),
-                    opt("min_confidence", FLT, "min_confidence", minimum=0.0, maximum=1.0),
+                    of(v.CAMERA_BACKGROUND, "background"),
+                    of(v.CAMERA_BACKGROUND_LEVEL, "background_level"),
+                    of(v.CAMERA_BACKGROUND_CONTRAST, "background_contrast"),
+                    of(v.CAMERA_SENSOR_NOISE, "sensor_noise"),
+                    of(v.CAMERA_DISTRACTORS, "distractors"),
+                    of(v.CAMERA_MIN_CONFIDENCE, "min_confidence"),
                 )
             ),
         ),
         req("targets", Kind.TABLES, min_items=1, table=TARGET),
-        opt("expect", TAB, table=Table(tuple(EXPECT_FIELDS.values()))),
+        opt("expect", TAB, table=Table(EXPECT_FIELDS)),
     )
 )
 FILE_KINDS = {"plant": PLANT_FILE, "behavior": BEHAVIOR_FILE, "scenario": SCENARIO_FILE}

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor.automaton.chart import Mode, Region
-from oculomotor.sim.config import HEAD_CHECKS, Check, Expectation, Scenario
+from oculomotor.scenario.model import HEAD_CHECKS, Check, Expectation, Scenario
 from oculomotor.sim.result import LOST_CAUSES, SimResult
 
 

@@ -27,8 +27,8 @@ from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
+from oculomotor.scenario.model import CameraKind, Scenario, StartMode
 from oculomotor.sim.binocular import RangeSink
-from oculomotor.sim.config import CameraKind, Scenario, StartMode
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
     Actuator,

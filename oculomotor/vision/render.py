@@ -64,15 +64,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from oculomotor import values as v
 from oculomotor.errors import ConfigError
 from oculomotor.models.kinematics import Pinhole
 
-BACKGROUND_KINDS = ("uniform", "gradient", "texture", "clutter")
 DISC_KINDS = ("target", "distractor")
 DISC_SHAPES = ("disc", "square", "ring")
 
-MIN_BACKGROUND_GREY = 80.0
-"""The darkest a background may be (``level - contrast / 2``): a black target must stand out."""
 
 CLUTTER_MIN_GREY = 75
 """The darkest clutter grey: mid to dark grey, never as dark as a target."""
@@ -98,15 +96,6 @@ _CLUTTER_AREA_PX = 5000  # one clutter item per this many pixels
 _SUPERSAMPLE = 4  # sub-samples per pixel side for squares
 
 
-def _number(value: object, key: str, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ConfigError(f"expected a number in [{lo:g}, {hi:g}], got {value!r}", key=key)
-    out = float(value)
-    if not (math.isfinite(out) and lo <= out <= hi):
-        raise ConfigError(f"expected a number in [{lo:g}, {hi:g}], got {value!r}", key=key)
-    return out
-
-
 @dataclass(frozen=True)
 class Background:
     """What the camera sees behind the targets.
@@ -116,8 +105,8 @@ class Background:
     kind : ``"uniform"``, ``"gradient"``, ``"texture"`` or ``"clutter"`` (see the module).
     level : mean grey level, 0-255.
     contrast : peak-to-peak grey levels of the gradient or texture (0-255); ignored by
-        ``uniform``.  ``level - contrast / 2`` must be at least :data:`MIN_BACKGROUND_GREY`
-        and ``level + contrast / 2`` at most 255.
+        ``uniform``.  ``level - contrast / 2`` must be at least
+        :data:`oculomotor.values.MIN_BACKGROUND_GREY` and ``level + contrast / 2`` at most 255.
     seed : seeds the gradient direction, the texture and the clutter.
     """
 
@@ -127,30 +116,11 @@ class Background:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.kind not in BACKGROUND_KINDS:
-            raise ConfigError(
-                f"expected one of {', '.join(BACKGROUND_KINDS)}, got {self.kind!r}",
-                key="camera.background.kind",
-            )
-        level = _number(self.level, "camera.background.level", 0.0, 255.0)
-        contrast = _number(self.contrast, "camera.background.contrast", 0.0, 255.0)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
-            raise ConfigError(
-                f"expected an integer seed, got {self.seed!r}", key="camera.background.seed"
-            )
-        half = 0.0 if self.kind == "uniform" else contrast / 2.0
-        if level - half < MIN_BACKGROUND_GREY:
-            raise ConfigError(
-                f"expected level - contrast/2 >= {MIN_BACKGROUND_GREY:g} (a black target must "
-                f"stand out), got level {level:g} and contrast {contrast:g}",
-                key="camera.background",
-            )
-        if level + half > 255.0:
-            raise ConfigError(
-                f"expected level + contrast/2 <= 255, got level {level:g} and contrast "
-                f"{contrast:g}",
-                key="camera.background",
-            )
+        v.CAMERA_BACKGROUND.check(self.kind, key="camera.background.kind")
+        v.CAMERA_BACKGROUND_LEVEL.check(self.level, key="camera.background.level")
+        v.CAMERA_BACKGROUND_CONTRAST.check(self.contrast, key="camera.background.contrast")
+        v.BACKGROUND_SEED.check(self.seed)
+        v.check_grey_range(self.kind, self.level, self.contrast, key="camera.background")
 
     def image(self, width_px: int, height_px: int) -> NDArray[np.float32]:
         """The noise-free background, float32 ``(height, width)``, read-only and cached."""
@@ -389,7 +359,7 @@ class Renderer:
             )
         self.pinhole = pinhole
         self.background = background
-        self.noise_std = _number(noise_std, "camera.noise_std", 0.0, 255.0)
+        self.noise_std = float(v.RENDER_NOISE.check(noise_std))
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         w, h = pinhole.width_px, pinhole.height_px
         self._bg = background.image(w, h)

@@ -1,0 +1,375 @@
+"""Every configuration value of a scenario, declared once: its key, kind, unit and bounds.
+
+A scenario file and the Python API must refuse the same values, with the same words. They used
+to state each rule twice (the file schema and each dataclass's ``__post_init__``) and the two
+drifted apart. Now both come from here: :mod:`oculomotor.scenario.schema` builds its file keys
+from these :class:`Value` s (``Field.of``), and the frozen dataclasses check what they hold
+with :meth:`Value.check`; both end in the one routine :func:`check_scalar`.
+
+A value is declared in file units (degrees, seconds, metres...): ``Value.unit`` turns it into
+the SI unit the objects hold, and :meth:`Value.check` turns an object's SI value back into file
+units, so a bound and a message read the same from either side (``camera.noise_deg``: expected
+a value >= 0, got float -5.7). ``Value.key`` is the dotted key from the file's root; for a
+value in an array of tables (an eye, a target's profile) the key is relative to its table, and
+the loader puts the table's path in front.
+
+This module sits low (it imports only the errors and the chart's enums), so the data models of
+every layer can check their values with it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from oculomotor.automaton.chart import Mode, Region
+from oculomotor.errors import ConfigError
+
+
+class Kind(enum.Enum):
+    """FLOAT accepts an int (a bool is not a number); NUMBERS is an array of numbers (of
+    ``length`` when set); ROWS an array of arrays of ``width`` numbers; TABLES [[name]]."""
+
+    INT, FLOAT, STR, BOOL, NUMBERS, ROWS, TABLE, TABLES = range(8)
+
+
+@dataclass(frozen=True)
+class Unit:
+    """How a file value becomes an SI value: ``value * factor``, squared when ``square`` (a
+    standard deviation read as a variance); ``value * resolution`` when ``steps`` (motor steps,
+    the resolution coming from the sibling key ``resolution_arcsec``)."""
+
+    factor: float = 1.0
+    square: bool = False
+    steps: bool = False
+
+    def to_file(self, si: float) -> float:
+        """An SI value back in the file's unit (a variance's sign is kept on its root)."""
+        if self.square:
+            return math.copysign(math.sqrt(abs(si)), si) / self.factor
+        return si / self.factor
+
+
+RAD_PER_DEG = math.pi / 180.0
+DEG = Unit(RAD_PER_DEG)  # deg, deg/s and deg/s^2 alike
+DEG2 = Unit(RAD_PER_DEG**2)
+STD_DEG = Unit(RAD_PER_DEG, square=True)
+ARCSEC = Unit(RAD_PER_DEG / 3600.0)
+STEPS = Unit(steps=True)
+RESOLUTION_KEY = "resolution_arcsec"
+
+NUMBER_TYPES = (int, float, np.integer, np.floating)
+INT_TYPES = (int, np.integer)
+
+
+def describe(value: Any) -> str:
+    """A value with its type: ``str 'abc'``, ``bool true``, ``int 3``, ``float64 0.5``."""
+    if isinstance(value, bool | np.bool_):
+        return f"bool {'true' if value else 'false'}"
+    if isinstance(value, dict):
+        return f"table with keys {list(value)}"
+    name = {int: "int", float: "float", str: "str", list: "array"}.get(type(value))
+    text = repr(value)
+    text = text if len(text) <= 60 else text[:57] + "..."
+    return f"{name or type(value).__name__} {text}"
+
+
+def suggest(word: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+class Bounded(Protocol):
+    """What :func:`check_scalar` reads: a :class:`Value` or a file schema's field."""
+
+    @property
+    def kind(self) -> Kind: ...
+    @property
+    def minimum(self) -> float | None: ...
+    @property
+    def maximum(self) -> float | None: ...
+    @property
+    def exclusive(self) -> bool: ...
+    @property
+    def allow_inf(self) -> bool: ...
+    @property
+    def choices(self) -> tuple[str, ...]: ...
+
+    def bound(self) -> str: ...
+
+    def expected(self) -> str: ...
+
+
+def bound_text(minimum: float | None, maximum: float | None, exclusive: bool) -> str:
+    if minimum is not None and maximum is not None:
+        return f" in [{minimum:g}, {maximum:g}]"
+    if minimum is not None:
+        return f" {'>' if exclusive else '>='} {minimum:g}"
+    return f" <= {maximum:g}" if maximum is not None else ""
+
+
+def check_scalar(spec: Bounded, raw: Any, key: str, file: str | None = None) -> Any:
+    """``raw`` (in file units) if it is of ``spec.kind`` and within its bounds, else a
+    ConfigError naming ``file`` and ``key``: the one check of a file's and an object's value.
+    A NUMBERS spec checks one element. FLOAT gives a float; the others ``raw`` unchanged."""
+
+    def fail(message: str) -> ConfigError:
+        return ConfigError(message, file=file, key=key or None)
+
+    got = f"expected {spec.expected()}, got {describe(raw)}"
+    if spec.kind is Kind.BOOL:
+        if not isinstance(raw, bool):
+            raise fail(got)
+        return raw
+    if spec.kind is Kind.STR:
+        if not isinstance(raw, str):
+            raise fail(got)
+        if spec.choices and raw not in spec.choices:
+            raise fail(got + suggest(raw, list(spec.choices)))
+        return raw
+    if spec.kind is Kind.INT:
+        if isinstance(raw, bool) or not isinstance(raw, INT_TYPES):
+            raise fail(got)
+        value = float(raw)
+    else:
+        if spec.allow_inf and raw == "inf":
+            return math.inf
+        if isinstance(raw, bool) or not isinstance(raw, NUMBER_TYPES):
+            what = spec.expected() if spec.kind is Kind.FLOAT else f"a number{spec.bound()}"
+            raise fail(f"expected {what}, got {describe(raw)}")
+        value = float(raw)
+        if math.isnan(value) or (math.isinf(value) and not (spec.allow_inf and value > 0)):
+            raise fail(f"expected a finite number, got {describe(raw)}")
+    lo, hi = spec.minimum, spec.maximum
+    low = lo is not None and (value <= lo if spec.exclusive else value < lo)
+    if low or (hi is not None and value > hi):
+        raise fail(f"expected a value{spec.bound()}, got {describe(raw)}")
+    return value if spec.kind is not Kind.INT else raw
+
+
+@dataclass(frozen=True)
+class Value:
+    """One configuration value.
+
+    key : dotted key in the file (relative to its table inside an array of tables).
+    kind : what the file holds (INT, FLOAT, STR, BOOL, NUMBERS, ROWS).
+    unit : file unit -> SI (``None``: the same).  minimum / maximum : bounds in file units
+    (``exclusive``: the minimum itself is refused).  allow_inf : FLOAT also takes ``inf``.
+    choices : the strings a STR takes; ``enum``: the enum the object holds for it (its
+    values are the choices).  length : of a NUMBERS array; width, min_items, column_units :
+    of ROWS.
+    """
+
+    key: str
+    kind: Kind
+    unit: Unit | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive: bool = False
+    allow_inf: bool = False
+    choices: tuple[str, ...] = ()
+    enum: type[enum.Enum] | None = None
+    length: int | None = None
+    width: int = 0
+    min_items: int = 0
+    column_units: tuple[Unit | None, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.enum is not None and not self.choices:
+            object.__setattr__(self, "choices", tuple(str(m.value) for m in self.enum))
+
+    @property
+    def name(self) -> str:
+        """The key in its table."""
+        return self.key.rsplit(".", 1)[-1]
+
+    def bound(self) -> str:
+        return bound_text(self.minimum, self.maximum, self.exclusive)
+
+    def expected(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        count = f"{self.length} " if self.length is not None else ""
+        return {
+            Kind.INT: f"an integer{self.bound()}",
+            Kind.FLOAT: f"a number{self.bound()}" + (' or "inf"' if self.allow_inf else ""),
+            Kind.NUMBERS: f"an array of {count}numbers{self.bound()}",
+            Kind.ROWS: f"an array of arrays of {self.width} numbers",
+            Kind.STR: "a string",
+            Kind.BOOL: "true or false",
+        }[self.kind]
+
+    def _file_units(self, x: Any, unit: Unit | None) -> Any:
+        if unit is None or isinstance(x, bool) or not isinstance(x, NUMBER_TYPES):
+            return x
+        return unit.to_file(float(x)) if math.isfinite(x) else x
+
+    def check(self, value: Any, key: str | None = None) -> Any:
+        """An object's value (SI units), checked as a file's would be, or a ConfigError
+        naming ``key`` (default: this value's key); returns ``value``."""
+        key = self.key if key is None else key
+        if self.enum is not None:
+            if not isinstance(value, self.enum):
+                raise ConfigError(f"expected {self.expected()}, got {value!r}", key=key)
+            return value
+        if self.kind is Kind.NUMBERS:
+            if not isinstance(value, tuple | list) or (
+                self.length is not None and len(value) != self.length
+            ):
+                raise ConfigError(f"expected {self.expected()}, got {value!r}", key=key)
+            for i, x in enumerate(value):
+                check_scalar(self, self._file_units(x, self.unit), f"{key}[{i}]")
+            return value
+        if self.kind is Kind.ROWS:
+            if not isinstance(value, tuple | list) or len(value) < self.min_items:
+                raise ConfigError(
+                    f"expected at least {self.min_items} row(s) of {self.width} numbers, got "
+                    f"{value!r}",
+                    key=key,
+                )
+            units = self.column_units or (None,) * self.width
+            cell = Value(key, Kind.NUMBERS)
+            for i, row in enumerate(value):
+                if not isinstance(row, tuple | list) or len(row) != self.width:
+                    raise ConfigError(
+                        f"expected an array of {self.width} numbers, got {row!r}", key=f"{key}[{i}]"
+                    )
+                for j, (u, x) in enumerate(zip(units, row, strict=True)):
+                    check_scalar(cell, self._file_units(x, u), f"{key}[{i}][{j}]")
+            return value
+        check_scalar(self, self._file_units(value, self.unit), key)
+        return value
+
+
+POS: dict[str, Any] = {"minimum": 0.0, "exclusive": True}
+NONNEG: dict[str, Any] = {"minimum": 0.0}
+FRACTION: dict[str, Any] = {"minimum": 0.0, "maximum": 1.0}
+FLT, INT, STR, BOOL, NUMS, ROWS = Kind.FLOAT, Kind.INT, Kind.STR, Kind.BOOL, Kind.NUMBERS, Kind.ROWS
+
+
+# --- the values ------------------------------------------------------------------------------
+
+
+class StartMode(enum.Enum):
+    """``start`` of an eye."""
+
+    ON_TARGET = "on_target"  # camera aligned with the target, rates matched, in smooth pursuit
+    SCAN = "scan"  # start scanning at the initial pose
+
+
+class CameraKind(enum.Enum):
+    """``camera.kind`` of a scenario."""
+
+    IDEAL = "ideal"  # exact image errors from K_im (plus optional noise)
+    RENDERED = "rendered"  # synthetic images + detection (vision issue)
+
+
+# the frames' background (:mod:`oculomotor.vision.render`)
+BACKGROUND_KINDS = ("uniform", "gradient", "texture", "clutter")
+MIN_BACKGROUND_GREY = 80.0  # darkest background grey: a black target must stand out
+
+
+def check_grey_range(kind: str, level: float, contrast: float, key: str) -> None:
+    """The background's darkest and brightest grey within [MIN_BACKGROUND_GREY, 255]."""
+    half = 0.0 if kind == "uniform" else contrast / 2.0
+    if level - half < MIN_BACKGROUND_GREY:
+        raise ConfigError(
+            f"expected level - contrast/2 >= {MIN_BACKGROUND_GREY:g} (a black target must "
+            f"stand out), got level {level:g} and contrast {contrast:g}",
+            key=key,
+        )
+    if level + half > 255.0:
+        raise ConfigError(
+            f"expected level + contrast/2 <= 255, got level {level:g} and contrast {contrast:g}",
+            key=key,
+        )
+
+
+# [scenario]
+SCENARIO_NAME = Value("scenario.name", STR)
+DURATION = Value("scenario.duration_s", FLT, **POS)
+SEED = Value("scenario.seed", INT, minimum=0)
+
+# [[head.eyes]] (keys relative to the eye's table)
+EYE_NAME = Value("name", STR)
+EYE_POSITION = Value("position_m", NUMS, length=3)
+EYE_START = Value("start", STR, enum=StartMode)
+EYE_PAN = Value("pan_deg", FLT, DEG)
+EYE_TILT = Value("tilt_deg", FLT, DEG)
+EYE_REST = Value("rest_deg", NUMS, DEG, length=2)
+
+# [camera]
+CAMERA_KIND = Value("camera.kind", STR, enum=CameraKind)
+CAMERA_NOISE = Value("camera.noise_deg", FLT, DEG, **NONNEG)
+CAMERA_BACKGROUND = Value("camera.background", STR, choices=BACKGROUND_KINDS)
+CAMERA_BACKGROUND_LEVEL = Value("camera.background_level", FLT, minimum=0.0, maximum=255.0)
+CAMERA_BACKGROUND_CONTRAST = Value("camera.background_contrast", FLT, minimum=0.0, maximum=255.0)
+CAMERA_SENSOR_NOISE = Value("camera.sensor_noise", FLT, minimum=0.0, maximum=64.0)
+CAMERA_DISTRACTORS = Value("camera.distractors", INT, minimum=0)
+CAMERA_MIN_CONFIDENCE = Value("camera.min_confidence", FLT, **FRACTION)
+
+# [estimator] of a behaviour
+JERK_PSD = Value("estimator.jerk_psd_deg2_s5", FLT, DEG2, **POS)
+MEAS_STD = Value("estimator.meas_std_deg", FLT, STD_DEG, **POS)
+INIT_RATE_STD = Value("estimator.init_rate_std_deg_s", FLT, STD_DEG, **POS)
+INIT_ACCEL_STD = Value("estimator.init_accel_std_deg_s2", FLT, STD_DEG, **POS)
+JUMP = Value("estimator.jump_deg", FLT, DEG, **POS)
+COAST_FRAMES = Value("estimator.coast_frames", INT, minimum=0)
+ACCEL_HORIZON = Value("estimator.accel_horizon_s", FLT, allow_inf=True, **POS)
+
+# [reacquire], [saccade] timeout
+REACQUIRE_FRAMES = Value("reacquire.frames", INT, minimum=1)
+REACQUIRE_RADIUS = Value("reacquire.radius_deg", FLT, DEG, **POS)
+SACCADE_TIMEOUT = Value("saccade.timeout_s", FLT, **POS)
+
+# [scan]
+SCAN_POLICIES = ("fixations", "cover", "chameleon", "human", "owl")
+SCAN_POLICY = Value("scan.policy", STR, choices=SCAN_POLICIES)
+SCAN_DWELL = Value("scan.dwell_s", FLT, **NONNEG)
+SCAN_FIXATIONS = Value("scan.fixations_deg", ROWS, width=2, min_items=1, column_units=(DEG, DEG))
+SCAN_OVERLAP = Value("scan.overlap", FLT, minimum=0.0, maximum=0.9)
+SCAN_OPPOSITE = Value("scan.opposite_probability", FLT, **FRACTION)
+SCAN_DISTANCE = Value("scan.distance_m", FLT, **POS)
+
+# [coordination]
+HANDOVER_RANGE = Value("coordination.handover_range_m", FLT, **POS)
+HANDOVER_RETRY = Value("coordination.handover_retry_s", FLT, **POS)
+COORDINATION_ENABLED = Value("coordination.enabled", BOOL)
+
+
+# [expect]: one value per check (the checks' names are these keys' names)
+MODES = tuple(m.label for m in Mode)
+REGIONS = tuple(r.name.lower() for r in Region)
+_E = "expect."
+EXPECT: tuple[Value, ...] = (
+    Value(_E + "max_saccades", INT, minimum=0),
+    Value(_E + "min_saccades", INT, minimum=0),
+    Value(_E + "min_in_window_fraction", FLT, **FRACTION),
+    Value(_E + "lost", BOOL),
+    Value(_E + "final_mode", STR, choices=MODES),
+    Value(_E + "min_saccade_rate_hz", FLT, **NONNEG),
+    Value(_E + "max_saccade_rate_hz", FLT, **NONNEG),
+    # a time window around each direction change: a saccade cannot land on the very frame
+    # of the change it answers, so a window of 0 could never be met
+    Value(_E + "saccades_near_direction_changes_s", FLT, **POS),
+    Value(_E + "saccades_reacquire", BOOL),
+    Value(_E + "lost_after_saccade", INT, minimum=1),
+    Value(_E + "max_saccade_overshoot_deg", FLT, **NONNEG),
+    Value(_E + "max_saccade_duration_s", FLT, **NONNEG),
+    Value(_E + "max_time_to_first_detection_s", FLT, **NONNEG),
+    Value(_E + "min_time_synchronous_s", FLT, **NONNEG),
+    Value(_E + "max_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
+    Value(_E + "min_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
+    Value(_E + "synchronous_saccades_together", BOOL),
+    Value(_E + "max_range_rmse_m", FLT, **NONNEG),
+    Value(_E + "final_coordination", STR, choices=REGIONS),
+)
+
+# values the renderer takes from Python alone (:mod:`oculomotor.vision.render`)
+BACKGROUND_SEED = Value("camera.background.seed", INT)
+RENDER_NOISE = Value("camera.noise_std", FLT, minimum=0.0, maximum=255.0)
