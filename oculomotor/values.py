@@ -1,4 +1,4 @@
-"""Every configuration value of a scenario, declared once: its key, kind, unit and bounds.
+"""Every configuration value (scenario, plant, behaviour), declared once: key, kind, unit, bounds.
 
 A scenario file and the Python API must refuse the same values, with the same words. They used
 to state each rule twice (the file schema and each dataclass's ``__post_init__``) and the two
@@ -13,8 +13,10 @@ a value >= 0, got float -5.7). ``Value.key`` is the dotted key from the file's r
 value in an array of tables (an eye, a target's profile) the key is relative to its table, and
 the loader puts the table's path in front.
 
-This module sits low (it imports only the errors and the chart's enums), so the data models of
-every layer can check their values with it.
+This module sits at the bottom (it imports only the errors), so the data models of every layer
+check their values with it. The one exception is ``[expect]``: a check's limit is declared beside
+its :class:`~oculomotor.scenario.model.Check`, because the names a mode or a region takes come
+from the chart's enums, above this module.
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from oculomotor.automaton.chart import Mode, Region
 from oculomotor.errors import ConfigError
 
 
@@ -107,7 +108,7 @@ class Bounded(Protocol):
 
 def bound_text(minimum: float | None, maximum: float | None, exclusive: bool) -> str:
     if minimum is not None and maximum is not None:
-        return f" in [{minimum:g}, {maximum:g}]"
+        return f" in {'(' if exclusive else '['}{minimum:g}, {maximum:g}]"
     if minimum is not None:
         return f" {'>' if exclusive else '>='} {minimum:g}"
     return f" <= {maximum:g}" if maximum is not None else ""
@@ -162,7 +163,8 @@ class Value:
     (``exclusive``: the minimum itself is refused).  allow_inf : FLOAT also takes ``inf``.
     choices : the strings a STR takes; ``enum``: the enum the object holds for it (its
     values are the choices).  length : of a NUMBERS array; width, min_items, column_units :
-    of ROWS.
+    of ROWS.  ordered : a NUMBERS pair needs ``min < max``.  why : the reason for the
+    bounds, said when they are broken.
     """
 
     key: str
@@ -178,6 +180,8 @@ class Value:
     width: int = 0
     min_items: int = 0
     column_units: tuple[Unit | None, ...] = ()
+    ordered: bool = False
+    why: str = ""
 
     def __post_init__(self) -> None:
         if self.enum is not None and not self.choices:
@@ -189,7 +193,9 @@ class Value:
         return self.key.rsplit(".", 1)[-1]
 
     def bound(self) -> str:
-        return bound_text(self.minimum, self.maximum, self.exclusive)
+        return bound_text(self.minimum, self.maximum, self.exclusive) + (
+            f" ({self.why})" if self.why else ""
+        )
 
     def expected(self) -> str:
         if self.choices:
@@ -224,6 +230,9 @@ class Value:
                 raise ConfigError(f"expected {self.expected()}, got {value!r}", key=key)
             for i, x in enumerate(value):
                 check_scalar(self, self._file_units(x, self.unit), f"{key}[{i}]")
+            if self.ordered and not value[0] < value[1]:
+                shown = [self._file_units(x, self.unit) for x in value]
+                raise ConfigError(f"expected [min, max] with min < max, got {shown}", key=key)
             return value
         if self.kind is Kind.ROWS:
             if not isinstance(value, tuple | list) or len(value) < self.min_items:
@@ -303,6 +312,52 @@ EYE_PAN = Value("pan_deg", FLT, DEG)
 EYE_TILT = Value("tilt_deg", FLT, DEG)
 EYE_REST = Value("rest_deg", NUMS, DEG, length=2)
 
+
+# a plant file's [axes.pan] / [axes.tilt] (keys relative to the axis' table); the range and
+# the two limits are given in degrees or in motor steps (exactly one of each pair)
+class AxisKind(enum.Enum):
+    """``kind`` of an axis (:mod:`oculomotor.models.plant`)."""
+
+    VELOCITY_SERVO = "velocity_servo"
+    DOUBLE_INTEGRATOR = "double_integrator"
+
+
+AXIS_KIND = Value("kind", STR, enum=AxisKind)
+AXIS_RESOLUTION = Value(RESOLUTION_KEY, FLT, ARCSEC, **NONNEG)
+AXIS_TIME_CONSTANT = Value("time_constant_s", FLT, **POS)
+AXIS_RANGE = Value("range_deg", NUMS, DEG, length=2, ordered=True)
+AXIS_RANGE_STEPS = Value("range_steps", NUMS, STEPS, length=2, ordered=True)
+AXIS_MAX_SPEED = Value("max_speed_deg_s", FLT, DEG, **POS)
+AXIS_MAX_SPEED_STEPS = Value("max_speed_steps_s", FLT, STEPS, **POS)
+AXIS_MAX_ACCEL = Value("max_accel_deg_s2", FLT, DEG, **POS)
+AXIS_MAX_ACCEL_STEPS = Value("max_accel_steps_s2", FLT, STEPS, **POS)
+
+# a plant file's [camera] (the lens and sensor keys are the file's other way to give the fov)
+MAX_FRAME_RATE_HZ = 10_000.0  # one tick per frame: beyond this a run is not a camera's
+FRAME_RATE = Value("camera.frame_rate_hz", FLT, maximum=MAX_FRAME_RATE_HZ, **POS)
+WIDTH = Value("camera.width_px", INT, minimum=1)
+HEIGHT = Value("camera.height_px", INT, minimum=1)
+FOV_H = Value("camera.fov_h_deg", FLT, DEG, maximum=177.0, **POS)
+FOCAL_LENGTH = Value("camera.focal_length_mm", FLT, **POS)
+SENSOR_WIDTH = Value("camera.sensor_width_mm", FLT, **POS)
+
+# [[targets]] and their [targets.azimuth] / [targets.elevation] profiles (keys relative)
+TARGET_RANGE = Value("range_m", FLT, **POS)
+TARGET_RADIUS = Value("radius_m", FLT, **POS)
+PROFILE_VALUE = Value("value_deg", FLT, DEG)
+PROFILE_CENTER = Value("center_deg", FLT, DEG)
+PROFILE_AMPLITUDE = Value("amplitude_deg", FLT, DEG)
+PROFILE_FREQUENCY = Value("frequency_hz", FLT, **POS)
+PROFILE_PHASE = Value("phase_deg", FLT, DEG)
+PROFILE_START = Value("start_deg", FLT, DEG)
+PROFILE_BASE_SPEED = Value("base_speed_deg_s", FLT, DEG)
+PROFILE_BASE_DURATION = Value("base_duration_s", FLT, **NONNEG)
+PROFILE_ACCELERATION = Value("acceleration_deg_s2", FLT, DEG)
+PROFILE_START_SPEED = Value("start_speed_deg_s", FLT, DEG)
+PROFILE_AT = Value("at_s", FLT, **NONNEG)
+PROFILE_STEP = Value("step_deg", FLT, DEG)
+PROFILE_SPEED = Value("speed_deg_s", FLT, DEG)
+
 # [camera]
 CAMERA_KIND = Value("camera.kind", STR, enum=CameraKind)
 CAMERA_NOISE = Value("camera.noise_deg", FLT, DEG, **NONNEG)
@@ -312,6 +367,38 @@ CAMERA_BACKGROUND_CONTRAST = Value("camera.background_contrast", FLT, minimum=0.
 CAMERA_SENSOR_NOISE = Value("camera.sensor_noise", FLT, minimum=0.0, maximum=64.0)
 CAMERA_DISTRACTORS = Value("camera.distractors", INT, minimum=0)
 CAMERA_MIN_CONFIDENCE = Value("camera.min_confidence", FLT, **FRACTION)
+
+
+# [pursuit] and [saccade] of a behaviour (weights are unit-free, applied to radian quantities)
+class Norm(enum.Enum):
+    """``norm`` of a controller's cost."""
+
+    ONE = "1"
+    INF = "inf"
+
+
+_P = "pursuit."
+PURSUIT_HORIZON = Value(_P + "horizon", INT, minimum=1, maximum=8, why="2^N scenario leaves")
+PURSUIT_WINDOW = Value(_P + "window_deg", FLT, DEG, **POS)
+PURSUIT_V_MAX = Value(_P + "v_max_deg_s2", FLT, DEG, **POS)
+PURSUIT_TAU = Value(_P + "target_speed_time_constant_s", FLT, allow_inf=True, **POS)
+PURSUIT_NORM = Value(_P + "norm", STR, enum=Norm)
+PURSUIT_Q = Value(_P + "q", NUMS, length=4, **NONNEG)
+PURSUIT_R = Value(_P + "r", FLT, **NONNEG)
+PURSUIT_LQR_Q = Value(_P + "lqr_q", NUMS, length=3, **NONNEG)
+PURSUIT_LQR_R = Value(_P + "lqr_r", FLT, **POS)
+PURSUIT_MAX_ACCEL = Value(_P + "max_accel_deg_s2", FLT, DEG, **POS)
+_S = "saccade."
+SACCADE_N_MAX = Value(_S + "n_max", INT, minimum=1, maximum=60)
+SACCADE_LANDING_WINDOW = Value(_S + "landing_window_deg", FLT, DEG, **POS)
+SACCADE_LANDING_ERROR_RATE = Value(_S + "landing_error_rate_deg_s", FLT, DEG, **POS)
+SACCADE_LANDING_RATE = Value(_S + "landing_rate_deg_s", FLT, DEG, **POS)
+SACCADE_Q = Value(_S + "q", NUMS, length=4, **NONNEG)
+SACCADE_R = Value(_S + "r", FLT, **NONNEG)
+SACCADE_FALLBACK_Q = Value(_S + "fallback_q", NUMS, length=4, **NONNEG)
+SACCADE_FALLBACK_R = Value(_S + "fallback_r", FLT, **NONNEG)
+SACCADE_FALLBACK_HORIZON = Value(_S + "fallback_horizon", INT, minimum=0)
+SACCADE_NORM = Value(_S + "norm", STR, enum=Norm)
 
 # [estimator] of a behaviour
 JERK_PSD = Value("estimator.jerk_psd_deg2_s5", FLT, DEG2, **POS)
@@ -341,34 +428,6 @@ HANDOVER_RANGE = Value("coordination.handover_range_m", FLT, **POS)
 HANDOVER_RETRY = Value("coordination.handover_retry_s", FLT, **POS)
 COORDINATION_ENABLED = Value("coordination.enabled", BOOL)
 
-
-# [expect]: one value per check (the checks' names are these keys' names)
-MODES = tuple(m.label for m in Mode)
-REGIONS = tuple(r.name.lower() for r in Region)
-_E = "expect."
-EXPECT: tuple[Value, ...] = (
-    Value(_E + "max_saccades", INT, minimum=0),
-    Value(_E + "min_saccades", INT, minimum=0),
-    Value(_E + "min_in_window_fraction", FLT, **FRACTION),
-    Value(_E + "lost", BOOL),
-    Value(_E + "final_mode", STR, choices=MODES),
-    Value(_E + "min_saccade_rate_hz", FLT, **NONNEG),
-    Value(_E + "max_saccade_rate_hz", FLT, **NONNEG),
-    # a time window around each direction change: a saccade cannot land on the very frame
-    # of the change it answers, so a window of 0 could never be met
-    Value(_E + "saccades_near_direction_changes_s", FLT, **POS),
-    Value(_E + "saccades_reacquire", BOOL),
-    Value(_E + "lost_after_saccade", INT, minimum=1),
-    Value(_E + "max_saccade_overshoot_deg", FLT, **NONNEG),
-    Value(_E + "max_saccade_duration_s", FLT, **NONNEG),
-    Value(_E + "max_time_to_first_detection_s", FLT, **NONNEG),
-    Value(_E + "min_time_synchronous_s", FLT, **NONNEG),
-    Value(_E + "max_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Value(_E + "min_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Value(_E + "synchronous_saccades_together", BOOL),
-    Value(_E + "max_range_rmse_m", FLT, **NONNEG),
-    Value(_E + "final_coordination", STR, choices=REGIONS),
-)
 
 # values the renderer takes from Python alone (:mod:`oculomotor.vision.render`)
 BACKGROUND_SEED = Value("camera.background.seed", INT)

@@ -56,7 +56,7 @@ CASES = {
     ),
     "position nan": (
         lambda: replace(SC, eyes=(replace(SC.eyes[0], position_m=(0.0, NAN, 0.0)),)),
-        "position_m",
+        "position_m[1]",  # the element, as a file names it
     ),
     "rest straight up": (
         lambda: replace(SC, eyes=(replace(SC.eyes[0], rest_rad=(0.0, math.pi / 2)),)),
@@ -66,7 +66,7 @@ CASES = {
     "start not a mode": (lambda: replace(SC.eyes[0], start="scan"), "start"),
     "frame rate inf": (
         lambda: CameraSpec(frame_rate_hz=INF, width_px=640, height_px=480, fov_h_rad=0.8),
-        "frame_rate_hz",
+        "camera.frame_rate_hz",  # the plant file's key
     ),
     "min above max": (
         lambda: replace(

@@ -331,9 +331,11 @@ BAD_VALUE = [
      "inside the plant's pan range [-158.9, 158.9] deg", "got 170"),
     ("scenario", 'name = "right"', 'name = "left"', "head.eyes[1].name",
      "expected a unique eye name", "got 'left' twice"),
+    # bounds the objects also check (one declaration, oculomotor.values)
+    ("behavior", "horizon = 2", "horizon = 9", "pursuit.horizon",
+     "in [1, 8] (2^N scenario leaves)", "got int 9"),
+    ("behavior", "\nn_max = 3", "\nn_max = 61", "saccade.n_max", "in [1, 60]", "got int 61"),
     # checks made by the objects themselves, re-raised with the file's key
-    ("behavior", "horizon = 2", "horizon = 9", "pursuit.horizon", "1..8", "got 9"),
-    ("behavior", "\nn_max = 3", "\nn_max = 61", "saccade.n_max", "1..60", "got 61"),
     ("scenario", "[[1.0, 5.0], [0.5, -5.0]]", "[[1.0, 5.0], [-0.5, -5.0]]",
      "targets[1].azimuth.segments[1]", "expected duration_s >= 0", "got -0.5"),
 ]

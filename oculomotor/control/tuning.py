@@ -5,29 +5,10 @@ Weights multiply radian quantities: ``q`` weighs ``[psi, psi_dot, e, e_dot]``.
 
 from __future__ import annotations
 
-import enum
-import math
 from dataclasses import dataclass
 
-from oculomotor.errors import ConfigError
-
-
-class Norm(enum.Enum):
-    ONE = "1"
-    INF = "inf"
-
-
-def _check_weights(name: str, q: tuple[float, ...], n: int) -> None:
-    if len(q) != n or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in q):
-        raise ConfigError(f"expected {n} finite weights, got {q!r}", key=name)
-    if any(v < 0 for v in q):
-        raise ConfigError(f"expected non-negative weights, got {q!r}", key=name)
-
-
-def _check_pos(name: str, value: float, *, allow_inf: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and value > 0 and (allow_inf or math.isfinite(value))
-    if not ok:
-        raise ConfigError(f"expected a positive number, got {value!r}", key=name)
+from oculomotor import values as v
+from oculomotor.values import Norm
 
 
 @dataclass(frozen=True)
@@ -49,24 +30,16 @@ class PursuitTuning:
 
     def __post_init__(self) -> None:
         if self.max_accel_rad_s2 is not None:
-            _check_pos("max_accel_deg_s2", self.max_accel_rad_s2)
-        if not isinstance(self.horizon, int) or not 1 <= self.horizon <= 8:
-            raise ConfigError(
-                f"expected an integer horizon in 1..8 (2^N scenario leaves), got {self.horizon!r}",
-                key="horizon",
-            )
-        _check_pos("window_deg", self.window_rad)
-        _check_pos("v_max_deg_s2", self.v_max_rad_s2)
-        _check_pos(
-            "target_speed_time_constant_s", self.target_speed_time_constant_s, allow_inf=True
-        )
-        _check_weights("q", self.q, 4)
-        _check_weights("lqr_q", self.lqr_q, 3)
-        if not (isinstance(self.r, (int, float)) and self.r >= 0):
-            raise ConfigError(f"expected r >= 0, got {self.r!r}", key="r")
-        _check_pos("lqr_r", self.lqr_r)
-        if not isinstance(self.norm, Norm):
-            raise ConfigError(f"expected '1' or 'inf', got {self.norm!r}", key="norm")
+            v.PURSUIT_MAX_ACCEL.check(self.max_accel_rad_s2)
+        v.PURSUIT_HORIZON.check(self.horizon)
+        v.PURSUIT_WINDOW.check(self.window_rad)
+        v.PURSUIT_V_MAX.check(self.v_max_rad_s2)
+        v.PURSUIT_TAU.check(self.target_speed_time_constant_s)
+        v.PURSUIT_Q.check(self.q)
+        v.PURSUIT_LQR_Q.check(self.lqr_q)
+        v.PURSUIT_R.check(self.r)
+        v.PURSUIT_LQR_R.check(self.lqr_r)
+        v.PURSUIT_NORM.check(self.norm)
 
 
 @dataclass(frozen=True)
@@ -89,22 +62,16 @@ class SaccadeTuning:
     norm: Norm = Norm.ONE
 
     def __post_init__(self) -> None:
-        if not isinstance(self.n_max, int) or not 1 <= self.n_max <= 60:
-            raise ConfigError(f"expected an integer in 1..60, got {self.n_max!r}", key="n_max")
-        _check_pos("landing_window_deg", self.landing_window_rad)
-        _check_pos("landing_error_rate_deg_s", self.landing_error_rate_rad_s)
-        _check_pos("landing_rate_deg_s", self.landing_rate_rad_s)
-        _check_weights("q", self.q, 4)
-        _check_weights("fallback_q", self.fallback_q, 4)
-        for key, val in (("r", self.r), ("fallback_r", self.fallback_r)):
-            if not (isinstance(val, (int, float)) and val >= 0):
-                raise ConfigError(f"expected >= 0, got {val!r}", key=key)
-        if not isinstance(self.fallback_horizon, int) or self.fallback_horizon < 0:
-            raise ConfigError(
-                f"expected an integer >= 0, got {self.fallback_horizon!r}", key="fallback_horizon"
-            )
-        if not isinstance(self.norm, Norm):
-            raise ConfigError(f"expected '1' or 'inf', got {self.norm!r}", key="norm")
+        v.SACCADE_N_MAX.check(self.n_max)
+        v.SACCADE_LANDING_WINDOW.check(self.landing_window_rad)
+        v.SACCADE_LANDING_ERROR_RATE.check(self.landing_error_rate_rad_s)
+        v.SACCADE_LANDING_RATE.check(self.landing_rate_rad_s)
+        v.SACCADE_Q.check(self.q)
+        v.SACCADE_FALLBACK_Q.check(self.fallback_q)
+        v.SACCADE_R.check(self.r)
+        v.SACCADE_FALLBACK_R.check(self.fallback_r)
+        v.SACCADE_FALLBACK_HORIZON.check(self.fallback_horizon)
+        v.SACCADE_NORM.check(self.norm)
 
     @property
     def fallback_n(self) -> int:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from oculomotor import values
 from oculomotor.errors import ConfigError
 from oculomotor.models.plant import AxisPlant
-
-MAX_FRAME_RATE_HZ = 10_000.0  # one tick per frame: beyond this a run is not a camera's
 
 
 @dataclass(frozen=True)
@@ -21,24 +21,10 @@ class CameraSpec:
     fov_h_rad: float
 
     def __post_init__(self) -> None:
-        rate = self.frame_rate_hz
-        if isinstance(rate, bool) or not isinstance(rate, int | float) or not math.isfinite(rate):
-            raise ConfigError(f"expected a finite number, got {rate!r}", key="frame_rate_hz")
-        if not 0 < rate <= MAX_FRAME_RATE_HZ:
-            raise ConfigError(
-                f"expected a frame rate in (0, {MAX_FRAME_RATE_HZ:g}] Hz, got {rate!r}",
-                key="frame_rate_hz",
-            )
-        if not (isinstance(self.width_px, int) and self.width_px > 0):
-            raise ConfigError(f"expected a positive integer, got {self.width_px!r}", key="width_px")
-        if not (isinstance(self.height_px, int) and self.height_px > 0):
-            raise ConfigError(
-                f"expected a positive integer, got {self.height_px!r}", key="height_px"
-            )
-        if not 0 < self.fov_h_rad < 3.1:
-            raise ConfigError(
-                f"expected 0 < fov < 180 deg, got {self.fov_h_rad!r} rad", key="fov_h_deg"
-            )
+        values.FRAME_RATE.check(self.frame_rate_hz)
+        values.WIDTH.check(self.width_px)
+        values.HEIGHT.check(self.height_px)
+        values.FOV_H.check(self.fov_h_rad)
 
     @property
     def period_s(self) -> float:
@@ -79,8 +65,8 @@ class Mount:
     _rows: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        pos = _finite_tuple(self.position_m, 3, "position_m")
-        rest = _finite_tuple(self.rest_rad, 2, "rest_deg")
+        pos = _numbers(self.position_m, values.EYE_POSITION)
+        rest = _numbers(self.rest_rad, values.EYE_REST)
         if not -math.pi / 2 < rest[1] < math.pi / 2:
             raise ConfigError(
                 f"expected a rest elevation strictly between -90 and 90 deg, got "
@@ -124,14 +110,10 @@ class Mount:
         return self.to_unit(dx, dy, dz)
 
 
-def _finite_tuple(value: object, n: int, key: str) -> tuple[float, ...]:
-    try:
-        out = tuple(float(v) for v in value)  # type: ignore[attr-defined]
-    except (TypeError, ValueError):
-        raise ConfigError(f"expected {n} numbers, got {value!r}", key=key) from None
-    if len(out) != n or not all(math.isfinite(v) for v in out):
-        raise ConfigError(f"expected {n} finite numbers, got {value!r}", key=key)
-    return out
+def _numbers(value: object, declared: values.Value) -> tuple[float, ...]:
+    """``value`` (any sequence of numbers) checked against its declaration, as floats."""
+    items = tuple(value) if isinstance(value, Iterable) and not isinstance(value, str) else value
+    return tuple(float(x) for x in declared.check(items))
 
 
 @dataclass(frozen=True)

@@ -18,19 +18,15 @@ target in its window for ever (see ``oculomotor.control.invariant``).
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
 
+from oculomotor import values
 from oculomotor.errors import ConfigError
-
-
-class AxisKind(enum.Enum):
-    DOUBLE_INTEGRATOR = "double_integrator"
-    VELOCITY_SERVO = "velocity_servo"
+from oculomotor.values import AxisKind
 
 
 def _finite(name: str, value: float, *, positive: bool = False) -> None:
@@ -56,24 +52,15 @@ class AxisPlant:
     resolution_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.kind, AxisKind):
-            raise ConfigError(
-                f"expected one of {[k.value for k in AxisKind]}, got {self.kind!r}", key="kind"
-            )
-        _finite("angle_min_rad", self.angle_min_rad)
-        _finite("angle_max_rad", self.angle_max_rad)
-        if self.angle_min_rad >= self.angle_max_rad:
-            raise ConfigError(
-                f"expected range min < max, got [{self.angle_min_rad}, {self.angle_max_rad}]",
-                key="range",
-            )
-        _finite("max_rate_rad_s", self.max_rate_rad_s, positive=True)
-        _finite("max_accel_rad_s2", self.max_accel_rad_s2, positive=True)
-        _finite("resolution_rad", self.resolution_rad)
-        if self.resolution_rad < 0:
-            raise ConfigError(f"expected >= 0, got {self.resolution_rad}", key="resolution")
+        # a file gives the range and the limits in degrees or in steps: the keys reported
+        # are the aliases the file schema maps to whichever of the two the file gave
+        values.AXIS_KIND.check(self.kind)
+        values.AXIS_RANGE.check((self.angle_min_rad, self.angle_max_rad), key="range")
+        values.AXIS_MAX_SPEED.check(self.max_rate_rad_s, key="max_rate_rad_s")
+        values.AXIS_MAX_ACCEL.check(self.max_accel_rad_s2, key="max_accel_rad_s2")
+        values.AXIS_RESOLUTION.check(self.resolution_rad, key="resolution")
         if self.kind is AxisKind.VELOCITY_SERVO:
-            _finite("time_constant_s", self.time_constant_s, positive=True)
+            values.AXIS_TIME_CONSTANT.check(self.time_constant_s)
 
     @property
     def input_bound(self) -> float:

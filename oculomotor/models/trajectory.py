@@ -20,7 +20,9 @@ from typing import ClassVar, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from oculomotor import values
 from oculomotor.errors import ConfigError
+from oculomotor.values import Value
 
 from .kinematics import point_from_az_el_range
 
@@ -55,15 +57,10 @@ class Profile(Protocol):
         ...
 
 
-def _number(obj: object, key: str) -> float:
-    """Read attribute ``key`` as a finite float, storing the float back on ``obj``."""
-    val = getattr(obj, key)
-    if isinstance(val, bool) or not isinstance(val, int | float | np.integer | np.floating):
-        raise ConfigError(f"expected {key} to be a number, got {val!r}", key=key)
-    out = float(val)
-    if not math.isfinite(out):
-        raise ConfigError(f"expected {key} to be finite, got {out!r}", key=key)
-    object.__setattr__(obj, key, out)
+def _number(obj: object, attr: str, value: Value) -> float:
+    """Attribute ``attr`` checked against its declared ``value``, stored back as a float."""
+    out = float(value.check(getattr(obj, attr)))
+    object.__setattr__(obj, attr, out)
     return out
 
 
@@ -79,7 +76,7 @@ class Still:
     value_rad: float
 
     def __post_init__(self) -> None:
-        _number(self, "value_rad")
+        _number(self, "value_rad", values.PROFILE_VALUE)
 
     def sample(self, t: ArrayLike) -> Sample:
         """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
@@ -109,13 +106,10 @@ class Sinusoid:
     phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        _number(self, "center_rad")
-        _number(self, "amplitude_rad")
-        if _number(self, "frequency_hz") <= 0.0:
-            raise ConfigError(
-                f"expected frequency_hz > 0, got {self.frequency_hz}", key="frequency_hz"
-            )
-        _number(self, "phase_rad")
+        _number(self, "center_rad", values.PROFILE_CENTER)
+        _number(self, "amplitude_rad", values.PROFILE_AMPLITUDE)
+        _number(self, "frequency_hz", values.PROFILE_FREQUENCY)
+        _number(self, "phase_rad", values.PROFILE_PHASE)
 
     @property
     def omega_rad_s(self) -> float:
@@ -158,14 +152,10 @@ class Accelerate:
     acceleration_rad_s2: float
 
     def __post_init__(self) -> None:
-        _number(self, "start_rad")
-        _number(self, "base_speed_rad_s")
-        if _number(self, "base_duration_s") < 0.0:
-            raise ConfigError(
-                f"expected base_duration_s >= 0, got {self.base_duration_s}",
-                key="base_duration_s",
-            )
-        _number(self, "acceleration_rad_s2")
+        _number(self, "start_rad", values.PROFILE_START)
+        _number(self, "base_speed_rad_s", values.PROFILE_BASE_SPEED)
+        _number(self, "base_duration_s", values.PROFILE_BASE_DURATION)
+        _number(self, "acceleration_rad_s2", values.PROFILE_ACCELERATION)
 
     def sample(self, t: ArrayLike) -> Sample:
         """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
@@ -211,8 +201,8 @@ class Piecewise:
     _bounds_list: list[float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        theta0 = _number(self, "start_rad")
-        v0 = _number(self, "start_speed_rad_s")
+        theta0 = _number(self, "start_rad", values.PROFILE_START)
+        v0 = _number(self, "start_speed_rad_s", values.PROFILE_START_SPEED)
         segs = self._checked_segments()
         object.__setattr__(self, "segments", segs)
         n = len(segs)
@@ -307,11 +297,10 @@ class StepRamp:
     speed_rad_s: float = 0.0
 
     def __post_init__(self) -> None:
-        _number(self, "start_rad")
-        if _number(self, "at_s") < 0.0:
-            raise ConfigError(f"expected at_s >= 0, got {self.at_s}", key="at_s")
-        _number(self, "step_rad")
-        _number(self, "speed_rad_s")
+        _number(self, "start_rad", values.PROFILE_START)
+        _number(self, "at_s", values.PROFILE_AT)
+        _number(self, "step_rad", values.PROFILE_STEP)
+        _number(self, "speed_rad_s", values.PROFILE_SPEED)
 
     def sample(self, t: ArrayLike) -> Sample:
         """Angle, rate, accel at times ``t : (n,)``; each ``(n,)``."""
@@ -362,7 +351,7 @@ class Staircase:
     _levels: list[float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _number(self, "start_rad")
+        _number(self, "start_rad", values.PROFILE_START)
         rows = tuple(tuple(float(v) for v in row) for row in self.steps)
         if not rows:
             raise ConfigError("expected at least one [at_s, step_deg] row", key="steps")
@@ -417,10 +406,8 @@ class Target:
             prof = getattr(self, key)
             if not isinstance(prof, Profile):
                 raise ConfigError(f"expected {key} to be a Profile, got {prof!r}", key=key)
-        if _number(self, "range_m") <= 0.0:
-            raise ConfigError(f"expected range_m > 0, got {self.range_m}", key="range_m")
-        if _number(self, "radius_m") <= 0.0:
-            raise ConfigError(f"expected radius_m > 0, got {self.radius_m}", key="radius_m")
+        _number(self, "range_m", values.TARGET_RANGE)
+        _number(self, "radius_m", values.TARGET_RADIUS)
 
     def angles(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Azimuth and elevation at times ``t : (n,)``; each ``(n,)``."""

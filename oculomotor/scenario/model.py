@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor import values as v
+from oculomotor.automaton.chart import Mode, Region
 from oculomotor.automaton.config import Behavior
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
@@ -41,7 +42,7 @@ class EyeSpec:
         v.EYE_START.check(self.start)
         v.EYE_PAN.check(self.pan_rad)
         v.EYE_TILT.check(self.tilt_rad)
-        self.mount  # noqa: B018 -- checks position_m and rest_deg
+        self.mount  # noqa: B018 -- checks position_m and rest_deg (EYE_POSITION, EYE_REST)
 
     @property
     def mount(self) -> Mount:
@@ -119,10 +120,39 @@ HEAD_CHECKS = frozenset(
 )
 
 
-# each check's limit, declared in oculomotor.values (the key's name is the check's value)
-LIMITS: dict[Check, v.Value] = {Check(x.name): x for x in v.EXPECT}
+def _limit(check: Check, kind: v.Kind, **bounds: Any) -> v.Value:
+    return v.Value(f"expect.{check.value}", kind, **bounds)
+
+
+C, INT, FLT, BOOL, STR = Check, v.INT, v.FLT, v.BOOL, v.STR
+# what each check's limit takes (the file schema's [expect] keys are built from these)
+LIMITS: dict[Check, v.Value] = {
+    C.MAX_SACCADES: _limit(C.MAX_SACCADES, INT, minimum=0),
+    C.MIN_SACCADES: _limit(C.MIN_SACCADES, INT, minimum=0),
+    C.MIN_IN_WINDOW_FRACTION: _limit(C.MIN_IN_WINDOW_FRACTION, FLT, **v.FRACTION),
+    C.LOST: _limit(C.LOST, BOOL),
+    C.FINAL_MODE: _limit(C.FINAL_MODE, STR, choices=tuple(m.label for m in Mode)),
+    C.MIN_SACCADE_RATE_HZ: _limit(C.MIN_SACCADE_RATE_HZ, FLT, **v.NONNEG),
+    C.MAX_SACCADE_RATE_HZ: _limit(C.MAX_SACCADE_RATE_HZ, FLT, **v.NONNEG),
+    # a time window around each direction change: pursuit fails some frames after the
+    # change it cannot follow, so a window of 0 could never be met
+    C.SACCADES_NEAR_DIRECTION_CHANGES_S: _limit(C.SACCADES_NEAR_DIRECTION_CHANGES_S, FLT, **v.POS),
+    C.SACCADES_REACQUIRE: _limit(C.SACCADES_REACQUIRE, BOOL),
+    C.LOST_AFTER_SACCADE: _limit(C.LOST_AFTER_SACCADE, INT, minimum=1),
+    C.MAX_SACCADE_OVERSHOOT_DEG: _limit(C.MAX_SACCADE_OVERSHOOT_DEG, FLT, **v.NONNEG),
+    C.MAX_SACCADE_DURATION_S: _limit(C.MAX_SACCADE_DURATION_S, FLT, **v.NONNEG),
+    C.MAX_TIME_TO_FIRST_DETECTION_S: _limit(C.MAX_TIME_TO_FIRST_DETECTION_S, FLT, **v.NONNEG),
+    C.MIN_TIME_SYNCHRONOUS_S: _limit(C.MIN_TIME_SYNCHRONOUS_S, FLT, **v.NONNEG),
+    C.MAX_SCAN_CORRELATION: _limit(C.MAX_SCAN_CORRELATION, FLT, minimum=-1.0, maximum=1.0),
+    C.MIN_SCAN_CORRELATION: _limit(C.MIN_SCAN_CORRELATION, FLT, minimum=-1.0, maximum=1.0),
+    C.SYNCHRONOUS_SACCADES_TOGETHER: _limit(C.SYNCHRONOUS_SACCADES_TOGETHER, BOOL),
+    C.MAX_RANGE_RMSE_M: _limit(C.MAX_RANGE_RMSE_M, FLT, **v.NONNEG),
+    C.FINAL_COORDINATION: _limit(
+        C.FINAL_COORDINATION, STR, choices=tuple(r.name.lower() for r in Region)
+    ),
+}
 if set(LIMITS) != set(Check):
-    raise RuntimeError("oculomotor.values.EXPECT must declare every Check exactly once")
+    raise RuntimeError("LIMITS must declare every Check's limit")
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,11 @@ from typing import Any
 
 from oculomotor import values as v
 from oculomotor.errors import ConfigError
+from oculomotor.scenario.model import LIMITS
 from oculomotor.values import (
     ARCSEC,
     DEG,
-    NONNEG,
-    POS,
     RESOLUTION_KEY,
-    STEPS,
     Kind,
     Unit,
     Value,
@@ -74,6 +72,7 @@ class Field:
     choices: tuple[str, ...] = ()
     allow_inf: bool = False
     table: Table | None = None
+    why: str = ""  # the reason for the bounds, said when they are broken
 
     @classmethod
     def of(
@@ -92,15 +91,18 @@ class Field:
             exclusive=value.exclusive,
             maximum=value.maximum,
             length=value.length,
+            ordered=value.ordered,
             width=value.width,
             min_items=value.min_items,
             choices=value.choices,
             allow_inf=value.allow_inf,
+            why=value.why,
             **kw,
         )
 
     def bound(self) -> str:
-        return bound_text(self.minimum, self.maximum, self.exclusive)
+        why = f" ({self.why})" if self.why else ""
+        return bound_text(self.minimum, self.maximum, self.exclusive) + why
 
     def expected(self) -> str:
         """What this key takes, in words."""
@@ -321,46 +323,36 @@ def _meta(*extra: Field) -> Table:
     return Table((req("name", STR), opt("description", STR, default=""), *extra))
 
 
+# each limit in degrees or in steps: the axis reports it by an alias (see AxisPlant)
 _LIMITS = (
-    ("range", NUMS, "", ("range", "angle_min_rad", "angle_max_rad")),
-    ("max_speed", FLT, "_s", ("max_rate_rad_s",)),
-    ("max_accel", FLT, "_s2", ("max_accel_rad_s2",)),
+    (v.AXIS_RANGE, v.AXIS_RANGE_STEPS, ("range", "angle_min_rad", "angle_max_rad")),
+    (v.AXIS_MAX_SPEED, v.AXIS_MAX_SPEED_STEPS, ("max_rate_rad_s",)),
+    (v.AXIS_MAX_ACCEL, v.AXIS_MAX_ACCEL_STEPS, ("max_accel_rad_s2",)),
 )
-_RANGE: dict[str, Any] = {"length": 2, "ordered": True}
 AXIS = Table(
     (
-        req("kind", STR, choices=("velocity_servo", "double_integrator")),
-        opt(RESOLUTION_KEY, FLT, "resolution_rad", aliases=("resolution",), unit=ARCSEC, **NONNEG),
-        *(
-            opt(
-                f"{lim}_{u}{suffix}",
-                kind,
-                aliases=aliases,
-                unit=unit,
-                **(_RANGE if kind is NUMS else POS),
-            )
-            for lim, kind, suffix, aliases in _LIMITS
-            for u, unit in (("deg", DEG), ("steps", STEPS))
-        ),
+        of(v.AXIS_KIND, required=True),
+        of(v.AXIS_RESOLUTION, "resolution_rad", aliases=("resolution",)),
+        *(of(x, aliases=aliases) for deg, steps, aliases in _LIMITS for x in (deg, steps)),
     ),
     variant=Variant(
         "kind",
         {
-            "velocity_servo": (req("time_constant_s", FLT, "time_constant_s", **POS),),
+            "velocity_servo": (of(v.AXIS_TIME_CONSTANT, "time_constant_s", required=True),),
             "double_integrator": (),
         },
     ),
-    exactly_one=tuple((f"{lim}_deg{s}", f"{lim}_steps{s}") for lim, _, s, _ in _LIMITS),
+    exactly_one=tuple((deg.name, steps.name) for deg, steps, _ in _LIMITS),
 )
 CAMERA = Table(
     (
-        req("frame_rate_hz", FLT, "frame_rate_hz", **POS),
-        req("width_px", INT, "width_px", minimum=1),
-        req("height_px", INT, "height_px", minimum=1),
-        opt("fov_h_deg", FLT, "fov_h_rad", unit=DEG, maximum=177.0, **POS),
+        of(v.FRAME_RATE, "frame_rate_hz", required=True),
+        of(v.WIDTH, "width_px", required=True),
+        of(v.HEIGHT, "height_px", required=True),
+        of(v.FOV_H, "fov_h_rad"),
         # or the lens and the sensor: fov_h = 2 atan(sensor_width / (2 focal_length))
-        opt("focal_length_mm", FLT, "focal_length_mm", **POS),
-        opt("sensor_width_mm", FLT, "sensor_width_mm", **POS),
+        of(v.FOCAL_LENGTH, "focal_length_mm"),
+        of(v.SENSOR_WIDTH, "sensor_width_mm"),
     ),
     exactly_one=(("fov_h_deg", "focal_length_mm"),),
 )
@@ -372,34 +364,32 @@ PLANT_FILE = Table(
     )
 )
 
-_NORM = opt("norm", STR, "norm", choices=("1", "inf"))
-_TAU = "target_speed_time_constant_s"
 PURSUIT = Table(
     (
-        req("horizon", INT, "horizon", minimum=1),
-        req("window_deg", FLT, "window_rad", unit=DEG, **POS),
-        req("v_max_deg_s2", FLT, "v_max_rad_s2", unit=DEG, **POS),
-        req(_TAU, FLT, _TAU, allow_inf=True, **POS),
-        _NORM,
-        opt("q", NUMS, "q", length=4, **NONNEG),
-        opt("r", FLT, "r", **NONNEG),
-        opt("lqr_q", NUMS, "lqr_q", length=3, **NONNEG),
-        opt("lqr_r", FLT, "lqr_r", **POS),
-        opt("max_accel_deg_s2", FLT, "max_accel_rad_s2", unit=DEG, **POS),
+        of(v.PURSUIT_HORIZON, "horizon", required=True),
+        of(v.PURSUIT_WINDOW, "window_rad", required=True),
+        of(v.PURSUIT_V_MAX, "v_max_rad_s2", required=True),
+        of(v.PURSUIT_TAU, "target_speed_time_constant_s", required=True),
+        of(v.PURSUIT_NORM, "norm"),
+        of(v.PURSUIT_Q, "q"),
+        of(v.PURSUIT_R, "r"),
+        of(v.PURSUIT_LQR_Q, "lqr_q"),
+        of(v.PURSUIT_LQR_R, "lqr_r"),
+        of(v.PURSUIT_MAX_ACCEL, "max_accel_rad_s2"),
     )
 )
 SACCADE = Table(
     (
-        req("n_max", INT, "n_max", minimum=1),
-        req("landing_window_deg", FLT, "landing_window_rad", unit=DEG, **POS),
-        req("landing_error_rate_deg_s", FLT, "landing_error_rate_rad_s", unit=DEG, **POS),
-        req("landing_rate_deg_s", FLT, "landing_rate_rad_s", unit=DEG, **POS),
-        opt("q", NUMS, "q", length=4, **NONNEG),
-        opt("r", FLT, "r", **NONNEG),
-        opt("fallback_q", NUMS, "fallback_q", length=4, **NONNEG),
-        opt("fallback_r", FLT, "fallback_r", **NONNEG),
-        opt("fallback_horizon", INT, "fallback_horizon", minimum=0),
-        _NORM,
+        of(v.SACCADE_N_MAX, "n_max", required=True),
+        of(v.SACCADE_LANDING_WINDOW, "landing_window_rad", required=True),
+        of(v.SACCADE_LANDING_ERROR_RATE, "landing_error_rate_rad_s", required=True),
+        of(v.SACCADE_LANDING_RATE, "landing_rate_rad_s", required=True),
+        of(v.SACCADE_Q, "q"),
+        of(v.SACCADE_R, "r"),
+        of(v.SACCADE_FALLBACK_Q, "fallback_q"),
+        of(v.SACCADE_FALLBACK_R, "fallback_r"),
+        of(v.SACCADE_FALLBACK_HORIZON, "fallback_horizon"),
+        of(v.SACCADE_NORM, "norm"),
         of(v.SACCADE_TIMEOUT, aliases=("saccade_timeout_s",)),
     )
 )
@@ -459,38 +449,32 @@ BEHAVIOR_FILE = Table(
     )
 )
 
+_START = of(v.PROFILE_START, "start_rad", required=True)
+_AT = of(v.PROFILE_AT, "at_s", required=True)
+_STEP = of(v.PROFILE_STEP, "step_rad", required=True)
 PROFILE_KINDS: dict[str, tuple[Field, ...]] = {
-    "still": (req("value_deg", FLT, "value_rad", unit=DEG),),
+    "still": (of(v.PROFILE_VALUE, "value_rad", required=True),),
     "sinusoid": (
-        req("center_deg", FLT, "center_rad", unit=DEG),
-        req("amplitude_deg", FLT, "amplitude_rad", unit=DEG),
-        req("frequency_hz", FLT, "frequency_hz", **POS),
-        opt("phase_deg", FLT, "phase_rad", unit=DEG),
+        of(v.PROFILE_CENTER, "center_rad", required=True),
+        of(v.PROFILE_AMPLITUDE, "amplitude_rad", required=True),
+        of(v.PROFILE_FREQUENCY, "frequency_hz", required=True),
+        of(v.PROFILE_PHASE, "phase_rad"),
     ),
     "accelerate": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("base_speed_deg_s", FLT, "base_speed_rad_s", unit=DEG),
-        req("base_duration_s", FLT, "base_duration_s", **NONNEG),
-        req("acceleration_deg_s2", FLT, "acceleration_rad_s2", unit=DEG),
+        _START,
+        of(v.PROFILE_BASE_SPEED, "base_speed_rad_s", required=True),
+        of(v.PROFILE_BASE_DURATION, "base_duration_s", required=True),
+        of(v.PROFILE_ACCELERATION, "acceleration_rad_s2", required=True),
     ),
     "piecewise": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("start_speed_deg_s", FLT, "start_speed_rad_s", unit=DEG),
+        _START,
+        of(v.PROFILE_START_SPEED, "start_speed_rad_s", required=True),
         req("segments", ROWS, "segments", width=2, column_units=(None, DEG)),
     ),
-    "step": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("at_s", FLT, "at_s", **NONNEG),
-        req("step_deg", FLT, "step_rad", unit=DEG),
-    ),
-    "step_ramp": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("at_s", FLT, "at_s", **NONNEG),
-        req("step_deg", FLT, "step_rad", unit=DEG),
-        req("speed_deg_s", FLT, "speed_rad_s", unit=DEG),
-    ),
+    "step": (_START, _AT, _STEP),
+    "step_ramp": (_START, _AT, _STEP, of(v.PROFILE_SPEED, "speed_rad_s", required=True)),
     "staircase": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
+        _START,
         req("steps", ROWS, "steps", width=2, min_items=1, column_units=(None, DEG)),
     ),
 }
@@ -500,8 +484,8 @@ PROFILE = Table(
 TARGET = Table(
     (
         opt("name", STR, default=""),
-        req("range_m", FLT, "range_m", **POS),
-        opt("radius_m", FLT, "radius_m", **POS),
+        of(v.TARGET_RANGE, "range_m", required=True),
+        of(v.TARGET_RADIUS, "radius_m"),
         req("azimuth", TAB, "azimuth", table=PROFILE),
         opt(
             "elevation", TAB, "elevation", table=PROFILE, default={"kind": "still", "value_deg": 0}
@@ -518,7 +502,7 @@ EYE = Table(
         of(v.EYE_REST, "rest_rad"),
     )
 )
-EXPECT_FIELDS = tuple(of(x) for x in v.EXPECT)  # the Scenario's Check of each is its name
+EXPECT_FIELDS = tuple(of(x) for x in LIMITS.values())  # a key's name is its Check's value
 SCENARIO_FILE = Table(
     (
         req(
