@@ -27,7 +27,7 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 from oculomotor.errors import ConfigError
-from oculomotor.scenario.schema import describe
+from oculomotor.values import describe
 
 __all__ = [
     "ENV_VAR",
