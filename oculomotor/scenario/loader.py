@@ -212,23 +212,24 @@ from oculomotor.scenario.paths import resolve_reference
 from oculomotor.scenario.schema import (
     FILE_KINDS,
     OMIT,
+    PROFILE_KINDS,
     Section,
     Validator,
 )
+from oculomotor.values import SCAN_POLICIES
 
 __all__ = ["check_file", "load_behavior", "load_plant", "load_scenario", "resolve_reference"]
 
 PathLike = str | Path
 MAX_FILE_BYTES = 1 << 20  # a scenario, plant or behaviour file is a few KB
+# a profile's kind is its class' own (Profile.kind); the schema's cases must match them
 PROFILES: dict[str, type[Any]] = {
-    "still": Still,
-    "sinusoid": Sinusoid,
-    "accelerate": Accelerate,
-    "piecewise": Piecewise,
-    "step": Step,
-    "step_ramp": StepRamp,
-    "staircase": Staircase,
+    cls.kind: cls for cls in (Still, Sinusoid, Accelerate, Piecewise, Step, StepRamp, Staircase)
 }
+# scan policies by name: the declared names (oculomotor.values.SCAN_POLICIES) and no other
+POLICIES: dict[str, type[Any]] = {"cover": RangeCover, "fixations": FixationCycle, **HEAD_POLICIES}
+if set(PROFILES) != set(PROFILE_KINDS) or set(POLICIES) != set(SCAN_POLICIES):
+    raise RuntimeError("the loader's profiles and scan policies must be the schema's")
 
 
 def load_plant(path: PathLike) -> EyePlant:
@@ -438,8 +439,7 @@ def _behavior(
     pursuit = _tuning(file, v["pursuit"], PursuitTuning)
     saccade = _tuning(file, v["saccade"], SaccadeTuning)
     estimator = _tuning(file, v["estimator"], EstimatorTuning)
-    policies = {"cover": RangeCover, "fixations": FixationCycle, **HEAD_POLICIES}
-    scan = _tuning(file, v["scan"], policies[v["scan"].values["policy"]])
+    scan = _tuning(file, v["scan"], POLICIES[v["scan"].values["policy"]])
     coordination = _tuning(file, v["coordination"], CoordinationTuning)
     extra = v["reacquire"].kwargs()
     timeout = v["saccade"].values["timeout_s"]

@@ -418,6 +418,8 @@ SCAN = Table(
         },
     ),
 )
+if SCAN.variant is None or set(SCAN.variant.cases) != set(v.SCAN_POLICIES):
+    raise RuntimeError("the [scan] cases must be oculomotor.values.SCAN_POLICIES")
 BEHAVIOR_FILE = Table(
     (
         req("behavior", TAB, table=_meta(opt("base", STR))),
