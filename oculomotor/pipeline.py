@@ -35,7 +35,7 @@ from oculomotor.progress import STDERR, Stream, resolve
 if TYPE_CHECKING:
     from oculomotor.control.cache import DiskCache
     from oculomotor.control.law import UnitLaws
-    from oculomotor.sim.config import Scenario
+    from oculomotor.scenario.model import Scenario
     from oculomotor.sim.metrics import CheckResult
     from oculomotor.sim.parts import Actuator, Clock, MeasurementSource, Sink
     from oculomotor.sim.result import SimResult

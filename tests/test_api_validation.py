@@ -17,7 +17,7 @@ from oculomotor.automaton.config import FixationCycle, RangeCover
 import oculomotor
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import CameraSpec, Mount
-from oculomotor.sim.config import Check, EyeSpec, Expectation, StartMode
+from oculomotor.scenario.model import Check, EyeSpec, Expectation, StartMode
 
 ROOT = Path(__file__).resolve().parents[1]
 SC = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "sinusoid-0.10hz.toml")
@@ -56,7 +56,7 @@ CASES = {
     ),
     "position nan": (
         lambda: replace(SC, eyes=(replace(SC.eyes[0], position_m=(0.0, NAN, 0.0)),)),
-        "position_m",
+        "position_m[1]",  # the element, as a file names it
     ),
     "rest straight up": (
         lambda: replace(SC, eyes=(replace(SC.eyes[0], rest_rad=(0.0, math.pi / 2)),)),
@@ -66,7 +66,7 @@ CASES = {
     "start not a mode": (lambda: replace(SC.eyes[0], start="scan"), "start"),
     "frame rate inf": (
         lambda: CameraSpec(frame_rate_hz=INF, width_px=640, height_px=480, fov_h_rad=0.8),
-        "frame_rate_hz",
+        "camera.frame_rate_hz",  # the plant file's key
     ),
     "min above max": (
         lambda: replace(
@@ -83,7 +83,7 @@ CASES = {
     "scan overlap": (lambda: RangeCover(overlap=1.5), "scan.overlap"),
     "scan fixation nan": (
         lambda: FixationCycle(((NAN, 0.0),)),
-        "scan.fixations_deg[0]",
+        "scan.fixations_deg[0][0]",  # the element, as a file names it
     ),
     "load None": (lambda: oculomotor.load_scenario(None), "path"),  # type: ignore[arg-type]
     "load 3": (lambda: oculomotor.load_scenario(3), "path"),  # type: ignore[arg-type]

@@ -38,14 +38,8 @@ from typing import Any, TypeVar
 
 import serial
 
+from oculomotor.errors import PtuDisconnected, PtuError, PtuLimitError, PtuProtocolError, PtuTimeout
 from oculomotor.hw.d46 import Axis, Cmd, Resolution, wire_time_s
-from oculomotor.hw.faults import (
-    PtuDisconnected,
-    PtuError,
-    PtuLimitError,
-    PtuProtocolError,
-    PtuTimeout,
-)
 from oculomotor.hw.link import LinkStats, PtuLink
 from oculomotor.hw.motion import safe_speed
 from oculomotor.hw.ptu_init import AXES, AxisInfo, unit_settings

@@ -22,6 +22,7 @@ from typing import Any
 
 import serial
 
+from oculomotor.errors import PtuDisconnected, PtuLimitError, PtuProtocolError, PtuTimeout
 from oculomotor.hw.d46 import (
     Axis,
     Cmd,
@@ -32,12 +33,6 @@ from oculomotor.hw.d46 import (
     encode,
     parse_reply,
     wire_time_s,
-)
-from oculomotor.hw.faults import (
-    PtuDisconnected,
-    PtuLimitError,
-    PtuProtocolError,
-    PtuTimeout,
 )
 
 Command = tuple[Cmd, Axis | None, int | None]  # a command, its axis and its value

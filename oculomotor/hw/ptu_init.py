@@ -11,8 +11,9 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from oculomotor.errors import PtuProtocolError
 from oculomotor.hw.d46 import Axis, Cmd, Reply, Resolution
-from oculomotor.hw.faults import PtuProtocolError, reply_int
+from oculomotor.hw.faults import reply_int
 from oculomotor.hw.link import PtuLink
 
 AXES = (Axis.PAN, Axis.TILT)

@@ -21,8 +21,8 @@ from typing import Protocol, TypeVar
 
 import serial
 
+from oculomotor.errors import PtuDisconnected, PtuError
 from oculomotor.hw.d46 import wire_time_s
-from oculomotor.hw.faults import PtuDisconnected, PtuError
 from oculomotor.hw.link import LinkStats, PtuLink
 
 log = logging.getLogger("oculomotor.hw")

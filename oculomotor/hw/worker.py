@@ -22,8 +22,9 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from typing import Any, TypeVar
 
+from oculomotor.errors import PtuDisconnected, PtuLimitError
 from oculomotor.hw.d46 import Axis, Cmd, wire_time_s
-from oculomotor.hw.faults import PtuDisconnected, PtuLimitError, reply_int
+from oculomotor.hw.faults import reply_int
 from oculomotor.hw.link import Command, LinkStats, PtuLink
 from oculomotor.hw.motion import MotionModel
 from oculomotor.hw.ptu_init import AXES, AxisInfo, Setting, init_unit

@@ -12,15 +12,25 @@ builds the objects from the sections.
 
 from __future__ import annotations
 
-import difflib
-import enum
-import math
 import re
 from dataclasses import dataclass
 from typing import Any
 
+from oculomotor import values as v
 from oculomotor.errors import ConfigError
-from oculomotor.sim.config import Check
+from oculomotor.scenario.model import LIMITS
+from oculomotor.values import (
+    ARCSEC,
+    DEG,
+    RESOLUTION_KEY,
+    Kind,
+    Unit,
+    Value,
+    bound_text,
+    check_scalar,
+    describe,
+    suggest,
+)
 
 
 class _Omit:
@@ -29,33 +39,6 @@ class _Omit:
 
 
 OMIT: Any = _Omit()  # an optional key the file leaves out: the built object's default applies
-
-
-class Kind(enum.Enum):
-    """FLOAT accepts an int (a bool is not a number); NUMBERS is an array of numbers (of
-    Field.length when set); ROWS an array of arrays of Field.width numbers; TABLES [[name]]."""
-
-    INT, FLOAT, STR, BOOL, NUMBERS, ROWS, TABLE, TABLES = range(8)
-
-
-@dataclass(frozen=True)
-class Unit:
-    """How a file value becomes an SI value: ``value * factor``, squared when ``square`` (a
-    standard deviation read as a variance); ``value * resolution`` when ``steps`` (motor steps,
-    the resolution coming from the sibling key ``resolution_arcsec``)."""
-
-    factor: float = 1.0
-    square: bool = False
-    steps: bool = False
-
-
-RAD_PER_DEG = math.pi / 180.0
-DEG = Unit(RAD_PER_DEG)  # deg, deg/s and deg/s^2 alike
-DEG2 = Unit(RAD_PER_DEG**2)
-STD_DEG = Unit(RAD_PER_DEG, square=True)
-ARCSEC = Unit(RAD_PER_DEG / 3600.0)
-STEPS = Unit(steps=True)
-RESOLUTION_KEY = "resolution_arcsec"
 
 
 @dataclass(frozen=True)
@@ -89,14 +72,37 @@ class Field:
     choices: tuple[str, ...] = ()
     allow_inf: bool = False
     table: Table | None = None
+    why: str = ""  # the reason for the bounds, said when they are broken
+
+    @classmethod
+    def of(
+        cls, value: Value, attr: str | None = None, *, required: bool = False, **kw: Any
+    ) -> Field:
+        """The file key of a declared :class:`~oculomotor.values.Value` (its name, kind,
+        unit, bounds and choices), built into the object's keyword ``attr``."""
+        return cls(
+            value.name,
+            value.kind,
+            required=required,
+            attr=attr,
+            unit=value.unit,
+            column_units=value.column_units,
+            minimum=value.minimum,
+            exclusive=value.exclusive,
+            maximum=value.maximum,
+            length=value.length,
+            ordered=value.ordered,
+            width=value.width,
+            min_items=value.min_items,
+            choices=value.choices,
+            allow_inf=value.allow_inf,
+            why=value.why,
+            **kw,
+        )
 
     def bound(self) -> str:
-        lo, hi = self.minimum, self.maximum
-        if lo is not None and hi is not None:
-            return f" in [{lo:g}, {hi:g}]"
-        if lo is not None:
-            return f" {'>' if self.exclusive else '>='} {lo:g}"
-        return f" <= {hi:g}" if hi is not None else ""
+        why = f" ({self.why})" if self.why else ""
+        return bound_text(self.minimum, self.maximum, self.exclusive) + why
 
     def expected(self) -> str:
         """What this key takes, in words."""
@@ -131,25 +137,8 @@ class Table:
     exactly_one: tuple[tuple[str, ...], ...] = ()  # groups of keys of which exactly one is given
 
 
-def describe(value: Any) -> str:
-    """A value as read from TOML, with its type: ``str 'abc'``, ``bool true``, ``int 3``."""
-    if isinstance(value, bool):
-        return f"bool {'true' if value else 'false'}"
-    if isinstance(value, dict):
-        return f"table with keys {list(value)}"
-    name = {int: "int", float: "float", str: "str", list: "array"}.get(type(value))
-    text = repr(value)
-    text = text if len(text) <= 60 else text[:57] + "..."
-    return f"{name or type(value).__name__} {text}"
-
-
 def join(path: str, key: str) -> str:
     return f"{path}{key}" if not path or key.startswith("[") else f"{path}.{key}"
-
-
-def suggest(word: str, options: list[str]) -> str:
-    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
-    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 @dataclass
@@ -249,29 +238,12 @@ class Validator:
                 return self.table(f.table or Table(()), {} if f.default is OMIT else f.default, key)
             return f.default
         got = f"expected {f.expected()}, got {describe(raw)}"
-        if f.kind is Kind.INT:
-            if isinstance(raw, bool) or not isinstance(raw, int):
-                raise self.fail(key, got)
-            self.bounds(f, raw, key)
-            return raw
-        if f.kind is Kind.FLOAT:
-            return self.number(f, raw, key, f.expected())
-        if f.kind is Kind.STR:
-            if not isinstance(raw, str):
-                raise self.fail(key, got)
-            if f.choices and raw not in f.choices:
-                raise self.fail(key, got + suggest(raw, list(f.choices)))
-            return raw
-        if f.kind is Kind.BOOL:
-            if not isinstance(raw, bool):
-                raise self.fail(key, got)
-            return raw
+        if f.kind in (Kind.INT, Kind.FLOAT, Kind.STR, Kind.BOOL):
+            return check_scalar(f, raw, key, self.file)
         if f.kind is Kind.NUMBERS:
             if not isinstance(raw, list) or (f.length is not None and len(raw) != f.length):
                 raise self.fail(key, got)
-            out = [
-                self.number(f, v, f"{key}[{i}]", f"a number{f.bound()}") for i, v in enumerate(raw)
-            ]
+            out = [check_scalar(f, x, f"{key}[{i}]", self.file) for i, x in enumerate(raw)]
             if f.ordered and not out[0] < out[1]:
                 raise self.fail(key, f"expected [min, max] with min < max, got {describe(raw)}")
             return out
@@ -284,23 +256,6 @@ class Validator:
         if len(raw) < f.min_items:
             raise self.fail(key, f"expected at least {f.min_items} [[{key}]] table(s), got none")
         return [self.table(f.table or Table(()), t, f"{key}[{i}]") for i, t in enumerate(raw)]
-
-    def number(self, f: Field, raw: Any, key: str, expected: str) -> float:
-        if f.allow_inf and raw == "inf":
-            return math.inf
-        if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise self.fail(key, f"expected {expected}, got {describe(raw)}")
-        out = float(raw)
-        if math.isnan(out) or (math.isinf(out) and not (f.allow_inf and out > 0)):
-            raise self.fail(key, f"expected a finite number, got {describe(raw)}")
-        self.bounds(f, raw, key)
-        return out
-
-    def bounds(self, f: Field, value: float, key: str) -> None:
-        lo, hi = f.minimum, f.maximum
-        low = lo is not None and (value <= lo if f.exclusive else value < lo)
-        if low or (hi is not None and value > hi):
-            raise self.fail(key, f"expected a value{f.bound()}, got {describe(value)}")
 
     def rows(self, f: Field, raw: Any, key: str) -> list[list[float]]:
         if not isinstance(raw, list):
@@ -351,8 +306,7 @@ FLT, INT, STR, BOOL, NUMS, ROWS, TAB = (
     Kind.ROWS,
     Kind.TABLE,
 )
-POS: dict[str, Any] = {"minimum": 0.0, "exclusive": True}
-NONNEG: dict[str, Any] = {"minimum": 0.0}
+of = Field.of
 
 
 def req(name: str, kind: Kind, attr: str | None = None, **kw: Any) -> Field:
@@ -369,46 +323,36 @@ def _meta(*extra: Field) -> Table:
     return Table((req("name", STR), opt("description", STR, default=""), *extra))
 
 
+# each limit in degrees or in steps: the axis reports it by an alias (see AxisPlant)
 _LIMITS = (
-    ("range", NUMS, "", ("range", "angle_min_rad", "angle_max_rad")),
-    ("max_speed", FLT, "_s", ("max_rate_rad_s",)),
-    ("max_accel", FLT, "_s2", ("max_accel_rad_s2",)),
+    (v.AXIS_RANGE, v.AXIS_RANGE_STEPS, ("range", "angle_min_rad", "angle_max_rad")),
+    (v.AXIS_MAX_SPEED, v.AXIS_MAX_SPEED_STEPS, ("max_rate_rad_s",)),
+    (v.AXIS_MAX_ACCEL, v.AXIS_MAX_ACCEL_STEPS, ("max_accel_rad_s2",)),
 )
-_RANGE: dict[str, Any] = {"length": 2, "ordered": True}
 AXIS = Table(
     (
-        req("kind", STR, choices=("velocity_servo", "double_integrator")),
-        opt(RESOLUTION_KEY, FLT, "resolution_rad", aliases=("resolution",), unit=ARCSEC, **NONNEG),
-        *(
-            opt(
-                f"{lim}_{u}{suffix}",
-                kind,
-                aliases=aliases,
-                unit=unit,
-                **(_RANGE if kind is NUMS else POS),
-            )
-            for lim, kind, suffix, aliases in _LIMITS
-            for u, unit in (("deg", DEG), ("steps", STEPS))
-        ),
+        of(v.AXIS_KIND, required=True),
+        of(v.AXIS_RESOLUTION, "resolution_rad", aliases=("resolution",)),
+        *(of(x, aliases=aliases) for deg, steps, aliases in _LIMITS for x in (deg, steps)),
     ),
     variant=Variant(
         "kind",
         {
-            "velocity_servo": (req("time_constant_s", FLT, "time_constant_s", **POS),),
+            "velocity_servo": (of(v.AXIS_TIME_CONSTANT, "time_constant_s", required=True),),
             "double_integrator": (),
         },
     ),
-    exactly_one=tuple((f"{lim}_deg{s}", f"{lim}_steps{s}") for lim, _, s, _ in _LIMITS),
+    exactly_one=tuple((deg.name, steps.name) for deg, steps, _ in _LIMITS),
 )
 CAMERA = Table(
     (
-        req("frame_rate_hz", FLT, "frame_rate_hz", **POS),
-        req("width_px", INT, "width_px", minimum=1),
-        req("height_px", INT, "height_px", minimum=1),
-        opt("fov_h_deg", FLT, "fov_h_rad", unit=DEG, maximum=177.0, **POS),
+        of(v.FRAME_RATE, "frame_rate_hz", required=True),
+        of(v.WIDTH, "width_px", required=True),
+        of(v.HEIGHT, "height_px", required=True),
+        of(v.FOV_H, "fov_h_rad"),
         # or the lens and the sensor: fov_h = 2 atan(sensor_width / (2 focal_length))
-        opt("focal_length_mm", FLT, "focal_length_mm", **POS),
-        opt("sensor_width_mm", FLT, "sensor_width_mm", **POS),
+        of(v.FOCAL_LENGTH, "focal_length_mm"),
+        of(v.SENSOR_WIDTH, "sensor_width_mm"),
     ),
     exactly_one=(("fov_h_deg", "focal_length_mm"),),
 )
@@ -420,90 +364,62 @@ PLANT_FILE = Table(
     )
 )
 
-_NORM = opt("norm", STR, "norm", choices=("1", "inf"))
-_TAU = "target_speed_time_constant_s"
 PURSUIT = Table(
     (
-        req("horizon", INT, "horizon", minimum=1),
-        req("window_deg", FLT, "window_rad", unit=DEG, **POS),
-        req("v_max_deg_s2", FLT, "v_max_rad_s2", unit=DEG, **POS),
-        req(_TAU, FLT, _TAU, allow_inf=True, **POS),
-        _NORM,
-        opt("q", NUMS, "q", length=4, **NONNEG),
-        opt("r", FLT, "r", **NONNEG),
-        opt("lqr_q", NUMS, "lqr_q", length=3, **NONNEG),
-        opt("lqr_r", FLT, "lqr_r", **POS),
-        opt("max_accel_deg_s2", FLT, "max_accel_rad_s2", unit=DEG, **POS),
+        of(v.PURSUIT_HORIZON, "horizon", required=True),
+        of(v.PURSUIT_WINDOW, "window_rad", required=True),
+        of(v.PURSUIT_V_MAX, "v_max_rad_s2", required=True),
+        of(v.PURSUIT_TAU, "target_speed_time_constant_s", required=True),
+        of(v.PURSUIT_NORM, "norm"),
+        of(v.PURSUIT_Q, "q"),
+        of(v.PURSUIT_R, "r"),
+        of(v.PURSUIT_LQR_Q, "lqr_q"),
+        of(v.PURSUIT_LQR_R, "lqr_r"),
+        of(v.PURSUIT_MAX_ACCEL, "max_accel_rad_s2"),
     )
 )
 SACCADE = Table(
     (
-        req("n_max", INT, "n_max", minimum=1),
-        req("landing_window_deg", FLT, "landing_window_rad", unit=DEG, **POS),
-        req("landing_error_rate_deg_s", FLT, "landing_error_rate_rad_s", unit=DEG, **POS),
-        req("landing_rate_deg_s", FLT, "landing_rate_rad_s", unit=DEG, **POS),
-        opt("q", NUMS, "q", length=4, **NONNEG),
-        opt("r", FLT, "r", **NONNEG),
-        opt("fallback_q", NUMS, "fallback_q", length=4, **NONNEG),
-        opt("fallback_r", FLT, "fallback_r", **NONNEG),
-        opt("fallback_horizon", INT, "fallback_horizon", minimum=0),
-        _NORM,
-        opt("timeout_s", FLT, aliases=("saccade_timeout_s",), **POS),
+        of(v.SACCADE_N_MAX, "n_max", required=True),
+        of(v.SACCADE_LANDING_WINDOW, "landing_window_rad", required=True),
+        of(v.SACCADE_LANDING_ERROR_RATE, "landing_error_rate_rad_s", required=True),
+        of(v.SACCADE_LANDING_RATE, "landing_rate_rad_s", required=True),
+        of(v.SACCADE_Q, "q"),
+        of(v.SACCADE_R, "r"),
+        of(v.SACCADE_FALLBACK_Q, "fallback_q"),
+        of(v.SACCADE_FALLBACK_R, "fallback_r"),
+        of(v.SACCADE_FALLBACK_HORIZON, "fallback_horizon"),
+        of(v.SACCADE_NORM, "norm"),
+        of(v.SACCADE_TIMEOUT, aliases=("saccade_timeout_s",)),
     )
 )
 ESTIMATOR = Table(
     (
-        opt("jerk_psd_deg2_s5", FLT, "jerk_psd", unit=DEG2, **POS),
-        opt("meas_std_deg", FLT, "meas_var_rad2", unit=STD_DEG, **POS),
-        opt("init_rate_std_deg_s", FLT, "init_rate_var", unit=STD_DEG, **POS),
-        opt("init_accel_std_deg_s2", FLT, "init_accel_var", unit=STD_DEG, **POS),
-        opt("jump_deg", FLT, "jump_rad", unit=DEG, **POS),
-        opt("coast_frames", INT, "coast_frames", minimum=0),
-        opt("accel_horizon_s", FLT, "accel_horizon_s", allow_inf=True, **POS),
+        of(v.JERK_PSD, "jerk_psd"),
+        of(v.MEAS_STD, "meas_var_rad2"),
+        of(v.INIT_RATE_STD, "init_rate_var"),
+        of(v.INIT_ACCEL_STD, "init_accel_var"),
+        of(v.JUMP, "jump_rad"),
+        of(v.COAST_FRAMES, "coast_frames"),
+        of(v.ACCEL_HORIZON, "accel_horizon_s"),
     )
 )
+_OVERLAP = of(v.SCAN_OVERLAP, "overlap")
 SCAN = Table(
-    (
-        opt(
-            "policy",
-            STR,
-            choices=("fixations", "cover", "chameleon", "human", "owl"),
-            default="fixations",
-        ),
-        opt("dwell_s", FLT, "dwell_s", **NONNEG),
-    ),
+    (of(v.SCAN_POLICY, default="fixations"), of(v.SCAN_DWELL, "dwell_s")),
     variant=Variant(
         "policy",
         {
-            "fixations": (
-                req(
-                    "fixations_deg",
-                    ROWS,
-                    "fixations",
-                    width=2,
-                    min_items=1,
-                    column_units=(DEG, DEG),
-                ),
-            ),
-            "cover": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
-            "chameleon": (
-                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
-                opt(
-                    "opposite_probability",
-                    FLT,
-                    "opposite_probability",
-                    minimum=0.0,
-                    maximum=1.0,
-                ),
-            ),
-            "human": (
-                opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),
-                opt("distance_m", FLT, "distance_m", **POS),
-            ),
-            "owl": (opt("overlap", FLT, "overlap", minimum=0.0, maximum=0.9),),
+            "fixations": (of(v.SCAN_FIXATIONS, "fixations", required=True),),
+            "cover": (_OVERLAP,),
+            "chameleon": (_OVERLAP, of(v.SCAN_OPPOSITE, "opposite_probability")),
+            "human": (_OVERLAP, of(v.SCAN_DISTANCE, "distance_m")),
+            "owl": (_OVERLAP,),
         },
     ),
 )
+if SCAN.variant is None or set(SCAN.variant.cases) != set(v.SCAN_POLICIES):
+    raise RuntimeError("the [scan] cases must be oculomotor.values.SCAN_POLICIES")
 BEHAVIOR_FILE = Table(
     (
         req("behavior", TAB, table=_meta(opt("base", STR))),
@@ -515,8 +431,8 @@ BEHAVIOR_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("frames", INT, "reacquire_frames", minimum=1),
-                    opt("radius_deg", FLT, "reacquire_radius_rad", unit=DEG, **POS),
+                    of(v.REACQUIRE_FRAMES, "reacquire_frames"),
+                    of(v.REACQUIRE_RADIUS, "reacquire_radius_rad"),
                 )
             ),
         ),
@@ -526,47 +442,41 @@ BEHAVIOR_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("handover_range_m", FLT, "handover_range_m", **POS),
-                    opt("handover_retry_s", FLT, "handover_retry_s", **POS),
-                    opt("enabled", BOOL, "enabled"),
+                    of(v.HANDOVER_RANGE, "handover_range_m"),
+                    of(v.HANDOVER_RETRY, "handover_retry_s"),
+                    of(v.COORDINATION_ENABLED, "enabled"),
                 )
             ),
         ),
     )
 )
 
+_START = of(v.PROFILE_START, "start_rad", required=True)
+_AT = of(v.PROFILE_AT, "at_s", required=True)
+_STEP = of(v.PROFILE_STEP, "step_rad", required=True)
 PROFILE_KINDS: dict[str, tuple[Field, ...]] = {
-    "still": (req("value_deg", FLT, "value_rad", unit=DEG),),
+    "still": (of(v.PROFILE_VALUE, "value_rad", required=True),),
     "sinusoid": (
-        req("center_deg", FLT, "center_rad", unit=DEG),
-        req("amplitude_deg", FLT, "amplitude_rad", unit=DEG),
-        req("frequency_hz", FLT, "frequency_hz", **POS),
-        opt("phase_deg", FLT, "phase_rad", unit=DEG),
+        of(v.PROFILE_CENTER, "center_rad", required=True),
+        of(v.PROFILE_AMPLITUDE, "amplitude_rad", required=True),
+        of(v.PROFILE_FREQUENCY, "frequency_hz", required=True),
+        of(v.PROFILE_PHASE, "phase_rad"),
     ),
     "accelerate": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("base_speed_deg_s", FLT, "base_speed_rad_s", unit=DEG),
-        req("base_duration_s", FLT, "base_duration_s", **NONNEG),
-        req("acceleration_deg_s2", FLT, "acceleration_rad_s2", unit=DEG),
+        _START,
+        of(v.PROFILE_BASE_SPEED, "base_speed_rad_s", required=True),
+        of(v.PROFILE_BASE_DURATION, "base_duration_s", required=True),
+        of(v.PROFILE_ACCELERATION, "acceleration_rad_s2", required=True),
     ),
     "piecewise": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("start_speed_deg_s", FLT, "start_speed_rad_s", unit=DEG),
+        _START,
+        of(v.PROFILE_START_SPEED, "start_speed_rad_s", required=True),
         req("segments", ROWS, "segments", width=2, column_units=(None, DEG)),
     ),
-    "step": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("at_s", FLT, "at_s", **NONNEG),
-        req("step_deg", FLT, "step_rad", unit=DEG),
-    ),
-    "step_ramp": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
-        req("at_s", FLT, "at_s", **NONNEG),
-        req("step_deg", FLT, "step_rad", unit=DEG),
-        req("speed_deg_s", FLT, "speed_rad_s", unit=DEG),
-    ),
+    "step": (_START, _AT, _STEP),
+    "step_ramp": (_START, _AT, _STEP, of(v.PROFILE_SPEED, "speed_rad_s", required=True)),
     "staircase": (
-        req("start_deg", FLT, "start_rad", unit=DEG),
+        _START,
         req("steps", ROWS, "steps", width=2, min_items=1, column_units=(None, DEG)),
     ),
 }
@@ -576,8 +486,8 @@ PROFILE = Table(
 TARGET = Table(
     (
         opt("name", STR, default=""),
-        req("range_m", FLT, "range_m", **POS),
-        opt("radius_m", FLT, "radius_m", **POS),
+        of(v.TARGET_RANGE, "range_m", required=True),
+        of(v.TARGET_RADIUS, "radius_m"),
         req("azimuth", TAB, "azimuth", table=PROFILE),
         opt(
             "elevation", TAB, "elevation", table=PROFILE, default={"kind": "still", "value_deg": 0}
@@ -586,48 +496,21 @@ TARGET = Table(
 )
 EYE = Table(
     (
-        req("name", STR, "name"),
-        opt("position_m", NUMS, "position_m", length=3),
-        opt("start", STR, "start", choices=("on_target", "scan")),
-        opt("pan_deg", FLT, "pan_rad", unit=DEG),
-        opt("tilt_deg", FLT, "tilt_rad", unit=DEG),
-        opt("rest_deg", NUMS, "rest_rad", length=2, unit=DEG),
+        of(v.EYE_NAME, "name", required=True),
+        of(v.EYE_POSITION, "position_m"),
+        of(v.EYE_START, "start"),
+        of(v.EYE_PAN, "pan_rad"),
+        of(v.EYE_TILT, "tilt_rad"),
+        of(v.EYE_REST, "rest_rad"),
     )
 )
-FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
-EXPECT_FIELDS: dict[Check, Field] = {
-    Check.MAX_SACCADES: opt("max_saccades", INT, minimum=0),
-    Check.MIN_SACCADES: opt("min_saccades", INT, minimum=0),
-    Check.MIN_IN_WINDOW_FRACTION: opt("min_in_window_fraction", FLT, minimum=0.0, maximum=1.0),
-    Check.LOST: opt("lost", BOOL),
-    Check.FINAL_MODE: opt("final_mode", STR, choices=FINAL_MODES),
-    Check.MIN_SACCADE_RATE_HZ: opt("min_saccade_rate_hz", FLT, **NONNEG),
-    Check.MAX_SACCADE_RATE_HZ: opt("max_saccade_rate_hz", FLT, **NONNEG),
-    Check.SACCADES_NEAR_DIRECTION_CHANGES_S: opt("saccades_near_direction_changes_s", FLT, **POS),
-    Check.SACCADES_REACQUIRE: opt("saccades_reacquire", BOOL),
-    Check.LOST_AFTER_SACCADE: opt("lost_after_saccade", INT, minimum=1),
-    Check.MAX_SACCADE_OVERSHOOT_DEG: opt("max_saccade_overshoot_deg", FLT, **NONNEG),
-    Check.MAX_SACCADE_DURATION_S: opt("max_saccade_duration_s", FLT, **NONNEG),
-    Check.MAX_TIME_TO_FIRST_DETECTION_S: opt("max_time_to_first_detection_s", FLT, **NONNEG),
-    Check.MIN_TIME_SYNCHRONOUS_S: opt("min_time_synchronous_s", FLT, **NONNEG),
-    Check.MAX_SCAN_CORRELATION: opt("max_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Check.MIN_SCAN_CORRELATION: opt("min_scan_correlation", FLT, minimum=-1.0, maximum=1.0),
-    Check.SYNCHRONOUS_SACCADES_TOGETHER: opt("synchronous_saccades_together", BOOL),
-    Check.MAX_RANGE_RMSE_M: opt("max_range_rmse_m", FLT, **NONNEG),
-    Check.FINAL_COORDINATION: opt(
-        "final_coordination", STR, choices=("independent", "synchronous")
-    ),
-}
-if set(EXPECT_FIELDS) != set(Check) or any(c.value != f.name for c, f in EXPECT_FIELDS.items()):
-    raise RuntimeError("EXPECT_FIELDS must cover oculomotor.sim.config.Check exactly")
+EXPECT_FIELDS = tuple(of(x) for x in LIMITS.values())  # a key's name is its Check's value
 SCENARIO_FILE = Table(
     (
         req(
             "scenario",
             TAB,
-            table=_meta(
-                req("duration_s", FLT, **POS), req("seed", INT, minimum=0), opt("base", STR)
-            ),
+            table=_meta(of(v.DURATION, required=True), of(v.SEED, required=True), opt("base", STR)),
         ),
         req(
             "head",
@@ -645,31 +528,20 @@ SCENARIO_FILE = Table(
             TAB,
             table=Table(
                 (
-                    opt("kind", STR, "kind", choices=("ideal", "rendered")),
-                    opt("noise_deg", FLT, "noise_rad", unit=DEG, **NONNEG),
+                    of(v.CAMERA_KIND, "kind"),
+                    of(v.CAMERA_NOISE, "noise_rad"),
                     # rendered frames (kind = "rendered")
-                    opt(
-                        "background",
-                        STR,
-                        "background",
-                        choices=("uniform", "gradient", "texture", "clutter"),
-                    ),
-                    opt("background_level", FLT, "background_level", minimum=0.0, maximum=255.0),
-                    opt(
-                        "background_contrast",
-                        FLT,
-                        "background_contrast",
-                        minimum=0.0,
-                        maximum=255.0,
-                    ),
-                    opt("sensor_noise", FLT, "sensor_noise", minimum=0.0, maximum=64.0),
-                    opt("distractors", INT, "distractors", minimum=0),
-                    opt("min_confidence", FLT, "min_confidence", minimum=0.0, maximum=1.0),
+                    of(v.CAMERA_BACKGROUND, "background"),
+                    of(v.CAMERA_BACKGROUND_LEVEL, "background_level"),
+                    of(v.CAMERA_BACKGROUND_CONTRAST, "background_contrast"),
+                    of(v.CAMERA_SENSOR_NOISE, "sensor_noise"),
+                    of(v.CAMERA_DISTRACTORS, "distractors"),
+                    of(v.CAMERA_MIN_CONFIDENCE, "min_confidence"),
                 )
             ),
         ),
         req("targets", Kind.TABLES, min_items=1, table=TARGET),
-        opt("expect", TAB, table=Table(tuple(EXPECT_FIELDS.values()))),
+        opt("expect", TAB, table=Table(EXPECT_FIELDS)),
     )
 )
 FILE_KINDS = {"plant": PLANT_FILE, "behavior": BEHAVIOR_FILE, "scenario": SCENARIO_FILE}

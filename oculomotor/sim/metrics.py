@@ -10,7 +10,7 @@ import numpy as np
 
 from oculomotor.automaton.chart import Mode, Region
 from oculomotor.models.geometry import forward_component_array
-from oculomotor.sim.config import HEAD_CHECKS, Check, Expectation, Scenario
+from oculomotor.scenario.model import HEAD_CHECKS, Check, Expectation, Scenario
 from oculomotor.sim.result import LOST_CAUSES, SimResult
 
 

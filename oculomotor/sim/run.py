@@ -19,7 +19,7 @@ from oculomotor.automaton.chart import Mode
 from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState
 from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
 from oculomotor.automaton.head_scan import head_view
-from oculomotor.automaton.scan import ScanPolicy
+from oculomotor.automaton.scan import AnyScanPolicy, ScanPolicy
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import UnitLaws
 from oculomotor.control.laws import Backend, build_laws
@@ -28,8 +28,8 @@ from oculomotor.models import kinematics as kin
 from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
+from oculomotor.scenario.model import CameraKind, EyeSpec, Scenario, StartMode
 from oculomotor.sim.binocular import RangeSink
-from oculomotor.sim.config import CameraKind, EyeSpec, Scenario, StartMode
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
     Actuator,
@@ -159,7 +159,7 @@ def _check_eye_names(scenario: Scenario, **given: object) -> None:
                 raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
 
 
-def _scan_per_eye(scenario: Scenario, head: Head, policy: ScanPolicy | None) -> dict:
+def _scan_per_eye(scenario: Scenario, head: Head, policy: AnyScanPolicy | None) -> dict:
     """A head scan policy's per-eye policies (:meth:`for_head`); empty for an eye policy."""
     for_head = getattr(policy, "for_head", None)
     if for_head is None:

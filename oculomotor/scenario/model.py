@@ -9,48 +9,17 @@ from typing import Any
 
 import numpy as np
 
+from oculomotor import values as v
+from oculomotor.automaton.chart import Mode, Region
 from oculomotor.automaton.config import Behavior
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
 from oculomotor.models.trajectory import Target
+from oculomotor.values import CameraKind, StartMode
 
 MIN_CLEARANCE_M = 0.01  # a target never comes nearer an eye than this
 MIN_TICKS = 3  # the metrics difference the target's angle (np.gradient needs two samples)
 MAX_DURATION_S = 4 * 3600.0  # the trace is kept in memory: ~0.5 KB per eye and tick
-
-
-def _number(
-    value: object,
-    key: str,
-    *,
-    minimum: float | None = None,
-    maximum: float | None = None,
-    exclusive: bool = False,
-    scale: Any = None,
-) -> float:
-    """A finite real number within bounds, or a ConfigError naming ``key``; ``scale`` turns
-    the value into the unit the key names (e.g. ``math.degrees`` for ``*_deg``) in messages."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ConfigError(f"expected a number, got {value!r}", key=key)
-    x = float(value)
-    shown = scale(x) if scale is not None and math.isfinite(x) else x
-    if not math.isfinite(x):
-        raise ConfigError(f"expected a finite number, got {shown!r}", key=key)
-    low = minimum is not None and (x <= minimum if exclusive else x < minimum)
-    if low or (maximum is not None and x > maximum):
-        bound = []
-        if minimum is not None:
-            m = scale(minimum) if scale is not None else minimum
-            bound.append(f"{'>' if exclusive else '>='} {m:g}")
-        if maximum is not None:
-            bound.append(f"<= {scale(maximum) if scale is not None else maximum:g}")
-        raise ConfigError(f"expected a number {' and '.join(bound)}, got {shown:g}", key=key)
-    return x
-
-
-class StartMode(enum.Enum):
-    SCAN = "scan"  # start scanning at the initial pose
-    ON_TARGET = "on_target"  # camera aligned with the target, rates matched, in smooth pursuit
 
 
 @dataclass(frozen=True)
@@ -67,24 +36,17 @@ class EyeSpec:
     rest_rad: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ConfigError(f"expected a non-empty string, got {self.name!r}", key="name")
-        if not isinstance(self.start, StartMode):
-            raise ConfigError(
-                f"expected one of {[m.value for m in StartMode]}, got {self.start!r}", key="start"
-            )
-        _number(self.pan_rad, "pan_deg", scale=math.degrees)
-        _number(self.tilt_rad, "tilt_deg", scale=math.degrees)
-        self.mount  # noqa: B018 -- checks position_m and rest_deg
+        v.EYE_NAME.check(self.name)
+        if not self.name:
+            raise ConfigError("expected a non-empty string, got ''", key=v.EYE_NAME.key)
+        v.EYE_START.check(self.start)
+        v.EYE_PAN.check(self.pan_rad)
+        v.EYE_TILT.check(self.tilt_rad)
+        self.mount  # noqa: B018 -- checks position_m and rest_deg (EYE_POSITION, EYE_REST)
 
     @property
     def mount(self) -> Mount:
         return Mount(self.position_m, self.rest_rad)
-
-
-class CameraKind(enum.Enum):
-    IDEAL = "ideal"  # exact image errors from K_im (plus optional noise)
-    RENDERED = "rendered"  # synthetic images + detection (vision issue)
 
 
 @dataclass(frozen=True)
@@ -104,28 +66,20 @@ class CameraMode:
     min_confidence: float = 0.5
 
     def __post_init__(self) -> None:
-        if not isinstance(self.kind, CameraKind):
-            raise ConfigError(
-                f"expected one of {[k.value for k in CameraKind]}, got {self.kind!r}",
-                key="camera.kind",
-            )
-        _number(self.noise_rad, "camera.noise_deg", minimum=0.0, scale=math.degrees)
-        _number(self.sensor_noise, "camera.sensor_noise", minimum=0.0, maximum=64.0)
-        _number(self.min_confidence, "camera.min_confidence", minimum=0.0, maximum=1.0)
-        d = self.distractors
-        if isinstance(d, bool) or not isinstance(d, int | np.integer) or d < 0:
-            raise ConfigError(f"expected an integer >= 0, got {d!r}", key="camera.distractors")
-        from oculomotor.vision.render import Background
-
-        try:
-            Background(self.background, self.background_level, self.background_contrast)
-        except ConfigError as exc:
-            key = {
-                "camera.background.kind": "camera.background",
-                "camera.background.level": "camera.background_level",
-                "camera.background.contrast": "camera.background_contrast",
-            }.get(exc.key or "", "camera.background_level")
-            raise ConfigError(exc.detail, key=key) from None
+        v.CAMERA_KIND.check(self.kind)
+        v.CAMERA_NOISE.check(self.noise_rad)
+        v.CAMERA_BACKGROUND.check(self.background)
+        v.CAMERA_BACKGROUND_LEVEL.check(self.background_level)
+        v.CAMERA_BACKGROUND_CONTRAST.check(self.background_contrast)
+        v.CAMERA_SENSOR_NOISE.check(self.sensor_noise)
+        v.CAMERA_DISTRACTORS.check(self.distractors)
+        v.CAMERA_MIN_CONFIDENCE.check(self.min_confidence)
+        v.check_grey_range(
+            self.background,
+            self.background_level,
+            self.background_contrast,
+            key=v.CAMERA_BACKGROUND_LEVEL.key,
+        )
 
 
 class Check(enum.Enum):
@@ -166,30 +120,39 @@ HEAD_CHECKS = frozenset(
 )
 
 
-# What each check's limit takes: (kind, minimum, maximum); kinds "int", "float", "bool", "mode".
-_LIMITS: dict[Check, tuple[str, float | None, float | None]] = {
-    Check.MAX_SACCADES: ("int", 0, None),
-    Check.MIN_SACCADES: ("int", 0, None),
-    Check.MIN_IN_WINDOW_FRACTION: ("float", 0.0, 1.0),
-    Check.LOST: ("bool", None, None),
-    Check.FINAL_MODE: ("mode", None, None),
-    Check.MIN_SACCADE_RATE_HZ: ("float", 0.0, None),
-    Check.MAX_SACCADE_RATE_HZ: ("float", 0.0, None),
-    Check.SACCADES_NEAR_DIRECTION_CHANGES_S: ("float", 0.0, None),
-    Check.SACCADES_REACQUIRE: ("bool", None, None),
-    Check.LOST_AFTER_SACCADE: ("int", 1, None),
-    Check.MAX_SACCADE_OVERSHOOT_DEG: ("float", 0.0, None),
-    Check.MAX_SACCADE_DURATION_S: ("float", 0.0, None),
-    Check.MAX_TIME_TO_FIRST_DETECTION_S: ("float", 0.0, None),
-    Check.MIN_TIME_SYNCHRONOUS_S: ("float", 0.0, None),
-    Check.MAX_SCAN_CORRELATION: ("float", -1.0, 1.0),
-    Check.MIN_SCAN_CORRELATION: ("float", -1.0, 1.0),
-    Check.SYNCHRONOUS_SACCADES_TOGETHER: ("bool", None, None),
-    Check.MAX_RANGE_RMSE_M: ("float", 0.0, None),
-    Check.FINAL_COORDINATION: ("region", None, None),
+def _limit(check: Check, kind: v.Kind, **bounds: Any) -> v.Value:
+    return v.Value(f"expect.{check.value}", kind, **bounds)
+
+
+C, INT, FLT, BOOL, STR = Check, v.INT, v.FLT, v.BOOL, v.STR
+# what each check's limit takes (the file schema's [expect] keys are built from these)
+LIMITS: dict[Check, v.Value] = {
+    C.MAX_SACCADES: _limit(C.MAX_SACCADES, INT, minimum=0),
+    C.MIN_SACCADES: _limit(C.MIN_SACCADES, INT, minimum=0),
+    C.MIN_IN_WINDOW_FRACTION: _limit(C.MIN_IN_WINDOW_FRACTION, FLT, **v.FRACTION),
+    C.LOST: _limit(C.LOST, BOOL),
+    C.FINAL_MODE: _limit(C.FINAL_MODE, STR, choices=tuple(m.label for m in Mode)),
+    C.MIN_SACCADE_RATE_HZ: _limit(C.MIN_SACCADE_RATE_HZ, FLT, **v.NONNEG),
+    C.MAX_SACCADE_RATE_HZ: _limit(C.MAX_SACCADE_RATE_HZ, FLT, **v.NONNEG),
+    # a time window around each direction change: pursuit fails some frames after the
+    # change it cannot follow, so a window of 0 could never be met
+    C.SACCADES_NEAR_DIRECTION_CHANGES_S: _limit(C.SACCADES_NEAR_DIRECTION_CHANGES_S, FLT, **v.POS),
+    C.SACCADES_REACQUIRE: _limit(C.SACCADES_REACQUIRE, BOOL),
+    C.LOST_AFTER_SACCADE: _limit(C.LOST_AFTER_SACCADE, INT, minimum=1),
+    C.MAX_SACCADE_OVERSHOOT_DEG: _limit(C.MAX_SACCADE_OVERSHOOT_DEG, FLT, **v.NONNEG),
+    C.MAX_SACCADE_DURATION_S: _limit(C.MAX_SACCADE_DURATION_S, FLT, **v.NONNEG),
+    C.MAX_TIME_TO_FIRST_DETECTION_S: _limit(C.MAX_TIME_TO_FIRST_DETECTION_S, FLT, **v.NONNEG),
+    C.MIN_TIME_SYNCHRONOUS_S: _limit(C.MIN_TIME_SYNCHRONOUS_S, FLT, **v.NONNEG),
+    C.MAX_SCAN_CORRELATION: _limit(C.MAX_SCAN_CORRELATION, FLT, minimum=-1.0, maximum=1.0),
+    C.MIN_SCAN_CORRELATION: _limit(C.MIN_SCAN_CORRELATION, FLT, minimum=-1.0, maximum=1.0),
+    C.SYNCHRONOUS_SACCADES_TOGETHER: _limit(C.SYNCHRONOUS_SACCADES_TOGETHER, BOOL),
+    C.MAX_RANGE_RMSE_M: _limit(C.MAX_RANGE_RMSE_M, FLT, **v.NONNEG),
+    C.FINAL_COORDINATION: _limit(
+        C.FINAL_COORDINATION, STR, choices=tuple(r.name.lower() for r in Region)
+    ),
 }
-FINAL_MODES = ("scan", "smooth_pursuit", "saccade", "reacquire")
-REGIONS = ("independent", "synchronous")
+if set(LIMITS) != set(Check):
+    raise RuntimeError("LIMITS must declare every Check's limit")
 
 
 @dataclass(frozen=True)
@@ -204,23 +167,7 @@ class Expectation:
             raise ConfigError(
                 f"expected one of {[c.value for c in Check]}, got {self.check!r}", key="expect"
             )
-        key = f"expect.{self.check.value}"
-        kind, lo, hi = _LIMITS[self.check]
-        v = self.limit
-        if kind == "bool":
-            if not isinstance(v, bool):
-                raise ConfigError(f"expected true or false, got {v!r}", key=key)
-        elif kind == "mode":
-            if v not in FINAL_MODES:
-                raise ConfigError(f"expected one of {list(FINAL_MODES)}, got {v!r}", key=key)
-        elif kind == "region":
-            if v not in REGIONS:
-                raise ConfigError(f"expected one of {list(REGIONS)}, got {v!r}", key=key)
-        elif kind == "int":
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < (lo or 0):
-                raise ConfigError(f"expected an integer >= {lo:g}, got {v!r}", key=key)
-        else:
-            _number(v, key, minimum=lo, maximum=hi)
+        LIMITS[self.check].check(self.limit)
 
 
 @dataclass(frozen=True)
@@ -238,18 +185,14 @@ class Scenario:
     source: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str):
-            raise ConfigError(f"expected a string, got {self.name!r}", key="scenario.name")
+        v.SCENARIO_NAME.check(self.name)
         if not isinstance(self.plant, EyePlant):
             raise ConfigError(f"expected an EyePlant, got {self.plant!r}", key="head.plant")
         if not isinstance(self.behavior, Behavior):
             raise ConfigError(f"expected a Behavior, got {self.behavior!r}", key="head.behavior")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
-            raise ConfigError(f"expected an integer >= 0, got {self.seed!r}", key="scenario.seed")
-        if self.seed < 0:
-            raise ConfigError(f"expected an integer >= 0, got {self.seed}", key="scenario.seed")
+        v.SEED.check(self.seed)
         period = self.plant.camera.period_s
-        d = _number(self.duration_s, "scenario.duration_s", minimum=0.0, exclusive=True)
+        d = float(v.DURATION.check(self.duration_s))
         lo, hi = MIN_TICKS * period, MAX_DURATION_S
         if not lo <= d <= hi:
             raise ConfigError(
