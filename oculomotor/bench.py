@@ -198,7 +198,7 @@ def run_bench(
 
 class _TimedSaccade:
     """A saccade-law wrapper that times every call and tells calls that made a plan (the
-    onset work of :class:`~oculomotor.control.mintime.PlannedSaccadeLaw`) from the rest."""
+    onset work of :class:`~oculomotor.control.planner.PlannedSaccadeLaw`) from the rest."""
 
     def __init__(self, law: Law) -> None:
         self.law = law

@@ -11,7 +11,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from oculomotor.control.lp import ParametricLP
+from oculomotor.control.problems import ParametricLP
 
 
 def lifted(lp: ParametricLP, lower: np.ndarray, upper: np.ndarray):

@@ -10,8 +10,12 @@ import pytest
 import scipy.linalg
 
 from oculomotor.control.law import LawStatus
-from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
-from oculomotor.control.saccade import OnlineMinTimeSaccadeLaw, build_saccades
+from oculomotor.control.problems import (
+    OnlineMinTimeSaccadeLaw,
+    OnlinePursuitLaw,
+    build_pursuit,
+    build_saccades,
+)
 from oculomotor.models.plant import AxisKind, AxisPlant, tracking_model
 from oculomotor.scenario import load_behavior, load_plant
 

@@ -11,11 +11,9 @@ import pytest
 import scipy.optimize
 
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.compiled import compile_lp
-from oculomotor.control.explicit import ExplicitLaw
+from oculomotor.control.explicit import ExplicitLaw, compile_lp
 from oculomotor.control.law import LawStatus
-from oculomotor.control.lp import OnlineLP, SolveStatus
-from oculomotor.control.saccade import build_saccades
+from oculomotor.control.problems import OnlineLP, SolveStatus, build_saccades
 from oculomotor.models.plant import tracking_model
 from oculomotor.scenario import load_behavior, load_plant
 
@@ -111,7 +109,7 @@ def test_cli_compile_builds_then_hits_the_cache(tmp_path, capsys):
 def test_tree_and_hull_are_cached_with_the_law(saccade_n1, tmp_path, monkeypatch):
     """The point-location tree is built once per law and cached; a cached tree answers as
     the built one, and an entry that does not fit the regions is rebuilt, not trusted."""
-    import oculomotor.control.explicit as explicit
+    import oculomotor.control.explicit._explicit as explicit
 
     _, compiled, _ = saccade_n1
     cache = DiskCache(tmp_path)
@@ -186,7 +184,7 @@ def test_native_output_leaves_stdout_and_drops_only_the_licence_notice(capfd):
     qpOASES's licence notice (printed per solver object) is dropped, anything else is kept."""
     import os
 
-    from oculomotor.control.native_output import native_stdout_to_stderr
+    from oculomotor.control.explicit import native_stdout_to_stderr
 
     notice = (
         "\nqpOASES -- An Implementation of the Online Active Set Strategy.\n"
@@ -209,7 +207,7 @@ def test_region_vertices_from_the_solver_match_an_independent_enumeration(saccad
     """compile_lp keeps the vertices the solver found (its Qhull call per region, mapped from
     its scaled coordinates); they equal a fresh enumeration of each stored region. The box
     is off-centre, so the map's offset matters."""
-    from oculomotor.control.pointloc import region_vertices
+    from oculomotor.control.polytope import region_vertices
 
     lp = saccade_n1[0]
     lo, hi = LOWER * np.array([1, 1, 0.5, 1, 1]), UPPER * np.array([0.5, 1, 1, 0.5, 1])
@@ -227,8 +225,8 @@ def test_region_vertices_from_the_solver_match_an_independent_enumeration(saccad
 def test_lifted_region_vertices_span_the_free_parameters():
     """A parameter the problem ignores makes each region a cylinder over the box: its
     vertices are the solver's vertices at every corner along the free parameters."""
-    from oculomotor.control.mpqp import Region, _lift
-    from oculomotor.control.pointloc import region_vertices
+    from oculomotor.control.mpqp._solver import Region, _lift
+    from oculomotor.control.polytope import region_vertices
 
     A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0], [1.0, 1.0]])
     b = np.array([1.0, 0.5, 1.0, 0.0, 1.5])

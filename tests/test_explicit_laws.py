@@ -18,11 +18,10 @@ import scipy.optimize
 
 import oculomotor
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.compiled import compile_lp
-from oculomotor.control.explicit import ExplicitLaw
-from oculomotor.control.laws import LawKind, compile_jobs
+from oculomotor.control.explicit import ExplicitLaw, compile_lp
 from oculomotor.control.law import LawStatus
-from oculomotor.control.lp import OnlineLP, SolveStatus
+from oculomotor.control.laws import LawKind, compile_jobs
+from oculomotor.control.problems import OnlineLP, SolveStatus
 from oculomotor.sim.run import scenario_laws
 from tests.feasible import sample_feasible
 

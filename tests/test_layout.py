@@ -27,16 +27,16 @@ PENDING = {
     # cli.py: the cli helper
     "oculomotor/cli.py:build_parser",
     # control/: the control helper (moves files only)
-    "oculomotor/control/compiled.py:_build",
-    "oculomotor/control/fastloc.py:evaluate_flat",
-    "oculomotor/control/fastloc.py:LawTable.__init__",
+    "oculomotor/control/explicit/_compiled.py:_build",
+    "oculomotor/control/explicit/_fastloc.py:evaluate_flat",
+    "oculomotor/control/explicit/_fastloc.py:LawTable.__init__",
     "oculomotor/control/laws.py:_axis_jobs",
     "oculomotor/control/laws.py:prebuild_parallel",
     "oculomotor/control/laws.py:build_laws",
-    "oculomotor/control/mpqp.py:from_lp_matrices",
-    "oculomotor/control/mpqp.py:solve_mpqp",
-    "oculomotor/control/mpqp_reduce.py:Reduced",
-    "oculomotor/control/mpqp_reduce.py:Reduced.__init__",
+    "oculomotor/control/mpqp/_solver.py:from_lp_matrices",
+    "oculomotor/control/mpqp/_solver.py:solve_mpqp",
+    "oculomotor/control/mpqp/_reduce.py:Reduced",
+    "oculomotor/control/mpqp/_reduce.py:Reduced.__init__",
     # hw/realtime.py run_hw, sim/run.py build_rig: the pipeline helper
     "oculomotor/hw/realtime.py:run_hw",
     "oculomotor/sim/run.py:build_rig",
@@ -44,7 +44,7 @@ PENDING = {
     "oculomotor/sim/config.py:Scenario.__post_init__",
     # not split yet (the long helper's, out of time): a class each, one state machine whose
     # methods share its state; to be split by job like hw/driver.py
-    "oculomotor/control/mpqp_explore.py:Explorer",
+    "oculomotor/control/mpqp/_explore.py:Explorer",
     "oculomotor/hw/emulator.py:Emulator",
 }
 

@@ -24,8 +24,8 @@ import scipy.optimize
 
 import oculomotor
 from oculomotor.control.law import LawStatus
-from oculomotor.control.mintime import MinTimePlanner, PlannedSaccadeLaw
-from oculomotor.control.saccade import landing_set
+from oculomotor.control.planner import MinTimePlanner, PlannedSaccadeLaw
+from oculomotor.control.problems import landing_set
 from oculomotor.models.plant import AxisKind, AxisSim, TrackingModel
 from oculomotor.sim.run import scenario_laws
 

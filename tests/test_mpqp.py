@@ -15,14 +15,13 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from oculomotor.control.builder import LPBuilder
-from oculomotor.control.lp import LPMatrices
 from oculomotor.control.mpqp import (
     ExplicitSolution,
     StandardQP,
     from_lp_matrices,
     solve_mpqp,
 )
+from oculomotor.control.problems import LPBuilder, LPMatrices
 from oculomotor.control.tuning import Norm
 
 # ---------------------------------------------------------------------------- helpers
@@ -463,7 +462,7 @@ def test_rejects_indefinite_hessian():
 
 def test_counter_lp_matches_linprog():
     """The direct HiGHS backend: optimal, infeasible and unbounded LPs, equalities, bounds."""
-    from oculomotor.control.mpqp_geometry import Counter
+    from oculomotor.control.polytope import Counter
 
     counter = Counter()
     rng = np.random.default_rng(7)
@@ -491,7 +490,7 @@ def test_counter_lp_matches_linprog():
 def test_hull_rows_and_vertices():
     """Qhull's irredundant rows agree with an LP per row; the vertices lie in the set, each on
     at least ``n`` rows."""
-    from oculomotor.control.mpqp_geometry import Counter, hull, irredundant, normalise
+    from oculomotor.control.polytope import Counter, hull, irredundant, normalise
 
     rng = np.random.default_rng(3)
     for n in (2, 3, 4):

@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("do_mpc")
 
 from oculomotor.control.law import LawStatus
-from oculomotor.control.pursuit import OnlinePursuitLaw, PursuitProblem, build_pursuit
+from oculomotor.control.problems import OnlinePursuitLaw, PursuitProblem, build_pursuit
 from oculomotor.models.plant import tracking_model
 from oculomotor.peers.do_mpc_pursuit import DoMpcPursuit
 from oculomotor.scenario.loader import load_scenario

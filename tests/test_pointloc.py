@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from oculomotor.control.pointloc import HyperplaneTree, region_vertices
-from oculomotor.control.polytope import Polytope
+from oculomotor.control.explicit import HyperplaneTree
+from oculomotor.control.polytope import Polytope, region_vertices
 
 
 def voronoi_partition(rng, n, d, half=1.0):
@@ -72,7 +72,7 @@ def test_overlapping_partitions_give_the_lowest_index(d):
 def test_hull_rows_of_a_partition_of_the_box():
     """The regions of a partition of the box have the box as their hull: its 2 d facets are
     the rows valid at every vertex; interior facets are not."""
-    from oculomotor.control.pointloc import hull_rows
+    from oculomotor.control.explicit import hull_rows
 
     d = 3
     rng = np.random.default_rng(7)

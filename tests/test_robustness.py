@@ -19,8 +19,7 @@ import pytest
 import oculomotor
 from oculomotor.cli import main
 from oculomotor.control.cache import STALE_TMP_S, TMP_SUFFIX, DiskCache
-from oculomotor.control.compiled import compile_lp
-from oculomotor.control.explicit import ExplicitLaw
+from oculomotor.control.explicit import ExplicitLaw, compile_lp
 from oculomotor.control.laws import LawKind, compile_jobs
 from oculomotor.errors import ConfigError
 

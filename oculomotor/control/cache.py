@@ -8,7 +8,7 @@ build never leaves a half-written entry behind.
 
 Nothing on disk can break a run: an entry that cannot be read (truncated, empty, garbled,
 missing arrays) is a miss, rebuilt and replaced; the caller checks what it loads further
-(:func:`oculomotor.control.compiled.compile_lp` refuses arrays of inconsistent shapes the
+(:func:`oculomotor.control.explicit.compile_lp` refuses arrays of inconsistent shapes the
 same way). Temporary files older than :data:`STALE_TMP_S` (an interrupted writer's) are
 removed. Builders of one entry take a lock file (``fcntl.flock``) so that two processes on an
 empty cache build it once, the second loading what the first stored. A folder that cannot

@@ -4,13 +4,13 @@ Per axis (pan and tilt share a law when their LPs agree, e.g. the pursuit): the 
 law over ``[psi, psi_dot, e, e_dot]``, the minimum-time saccade laws for ``N = 1..n_max`` over
 ``[psi, psi_dot, e, e_dot, v_bar]`` and the saccade fallback, combined into the minimum-time
 selection, and beyond ``K_nmax`` the minimum-time plan of
-:class:`~oculomotor.control.mintime.PlannedSaccadeLaw` (whole range). Two backends answer
+:class:`~oculomotor.control.planner.PlannedSaccadeLaw` (whole range). Two backends answer
 the same ``law(p) -> (u, info)`` contract:
 
 * :attr:`Backend.EXPLICIT` (the default): piecewise-affine laws, compiled by the project's own
   multi-parametric solver from the same CasADi LPs and cached on disk. Each law is compiled
   over the bounding box of its LP's feasible parameters (found by LPs,
-  :func:`~oculomotor.control.compiled.feasible_box`), so the explicit feasible set ``K_N`` is
+  :func:`~oculomotor.control.explicit.feasible_box`), so the explicit feasible set ``K_N`` is
   the LP's whole feasible set, not a guessed box's share of it. The fallback is feasible
   everywhere; it is compiled over a cap box and its parameter clipped to it.
 * :attr:`Backend.ONLINE`: the LPs solved by HiGHS at every call.
@@ -34,14 +34,21 @@ from pathlib import Path
 import numpy as np
 
 from oculomotor.control.cache import DiskCache
-from oculomotor.control.compiled import CompiledLP, compile_lp, feasible_box
-from oculomotor.control.explicit import ExplicitLaw, ExplicitMinTimeSaccadeLaw
+from oculomotor.control.explicit import (
+    CompiledLP,
+    ExplicitLaw,
+    ExplicitMinTimeSaccadeLaw,
+    compile_lp,
+    feasible_box,
+)
 from oculomotor.control.law import AxisLaws, UnitLaws
-from oculomotor.control.lp import OnlineLP, ParametricLP
-from oculomotor.control.mintime import MinTimePlanner, PlannedSaccadeLaw
-from oculomotor.control.pursuit import OnlinePursuitLaw, build_pursuit
-from oculomotor.control.saccade import (
+from oculomotor.control.planner import MinTimePlanner, PlannedSaccadeLaw
+from oculomotor.control.problems import (
+    OnlineLP,
     OnlineMinTimeSaccadeLaw,
+    OnlinePursuitLaw,
+    ParametricLP,
+    build_pursuit,
     build_saccades,
     landing_set,
     saccade_domain,
@@ -83,8 +90,8 @@ class LawKind(enum.Enum):
 
 
 # What an eye uses: the pursuit and the saccade horizons (beyond K_nmax the minimum-time plan
-# of oculomotor.control.mintime takes over, so the paper's fallback LP is not needed; it can
-# still be compiled on request, ``oculomotor compile --laws fallback``).
+# of oculomotor.control.planner._mintime takes over, so the paper's fallback LP is not needed;
+# it can still be compiled on request, ``oculomotor compile --laws fallback``).
 EYE_KINDS = (LawKind.PURSUIT, LawKind.SACCADE)
 ALL_KINDS = (LawKind.PURSUIT, LawKind.SACCADE, LawKind.FALLBACK)
 
@@ -296,7 +303,7 @@ def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
     """Whether ``job``'s compiled law is in ``cache`` (its tree, a fraction of the build, is
     not checked)."""
     from oculomotor.control.cache import cache_key
-    from oculomotor.control.compiled import DEFAULT_EPS, SOLVER_VERSION, _cached
+    from oculomotor.control.explicit._compiled import DEFAULT_EPS, SOLVER_VERSION, _cached
 
     M = job.lp.matrices()
     key = cache_key(SOLVER_VERSION, M.digest(), job.lower, job.upper, DEFAULT_EPS, job.u_index)

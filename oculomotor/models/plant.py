@@ -13,7 +13,7 @@ Target model (the controller's assumption about the target, per axis): its angle
 unknown bounded input ``v`` through ``s_dot = v - s / tau_t`` where ``s`` is the target's angular
 rate. ``tau_t = inf`` is the paper's double integrator; a finite ``tau_t`` bounds the target rate
 by ``v_max * tau_t`` for every admissible ``v``, which is what lets a rate-limited camera keep a
-target in its window for ever (see ``oculomotor.control.invariant``).
+target in its window for ever (see ``oculomotor.control.problems._invariant``).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """The pursuit problem as do-mpc's robust multi-stage MPC: the peer a user would otherwise pick.
 
-:class:`DoMpcPursuit` builds, from a :class:`~oculomotor.control.pursuit.PursuitProblem`, the
+:class:`DoMpcPursuit` builds, from a :class:`~oculomotor.control.problems.PursuitProblem`, the
 controller a do-mpc user would write for the same problem, and steps it with the same interface
-as :class:`~oculomotor.control.pursuit.OnlinePursuitLaw` (``law(x) -> (u, info)``).
+as :class:`~oculomotor.control.problems.OnlinePursuitLaw` (``law(x) -> (u, info)``).
 
 * Model: ``do_mpc.model.Model('discrete')`` with states ``psi, psi_dot, e, e_dot``, input ``u``
   and the target acceleration ``v`` as an uncertain parameter; ``x+ = A x + B u + E v``.
@@ -22,7 +22,7 @@ as :class:`~oculomotor.control.pursuit.OnlinePursuitLaw` (``law(x) -> (u, info)`
   time-varying parameter ``terminal`` (1 at stage ``N-1``, 0 elsewhere, where the row reads
   ``-1 <= 0``). Every leaf lies in the terminal set exactly as in our LP.
 
-What differs from our formulation (``oculomotor.control.pursuit``):
+What differs from our formulation (``oculomotor.control.problems._pursuit``):
 
 * Cost. Our LP minimises the worst path cost of weighted 1-norms (an epigraph over the leaves).
   do-mpc sums smooth stage terms over the scenarios, each stage weighted ``1/n_scenarios``
@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.pursuit import PursuitProblem
+from oculomotor.control.problems import PursuitProblem
 from oculomotor.models.plant import TrackingModel
 
 try:

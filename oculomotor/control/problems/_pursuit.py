@@ -14,15 +14,15 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from oculomotor.control.builder import LPBuilder
-from oculomotor.control.invariant import (
+from oculomotor.control.law import LawInfo, LawStatus
+from oculomotor.control.problems._builder import LPBuilder
+from oculomotor.control.problems._invariant import (
     PursuitConstraints,
     TerminalSet,
     pursuit_constraints,
     robust_invariant_set,
 )
-from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._lp import OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.tuning import PursuitTuning
 from oculomotor.models.plant import TrackingModel
 

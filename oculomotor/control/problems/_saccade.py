@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from oculomotor.control.builder import LPBuilder
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.polytope import Polytope
-from oculomotor.control.pursuit import OnlinePursuitLaw, PursuitProblem
+from oculomotor.control.problems._builder import LPBuilder
+from oculomotor.control.problems._lp import OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._pursuit import OnlinePursuitLaw, PursuitProblem
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.errors import ControllerBuildError
 from oculomotor.models.plant import AxisKind, AxisPlant, TrackingModel
@@ -164,7 +164,7 @@ class OnlineMinTimeSaccadeLaw:
     """Smallest feasible horizon, solved online. ``p = [x (4), v_bar]`` : (5,).
 
     With ``fallback=False`` (what the eye uses) a state outside ``K_nmax`` answers
-    ``INFEASIBLE``, for :class:`~oculomotor.control.mintime.PlannedSaccadeLaw` to plan.
+    ``INFEASIBLE``, for :class:`~oculomotor.control.planner.PlannedSaccadeLaw` to plan.
     """
 
     n_params = 5

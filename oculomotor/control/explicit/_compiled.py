@@ -6,8 +6,9 @@ extracts its affine data, solves the epsilon-regularised problem multi-parametri
 needs: the half-spaces, the first input's affine law and the LP cost's affine law. Results are
 cached keyed by a hash of the problem data, the box, epsilon and the solver version.
 
-Array names are the same here, in the law table of :mod:`oculomotor.control.fastloc` and in its
-kernel: ``A``, ``b`` (all regions' rows) with ``rptr`` (region ``i`` is rows
+Array names are the same here, in the law table of
+:mod:`oculomotor.control.explicit._fastloc` and in its kernel: ``A``, ``b`` (all regions' rows)
+with ``rptr`` (region ``i`` is rows
 ``rptr[i]:rptr[i+1]``), ``u_gain``/``u_offset``, ``cost_gain``/``cost_offset``, ``pinned``
 (parameters the LP ignores), ``verts`` with ``vptr``.
 """
@@ -24,10 +25,10 @@ import numpy as np
 import scipy.optimize
 
 from oculomotor.control.cache import DiskCache, cache_key
-from oculomotor.control.lp import LPMatrices, ParametricLP
+from oculomotor.control.explicit._native_output import native_stdout_to_stderr
 from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
-from oculomotor.control.native_output import native_stdout_to_stderr
-from oculomotor.control.pointloc import bounding_box, region_vertices
+from oculomotor.control.polytope import bounding_box, region_vertices
+from oculomotor.control.problems import LPMatrices, ParametricLP
 from oculomotor.errors import ControllerBuildError
 
 log = logging.getLogger(__name__)

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from oculomotor.control.mpqp_geometry import (
+from oculomotor.control.mpqp._reduce import Law, Reduced
+from oculomotor.control.polytope import (
     Counter,
     ccw,
     chebyshev,
@@ -25,7 +26,6 @@ from oculomotor.control.mpqp_geometry import (
     rows_cutting,
     vertices,
 )
-from oculomotor.control.mpqp_reduce import Law, Reduced
 
 # Tolerances, in units of the unit-box parameter (a box side is 2).
 R_REGION = 1e-8  # regions whose inscribed ball is smaller are treated as lower dimensional

@@ -8,21 +8,20 @@ Starting from ``min 1/2 z'Hz + (c + Cp p)'z  s.t.  A z <= b + S p,  Aeq z = beq 
 3. rows that no longer involve ``w`` move to the parameter domain ``{theta : P theta <= q}``;
 4. the remaining rows are scaled to unit norm in ``w``.
 
-It also holds the pointwise QP solver (qpOASES through CasADi's conic interface) and the KKT
-algebra that turns an active set into affine laws ``w(theta)``, ``lambda(theta)``.
+It also holds the pointwise QP solves (qpOASES, built by
+:class:`oculomotor.control.problems.DenseQP`) and the KKT algebra that turns an active set into
+affine laws ``w(theta)``, ``lambda(theta)``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from oculomotor.control.mpqp_geometry import Counter, normalise
+from oculomotor.control.polytope import Counter, normalise
+from oculomotor.control.problems import DenseQP
 
-QPOASES_OPTS: dict[str, Any] = {"printLevel": "none", "error_on_fail": False}
 #: Relative rounding error assumed for the values of a region's inequalities.
 NOISE = 1e-14
 
@@ -138,8 +137,8 @@ class Reduced:
         keep = np.abs(PA).sum(axis=1) > Pb + 1e-12  # drop rows implied by the box
         self.P = np.vstack([box, PA[keep]])  # (k, d) unit rows, box first
         self.q = np.concatenate([np.ones(2 * d), Pb[keep]])  # (k,)
-        self._solver: Any = None
-        self._ln_solver: Any = None
+        self._solver: DenseQP | None = None
+        self._ln_solver: DenseQP | None = None
 
     # ---------------------------------------------------------------- pointwise solves
     def in_domain(self, theta: np.ndarray, tol: float = 0.0) -> bool:
@@ -155,22 +154,11 @@ class Reduced:
         if self.m == 0:
             return "optimal", -np.linalg.solve(self.H, g)
         if self._solver is None:
-            self._solver = ca.conic(
-                "mpqp_point",
-                "qpoases",
-                {"h": ca.Sparsity.dense(self.nw, self.nw), "a": ca.Sparsity.dense(self.m, self.nw)},
-                QPOASES_OPTS,
-            )
+            self._solver = DenseQP("mpqp_point", self.nw, self.m)
         ub = self.b + self.S @ theta
-        try:
-            res = self._solver(h=self.H, g=g, a=self.A, lba=-np.inf, uba=ub)
-            ok = bool(self._solver.stats().get("success", False))
-        except RuntimeError:
-            ok = False
-        if ok:
-            w = np.asarray(res["x"]).ravel()
-            if np.all(self.A @ w <= ub + 1e-7 * (1.0 + np.abs(ub))):
-                return "optimal", w
+        w = self._solver.solve(self.H, g, self.A, ub)
+        if w is not None and np.all(self.A @ w <= ub + 1e-7 * (1.0 + np.abs(ub))):
+            return "optimal", w
         if not classify:
             return "unknown", np.full(self.nw, np.nan)
         # tell infeasible from failed with a phase-1 LP
@@ -195,27 +183,13 @@ class Reduced:
             return False, np.zeros(self.nw)
         counter.qps += 1
         if self._ln_solver is None:
-            self._ln_solver = ca.conic(
-                "mpqp_least_norm",
-                "qpoases",
-                {
-                    "h": ca.Sparsity.dense(self.nw, self.nw),
-                    "a": ca.Sparsity.dense(self.m + 1, self.nw),
-                },
-                QPOASES_OPTS,
-            )
+            self._ln_solver = DenseQP("mpqp_least_norm", self.nw, self.m + 1)
         a = np.vstack([self.A, g / gn])
         uba = np.concatenate([ub, [res.fun / gn + 1e-12 * (1.0 + abs(res.fun / gn))]])
-        try:
-            out = self._ln_solver(
-                h=self.H / np.linalg.norm(self.H, 2), g=np.zeros(self.nw), a=a, lba=-np.inf, uba=uba
-            )
-            ok = bool(self._ln_solver.stats().get("success", False))
-        except RuntimeError:
-            ok = False
-        if not ok:
+        w = self._ln_solver.solve(self.H / np.linalg.norm(self.H, 2), np.zeros(self.nw), a, uba)
+        if w is None:
             return False, np.zeros(self.nw)
-        return True, np.asarray(out["x"]).ravel()
+        return True, w
 
     def feasible(self, theta: np.ndarray, counter: Counter) -> bool:
         if self.m == 0:

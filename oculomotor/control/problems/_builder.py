@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from oculomotor.control.lp import ParametricLP
+from oculomotor.control.problems._lp import ParametricLP
 from oculomotor.control.tuning import Norm
 
 INF = np.inf

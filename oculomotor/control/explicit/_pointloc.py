@@ -1,11 +1,11 @@
 """Fast point location in a polyhedral partition ``{p : A_i p <= b_i}``
-(:class:`HyperplaneTree`), and the polyhedral helpers it needs.
+(:class:`HyperplaneTree`).
 
 A k-d tree over the regions' bounding boxes was tried first and dropped: the saccade laws'
 regions span the whole camera-angle range, so every axis-aligned cut straddles them and the
 4177 fallback regions stayed in one leaf (p50 183 us). Cuts along the regions' own facets
 separate them (p50 24 us in Python). The search itself now runs compiled
-(:mod:`oculomotor.control.fastloc`): fallback p50 3 / p99 14 us on uniform samples.
+(:mod:`oculomotor.control.explicit._fastloc`): fallback p50 3 / p99 14 us on uniform samples.
 """
 
 from __future__ import annotations
@@ -13,56 +13,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.optimize
 
-from oculomotor.control.fastloc import TreeArrays, locate_kernel
-
-
-def bounding_box(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Tight box of ``{A p <= b} ∩ [lo, hi]`` by 2 d LPs. -> (2, d); NaN rows if empty."""
-    d = A.shape[1]
-    out = np.empty((2, d))
-    bounds = list(zip(lo, hi, strict=True))
-    for i in range(d):
-        for s, row in ((1.0, 0), (-1.0, 1)):
-            c = np.zeros(d)
-            c[i] = s
-            res = scipy.optimize.linprog(c, A_ub=A, b_ub=b, bounds=bounds, method="highs")
-            if res.status != 0:
-                return np.full((2, d), np.nan)
-            out[row, i] = res.x[i]
-    return out
-
-
-def region_vertices(
-    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
-) -> np.ndarray | None:
-    """Vertices (k, d) of the bounded ``{A p <= b} ∩ [lo, hi]`` (Qhull from the Chebyshev
-    centre), or None when it has no interior."""
-    import scipy.spatial
-
-    d = A.shape[1]
-    Ab = np.vstack([A, np.eye(d), -np.eye(d)])
-    bb = np.concatenate([b, hi, -lo])
-    nrm = np.linalg.norm(Ab, axis=1)
-    c = np.zeros(d + 1)
-    c[-1] = -1.0
-    res = scipy.optimize.linprog(
-        c,
-        A_ub=np.hstack([Ab, nrm[:, None]]),
-        b_ub=bb,
-        bounds=[(None, None)] * d + [(0.0, None)],
-        method="highs",
-    )
-    if res.status != 0 or res.x[-1] <= 1e-12:
-        return None
-    try:
-        hs = scipy.spatial.HalfspaceIntersection(np.hstack([Ab, -bb[:, None]]), res.x[:d])
-    except (scipy.spatial.QhullError, ValueError):
-        return None
-    V = np.asarray(hs.intersections)
-    return V if np.all(np.isfinite(V)) else None
-
+from oculomotor.control.explicit._fastloc import TreeArrays, locate_kernel
 
 TREE_VERSION = "hptree-5"  # bump when the tree's construction changes (cached trees)
 # Regions straddling a cut go down both sides. The build stops splitting once the regions it
@@ -83,7 +35,7 @@ def hull_rows(
     is a facet of some region, and a row valid at all vertices is valid on the whole union. A
     point that violates one clearly lies in no region, which is decided without a search.
     A row counts as valid when no vertex violates it by more than ``tol`` (vertices carry
-    rounding errors); the hull test's margin (:data:`oculomotor.control.fastloc.HULL_MARGIN`)
+    rounding errors); the hull test's margin (:data:`oculomotor.control.explicit.HULL_MARGIN`)
     is larger.
     """
     d = A.shape[1]
@@ -113,7 +65,7 @@ class HyperplaneTree:
     lies there (straddlers go to both, so nothing is lost). Leaves hold at most ``leaf_size``
     regions (or stop halving). Online, a query is one dot product per level
     and a test of the leaf's candidates, lowest index first, in compiled code
-    (:func:`oculomotor.control.fastloc.locate_kernel`, on :attr:`arrays`). Regions without
+    (:func:`oculomotor.control.explicit.locate_kernel`, on :attr:`arrays`). Regions without
     vertices (degenerate) are put in every leaf, so the answer always equals
     :meth:`locate_brute` (tested).
 

@@ -85,7 +85,7 @@ def evaluate_flat(
     1e-9; no rows: never landed), then clipped to the domain. Per law ``k``: pinned parameters
     are set to the law's box centre; a clipped law projects ``q`` onto its box, any other law
     does not hold a ``q`` outside its box, nor one clearly outside its hull (unit rows, see
-    :func:`oculomotor.control.pointloc.hull_rows`; this saves searching for a region that is
+    :func:`oculomotor.control.explicit.hull_rows`; this saves searching for a region that is
     not there); then the law's tree is descended and the leaf's candidates, lowest index
     first, are tested. A parameter with a NaN entry is held by no law.
 

@@ -1,9 +1,9 @@
 """Explicit (piecewise-affine) laws: ``law(p) -> (u, info)`` by point location in a
-:class:`~oculomotor.control.compiled.CompiledLP`, and the minimum-time selection over them.
+:class:`~oculomotor.control.explicit.CompiledLP`, and the minimum-time selection over them.
 
-The regions come from :mod:`oculomotor.control.compiled` (built and cached there); this
+The regions come from :mod:`oculomotor.control.explicit._compiled` (built and cached there); this
 module adds each law's point-location tree and hull rows (cached beside the law) and
-evaluates laws through the compiled kernel of :mod:`oculomotor.control.fastloc`.
+evaluates laws through the compiled kernel of :mod:`oculomotor.control.explicit._fastloc`.
 """
 
 from __future__ import annotations
@@ -14,12 +14,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from oculomotor.control.cache import DiskCache, cache_key
-from oculomotor.control.compiled import CompiledLP
-from oculomotor.control.fastloc import LANDED, LawPart, LawTable, TreeArrays
+from oculomotor.control.explicit._compiled import CompiledLP
+from oculomotor.control.explicit._fastloc import LANDED, LawPart, LawTable, TreeArrays
+from oculomotor.control.explicit._pointloc import TREE_VERSION, HyperplaneTree, hull_rows
 from oculomotor.control.law import LawInfo, LawStatus
-from oculomotor.control.lp import OnlineLP, SolveStatus
-from oculomotor.control.pointloc import TREE_VERSION, HyperplaneTree, hull_rows
 from oculomotor.control.polytope import Polytope
+from oculomotor.control.problems import OnlineLP, SolveStatus
 
 
 def _tree(
@@ -218,13 +218,13 @@ class ExplicitMinTimeSaccadeLaw:
     """Minimum-time selection over explicit laws (paper II-C): the smallest ``N`` whose
     feasible set ``K_N`` holds ``p`` (a point location per horizon, smallest first), else the
     fallback (when one is given; else the answer is ``INFEASIBLE``: outside ``K_nmax``,
-    which :class:`~oculomotor.control.mintime.PlannedSaccadeLaw` plans for).
+    which :class:`~oculomotor.control.planner.PlannedSaccadeLaw` plans for).
     ``p = [x (4), v_bar]`` : (5,), clipped to ``domain`` (see
-    :func:`oculomotor.control.saccade.saccade_domain`) first. Same answers as
-    :class:`oculomotor.control.saccade.OnlineMinTimeSaccadeLaw`.
+    :func:`oculomotor.control.problems.saccade_domain`) first. Same answers as
+    :class:`oculomotor.control.problems.OnlineMinTimeSaccadeLaw`.
 
     The landing test, the clip and all the locations run in one compiled call over the
-    stacked laws (:class:`oculomotor.control.fastloc.LawTable`). Only when a law has an online
+    stacked laws (:class:`oculomotor.control.explicit.LawTable`). Only when a law has an online
     backstop (an incomplete build) does the selection go law by law in Python.
     """
 

@@ -8,7 +8,7 @@ With no model mismatch the planned inputs *are* the feedback law along the plan 
 remark on ballistic saccades), and the plan enters ``K_nmax`` exactly ``n_max`` frames before
 it lands, where the explicit laws take over.
 
-The LP here is the one :func:`oculomotor.control.saccade._saccade_lp` states (same limits,
+The LP here is the one :func:`oculomotor.control.problems._saccade._saccade_lp` states (same limits,
 same terminal box, same weighted norms), written per step with the camera state as variables
 instead of eliminated: its rows stay short however long the horizon, which is what lets HiGHS
 answer a 100-frame saccade in a fraction of a millisecond. ``tests/test_mintime.py`` checks

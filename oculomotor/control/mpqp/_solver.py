@@ -82,9 +82,9 @@ from typing import Any
 
 import numpy as np
 
-from oculomotor.control.lp import LPMatrices
-from oculomotor.control.mpqp_explore import Explorer
-from oculomotor.control.mpqp_reduce import Reduced
+from oculomotor.control.mpqp._explore import Explorer
+from oculomotor.control.mpqp._reduce import Reduced
+from oculomotor.control.problems import LPMatrices
 
 
 def _f64(x: Any, shape: tuple[int, ...]) -> np.ndarray:
