@@ -17,16 +17,9 @@ MAX_FUNCTION_LINES = 60
 MAX_CLASS_LINES = 300
 _LONG = re.compile(r"#\s*long:\s*\S")
 
-# Offenders in files other helpers of issue 21 are splitting (the lead empties this at merge;
-# an entry that no longer offends fails the test, so the set only shrinks).
+# Offenders still to split (an entry that no longer offends fails the test, so the set only
+# shrinks; issue 21 empties it).
 PENDING = {
-    # automaton/eye.py: the lead
-    "oculomotor/automaton/eye.py:Eye",
-    "oculomotor/automaton/eye.py:Eye.__init__",
-    "oculomotor/automaton/eye.py:Eye._act",
-    # cli.py: the cli helper
-    "oculomotor/cli.py:build_parser",
-    # control/: the control helper (moves files only)
     "oculomotor/control/explicit/_compiled.py:_build",
     "oculomotor/control/explicit/_fastloc.py:evaluate_flat",
     "oculomotor/control/explicit/_fastloc.py:LawTable.__init__",
@@ -35,15 +28,8 @@ PENDING = {
     "oculomotor/control/laws.py:build_laws",
     "oculomotor/control/mpqp/_solver.py:from_lp_matrices",
     "oculomotor/control/mpqp/_solver.py:solve_mpqp",
-    "oculomotor/control/mpqp/_reduce.py:Reduced",
     "oculomotor/control/mpqp/_reduce.py:Reduced.__init__",
-    # hw/realtime.py run_hw, sim/run.py build_rig: the pipeline helper
-    "oculomotor/hw/realtime.py:run_hw",
-    "oculomotor/sim/run.py:build_rig",
-    # sim/config.py Scenario.__post_init__: the values helper
-    "oculomotor/sim/config.py:Scenario.__post_init__",
-    # not split yet (the long helper's, out of time): a class each, one state machine whose
-    # methods share its state; to be split by job like hw/driver.py
+    "oculomotor/scenario/model.py:Scenario.__post_init__",
     "oculomotor/control/mpqp/_explore.py:Explorer",
     "oculomotor/hw/emulator.py:Emulator",
 }
