@@ -106,3 +106,12 @@ def test_the_check_counts_lines_and_honours_a_reason():
     assert long_definitions(decorated, "m.py") == [("m.py:f", 2, 61, 60)]
     method = "class C:\n" + "".join("    " + line + "\n" for line in _function(61).splitlines())
     assert [key for key, *_ in long_definitions(method, "m.py")] == ["m.py:C.f"]
+
+
+def test_imports_point_down_the_layers():
+    """The layered import contract of pyproject.toml (``[tool.importlinter]``): a module imports
+    only from layers below its own (import-linter reads every import, in functions too)."""
+    from importlinter.cli import lint_imports
+
+    code = lint_imports(config_filename=str(ROOT / "pyproject.toml"), no_cache=True, no_logo=True)
+    assert code == 0, "a lower layer imports an upper one: run `lint-imports` to see which"

@@ -20,7 +20,7 @@ def add_arguments(rp: argparse.ArgumentParser) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from oculomotor.viz.report import run_report
+    from oculomotor.research.report import run_report
 
     def progress(k: int, n: int, row: Any) -> None:
         print(
