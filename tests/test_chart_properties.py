@@ -8,7 +8,7 @@ and what the saccade law says (landed, under way, no landing). The eyes are real
 is a real :class:`~oculomotor.automaton.head.HeadCoordinator` whose every transition is also
 sent to an instance of the python-statemachine head chart (which refuses any the chart lacks).
 
-The reference model is written here from DESIGN section 6, not from the code: the allowed
+The reference model is written here from docs/design.md, section 6, not from the code: the allowed
 ``(mode, event) -> mode`` table, and what each transition needs of the tick's draws. The
 profile is derandomised so CI runs the same sequences every time.
 """
@@ -31,7 +31,7 @@ from oculomotor.models.head import Mount
 
 SCAN, PURSUIT, SACCADE, REACQUIRE = "scan", "smooth_pursuit", "saccade", "reacquire"
 
-# The reference table (DESIGN section 6): (source, event) -> target.
+# The reference table (docs/design.md, section 6): (source, event) -> target.
 REFERENCE = {
     (SCAN, "detected_track"): PURSUIT,
     (SCAN, "detected_far"): SACCADE,

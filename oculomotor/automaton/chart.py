@@ -109,7 +109,7 @@ class EyeChart(StateChart):
 
 
 class Region(enum.IntEnum):
-    """The head coordinator's region (DESIGN section 6)."""
+    """The head coordinator's region (docs/design.md, section 6)."""
 
     INDEPENDENT = 0  # each eye scans and saccades on its own timing
     SYNCHRONOUS = 1  # both eyes on one target: saccades start and land together

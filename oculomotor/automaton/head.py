@@ -1,6 +1,6 @@
 """The head coordinator: two (or more) eyes in parallel with the coordination region
-``independent`` / ``synchronous`` (DESIGN section 6; :func:`~oculomotor.automaton.chart.head_chart`
-states the topology).
+``independent`` / ``synchronous`` (docs/design.md, section 6;
+:func:`~oculomotor.automaton.chart.head_chart` states the topology).
 
 Per frame (:meth:`HeadCoordinator.step`): every eye's :meth:`~oculomotor.automaton.eye.Eye.update`
 (measurement, estimate, its own guards, asking the coordinator through the

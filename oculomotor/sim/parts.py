@@ -1,4 +1,5 @@
-"""The parts one loop is made of (DESIGN section 2): scene, sources, actuators, clock, sinks.
+"""The parts one loop is made of (docs/design.md, section 7): scene, sources, actuators,
+clock, sinks.
 
 One frame: the :class:`Clock` ticks -> each eye's :class:`MeasurementSource` turns the
 :class:`Scene` and the eye's :class:`EyePose` into an observation -> the eye steps
