@@ -216,7 +216,7 @@ def test_an_internal_error_is_one_line_and_its_own_code(monkeypatch, capsys):
     def broken(*args, **kwargs):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(run, "simulate", broken)
+    monkeypatch.setattr(run, "run_rig", broken)  # where every run's loop runs (the pipeline)
     assert main(["run", str(PAPER / "accel-60.toml")]) == 4
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: boom" in err and "Traceback" not in err
