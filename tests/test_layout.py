@@ -26,9 +26,6 @@ PENDING = {
     "oculomotor/control/laws.py:_axis_jobs",
     "oculomotor/control/laws.py:prebuild_parallel",
     "oculomotor/control/laws.py:build_laws",
-    "oculomotor/control/mpqp/_solver.py:from_lp_matrices",
-    "oculomotor/control/mpqp/_solver.py:solve_mpqp",
-    "oculomotor/control/mpqp/_reduce.py:Reduced.__init__",
     "oculomotor/scenario/model.py:Scenario.__post_init__",
     "oculomotor/hw/emulator.py:Emulator",
 }

@@ -76,28 +76,43 @@ class Reduced:
         pA = param_A * D[None, :]
         self.empty = False  # True when no parameter is feasible at all
         # 2. eliminate equalities
-        nz = self.nz
-        if Aeq.shape[0] > 0:
-            U, sv, Vt = np.linalg.svd(Aeq)
-            r = int(np.sum(sv > 1e-10 * max(1.0, sv[0] if sv.size else 0.0)))
-            U1, U2 = U[:, :r], U[:, r:]
-            V1, V2 = Vt[:r].T, Vt[r:].T
-            if U2.shape[1] and np.max(np.abs(U2.T @ Seq), initial=0.0) > 1e-9:
-                raise ValueError(
-                    "dependent equality rows constrain the parameter: the feasible parameter "
-                    "set is lower dimensional"
-                )
-            if U2.shape[1] and np.max(np.abs(U2.T @ beq), initial=0.0) > 1e-9:
-                self.empty = True
-            pinv = V1 / sv[:r][None, :] @ U1.T
-            z0 = pinv @ beq
-            Z0 = pinv @ Seq
-            T = V2
-        else:
-            z0 = np.zeros(nz)
-            Z0 = np.zeros((nz, d))
-            T = np.eye(nz)
+        T, Z0, z0 = self._eliminate(Aeq, beq, Seq)
         self.T, self.Z0, self.z0 = T, Z0, z0  # (nz, nw), (nz, d), (nz,)
+        self._objective(H, c, Cp)
+        # 3. rows without w go to the domain; 4. unit rows
+        pA, pb = self._unit_rows(A @ T, b - A @ z0, S - A @ Z0, A, pA, pb)
+        self._domain(pA, pb)
+        self._solver: DenseQP | None = None
+        self._ln_solver: DenseQP | None = None
+
+    def _eliminate(
+        self, Aeq: np.ndarray, beq: np.ndarray, Seq: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``z = T w + Z0 theta + z0`` satisfying the (scaled) equalities for every ``w``:
+        ``T`` (nz, nw) an orthonormal basis of ``null(Aeq)``. Dependent equality rows must
+        agree: on the parameter (else the feasible parameters are lower dimensional, refused)
+        and on the constant (else nothing is feasible: ``empty``)."""
+        nz, d = self.nz, self.d
+        if Aeq.shape[0] == 0:
+            return np.eye(nz), np.zeros((nz, d)), np.zeros(nz)
+        U, sv, Vt = np.linalg.svd(Aeq)
+        r = int(np.sum(sv > 1e-10 * max(1.0, sv[0] if sv.size else 0.0)))
+        U1, U2 = U[:, :r], U[:, r:]
+        V1, V2 = Vt[:r].T, Vt[r:].T
+        if U2.shape[1] and np.max(np.abs(U2.T @ Seq), initial=0.0) > 1e-9:
+            raise ValueError(
+                "dependent equality rows constrain the parameter: the feasible parameter "
+                "set is lower dimensional"
+            )
+        if U2.shape[1] and np.max(np.abs(U2.T @ beq), initial=0.0) > 1e-9:
+            self.empty = True
+        pinv = V1 / sv[:r][None, :] @ U1.T
+        return V2, pinv @ Seq, pinv @ beq
+
+    def _objective(self, H: np.ndarray, c: np.ndarray, Cp: np.ndarray) -> None:
+        """The objective in ``w``: ``H`` (nw, nw), ``c`` (nw,), ``Cp`` (nw, d); ``H`` must be
+        positive definite (an LP must come regularised)."""
+        T, Z0, z0 = self.T, self.Z0, self.z0
         Hw = T.T @ H @ T
         self.H = (Hw + Hw.T) / 2.0  # (nw, nw)
         self.c = T.T @ (H @ z0 + c)  # (nw,)
@@ -111,17 +126,25 @@ class Reduced:
                     "H must be positive definite (on the null space of Aeq); regularise an LP "
                     "with from_lp_matrices(M, eps > 0)"
                 ) from None
-        Aw = A @ T
-        bw = b - A @ z0
-        Sw = S - A @ Z0
-        # 3. rows without w go to the domain
+
+    def _unit_rows(
+        self,
+        Aw: np.ndarray,
+        bw: np.ndarray,
+        Sw: np.ndarray,
+        A: np.ndarray,
+        pA: np.ndarray,
+        pb: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The inequalities ``Aw w <= bw + Sw theta`` (``A``: the same rows in ``z``) as unit
+        rows in ``w`` (``self.A``, ``b``, ``S``, ``rows``, ``row_norm``); rows without ``w``
+        are added to the parameter rows ``pA theta <= pb``, which are returned."""
         an = np.linalg.norm(A, axis=1) if A.size else np.zeros(A.shape[0])
         wn = np.linalg.norm(Aw, axis=1) if Aw.size else np.zeros(A.shape[0])
         ponly = wn <= 1e-12 * (1.0 + an)
         pA = np.vstack([pA, -Sw[ponly]])
         pb = np.concatenate([pb, bw[ponly]])
         idx = np.flatnonzero(~ponly)
-        # 4. unit rows
         self.rows = idx  # (m,) row of the standard form of each reduced row
         self.row_norm = wn[idx]  # (m,)
         self.A = Aw[idx] / wn[idx, None]  # (m, nw)
@@ -130,6 +153,12 @@ class Reduced:
         self.m = idx.size
         self._abs_A = np.abs(self.A)
         self._abs_S = np.abs(self.S).sum(axis=1)
+        return pA, pb
+
+    def _domain(self, pA: np.ndarray, pb: np.ndarray) -> None:
+        """The parameter domain ``{P theta <= q}``: the unit box first, then the parameter rows
+        as unit rows, those implied by the box dropped (inconsistent rows: ``empty``)."""
+        d = self.d
         PA, Pb, _, ok = normalise(pA, pb)
         if not ok:
             self.empty = True
@@ -137,8 +166,6 @@ class Reduced:
         keep = np.abs(PA).sum(axis=1) > Pb + 1e-12  # drop rows implied by the box
         self.P = np.vstack([box, PA[keep]])  # (k, d) unit rows, box first
         self.q = np.concatenate([np.ones(2 * d), Pb[keep]])  # (k,)
-        self._solver: DenseQP | None = None
-        self._ln_solver: DenseQP | None = None
 
     # ---------------------------------------------------------------- pointwise solves
     def in_domain(self, theta: np.ndarray, tol: float = 0.0) -> bool:

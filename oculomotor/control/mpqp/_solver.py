@@ -179,71 +179,95 @@ def from_lp_matrices(M: LPMatrices, eps: float) -> StandardQP:
     if eps <= 0.0:
         raise ValueError("eps must be positive")
     nz = M.c.size
-    d = M.Gp.shape[1]
-    rows: list[np.ndarray] = []
-    rhs: list[float] = []
-    S: list[np.ndarray] = []
-    eq: list[np.ndarray] = []
-    eq_rhs: list[float] = []
-    eq_S: list[np.ndarray] = []
-    pa: list[np.ndarray] = []
-    pb: list[float] = []
-    for i in range(M.Gz.shape[0]):
-        gz, gp, g0, lo, hi = M.Gz[i], M.Gp[i], M.g0[i], M.lbg[i], M.ubg[i]
-        if not np.any(gz != 0.0):
+    out = _Rows()
+    out.add_constraints(M)
+    out.add_bounds(M)
+    return out.standard_qp(eps * np.eye(nz), M.c.copy(), nz, M.Gp.shape[1])
+
+
+@dataclass
+class _Rows:
+    """The rows of a :class:`StandardQP` gathered from an LP of the problems layer, in order:
+    inequalities ``a z <= rhs + s p``, equalities ``a z = rhs + s p``, parameter rows
+    ``pa p <= pb``."""
+
+    rows: list[np.ndarray] = field(default_factory=list)
+    rhs: list[float] = field(default_factory=list)
+    S: list[np.ndarray] = field(default_factory=list)
+    eq: list[np.ndarray] = field(default_factory=list)
+    eq_rhs: list[float] = field(default_factory=list)
+    eq_S: list[np.ndarray] = field(default_factory=list)  # noqa: N815 (matrix naming)
+    pa: list[np.ndarray] = field(default_factory=list)
+    pb: list[float] = field(default_factory=list)
+
+    def add_constraints(self, M: LPMatrices) -> None:
+        """The rows ``lbg <= Gz z + Gp p + g0 <= ubg``: rows without ``z`` bound the
+        parameter, equal bounds give an equality, each finite bound an inequality."""
+        for i in range(M.Gz.shape[0]):
+            gz, gp, g0, lo, hi = M.Gz[i], M.Gp[i], M.g0[i], M.lbg[i], M.ubg[i]
+            if not np.any(gz != 0.0):
+                if np.isfinite(hi):
+                    self.pa.append(gp)
+                    self.pb.append(hi - g0)
+                if np.isfinite(lo):
+                    self.pa.append(-gp)
+                    self.pb.append(g0 - lo)
+                continue
+            if lo == hi:
+                self.eq.append(gz)
+                self.eq_rhs.append(lo - g0)
+                self.eq_S.append(-gp)
+                continue
             if np.isfinite(hi):
-                pa.append(gp)
-                pb.append(hi - g0)
+                self.rows.append(gz)
+                self.rhs.append(hi - g0)
+                self.S.append(-gp)
             if np.isfinite(lo):
-                pa.append(-gp)
-                pb.append(g0 - lo)
-            continue
-        if lo == hi:
-            eq.append(gz)
-            eq_rhs.append(lo - g0)
-            eq_S.append(-gp)
-            continue
-        if np.isfinite(hi):
-            rows.append(gz)
-            rhs.append(hi - g0)
-            S.append(-gp)
-        if np.isfinite(lo):
-            rows.append(-gz)
-            rhs.append(g0 - lo)
-            S.append(gp)
-    eye = np.eye(nz)
-    zero = np.zeros(d)
-    for j in range(nz):
-        lo, hi = M.lbx[j], M.ubx[j]
-        if lo == hi:
-            eq.append(eye[j])
-            eq_rhs.append(lo)
-            eq_S.append(zero)
-            continue
-        if np.isfinite(hi):
-            rows.append(eye[j])
-            rhs.append(hi)
-            S.append(zero)
-        if np.isfinite(lo):
-            rows.append(-eye[j])
-            rhs.append(-lo)
-            S.append(zero)
+                self.rows.append(-gz)
+                self.rhs.append(g0 - lo)
+                self.S.append(gp)
 
-    def mat(x: list[np.ndarray], n: int) -> np.ndarray:
-        return np.array(x).reshape(-1, n)
+    def add_bounds(self, M: LPMatrices) -> None:
+        """The bounds ``lbx <= z <= ubx``: equal bounds fix a variable, each finite bound an
+        inequality (independent of the parameter)."""
+        nz = M.c.size
+        eye = np.eye(nz)
+        zero = np.zeros(M.Gp.shape[1])
+        for j in range(nz):
+            lo, hi = M.lbx[j], M.ubx[j]
+            if lo == hi:
+                self.eq.append(eye[j])
+                self.eq_rhs.append(lo)
+                self.eq_S.append(zero)
+                continue
+            if np.isfinite(hi):
+                self.rows.append(eye[j])
+                self.rhs.append(hi)
+                self.S.append(zero)
+            if np.isfinite(lo):
+                self.rows.append(-eye[j])
+                self.rhs.append(-lo)
+                self.S.append(zero)
 
-    return StandardQP(
-        H=eps * np.eye(nz),
-        c=M.c.copy(),
-        A=mat(rows, nz),
-        b=np.array(rhs),
-        S=mat(S, d),
-        Aeq=mat(eq, nz),
-        beq=np.array(eq_rhs),
-        Seq=mat(eq_S, d),
-        param_A=mat(pa, d),
-        param_b=np.array(pb),
-    )
+    def standard_qp(self, H: np.ndarray, c: np.ndarray, nz: int, d: int) -> StandardQP:
+        """The problem with objective ``H``, ``c`` over these rows (``nz`` variables, ``d``
+        parameters; no rows of a kind: an empty matrix of the right width)."""
+
+        def mat(x: list[np.ndarray], n: int) -> np.ndarray:
+            return np.array(x).reshape(-1, n)
+
+        return StandardQP(
+            H=H,
+            c=c,
+            A=mat(self.rows, nz),
+            b=np.array(self.rhs),
+            S=mat(self.S, d),
+            Aeq=mat(self.eq, nz),
+            beq=np.array(self.eq_rhs),
+            Seq=mat(self.eq_S, d),
+            param_A=mat(self.pa, d),
+            param_b=np.array(self.pb),
+        )
 
 
 @dataclass(frozen=True)
@@ -355,7 +379,30 @@ def solve_mpqp(
         raise ValueError(f"domain bounds must have shape ({d},)")
     if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(upper > lower)):
         raise ValueError("the domain must be a finite box with upper > lower")
-    # parameters nothing depends on are left out: the partition is a cylinder along them
+    red, used = _reduced(qp, lower, upper)
+    ex = Explorer(red, tol, progress, seed)
+    if not red.empty:
+        _explore(ex, red, sample_check, max_regions)
+    regions = tuple(_lift(_to_p_space(red, r), used, lower, upper) for r in ex.regions)
+    stats: dict[str, Any] = {
+        "build_time_s": time.perf_counter() - t0,
+        "qps_solved": ex.counter.qps,
+        "lps_solved": ex.counter.lps,
+        "degenerate": sum(
+            ex.events[k]
+            for k in ("primal_degenerate", "weakly_active", "lower_dimensional", "solver_failures")
+        ),
+        "events": dict(ex.events),
+        "complete": not ex.queue and ex.events["unresolved_pieces"] == 0,
+    }
+    return ExplicitSolution(regions, d, qp.n_vars, (lower, upper), stats)
+
+
+def _reduced(qp: StandardQP, lower: np.ndarray, upper: np.ndarray) -> tuple[Reduced, np.ndarray]:
+    """The reduced, scaled problem of ``qp`` over the box, and the parameters it keeps
+    (``used``): parameters nothing depends on are left out, the partition is a cylinder
+    along them (all are kept when none is used)."""
+    d = qp.n_params
     Cp, Seq, pA = np.asarray(qp.Cp), np.asarray(qp.Seq), np.asarray(qp.param_A)
     used = np.flatnonzero(
         np.any(qp.S != 0.0, axis=0)
@@ -370,30 +417,21 @@ def solve_mpqp(
         np.asarray(qp.beq), Seq[:, used], pA[:, used], np.asarray(qp.param_b), lower[used],
         upper[used],
     )  # fmt: skip
-    ex = Explorer(red, tol, progress, seed)
-    if not red.empty:
-        theta0, margin = red.interior_point(ex.counter)
-        seeded = margin > 1e-9 and ex.seed(theta0)
-        if not seeded:  # no interior point found by the LP: try samples
-            for x in ex.rng.uniform(-1.0, 1.0, (200, red.d)):
-                if red.in_domain(x) and ex.seed(x):
-                    break
-        ex.run(max_regions)
-        if sample_check and (max_regions is None or len(ex.regions) < max_regions):
-            ex.sample_check(sample_check)
-    regions = tuple(_lift(_to_p_space(red, r), used, lower, upper) for r in ex.regions)
-    stats: dict[str, Any] = {
-        "build_time_s": time.perf_counter() - t0,
-        "qps_solved": ex.counter.qps,
-        "lps_solved": ex.counter.lps,
-        "degenerate": sum(
-            ex.events[k]
-            for k in ("primal_degenerate", "weakly_active", "lower_dimensional", "solver_failures")
-        ),
-        "events": dict(ex.events),
-        "complete": not ex.queue and ex.events["unresolved_pieces"] == 0,
-    }
-    return ExplicitSolution(regions, d, qp.n_vars, (lower, upper), stats)
+    return red, used
+
+
+def _explore(ex: Explorer, red: Reduced, sample_check: int, max_regions: int | None) -> None:
+    """Seed ``ex`` at an interior point of the feasible parameters (the LP's, else one of 200
+    samples), explore, then run the sampling check if asked and the region budget allows."""
+    theta0, margin = red.interior_point(ex.counter)
+    seeded = margin > 1e-9 and ex.seed(theta0)
+    if not seeded:  # no interior point found by the LP: try samples
+        for x in ex.rng.uniform(-1.0, 1.0, (200, red.d)):
+            if red.in_domain(x) and ex.seed(x):
+                break
+    ex.run(max_regions)
+    if sample_check and (max_regions is None or len(ex.regions) < max_regions):
+        ex.sample_check(sample_check)
 
 
 def _lift(reg: Region, used: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> Region:
