@@ -40,6 +40,29 @@ class Law:
     sigma_min: float
 
 
+def _eliminate(
+    Aeq: np.ndarray, beq: np.ndarray, Seq: np.ndarray, nz: int, d: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``z = T w + Z0 theta + z0`` satisfying the (scaled) equalities for every ``w``:
+    ``T`` (nz, nw) an orthonormal basis of ``null(Aeq)``. Dependent equality rows must
+    agree: on the parameter (else the feasible parameters are lower dimensional, refused)
+    and on the constant (else nothing is feasible: the last value, True)."""
+    if Aeq.shape[0] == 0:
+        return np.eye(nz), np.zeros((nz, d)), np.zeros(nz), False
+    U, sv, Vt = np.linalg.svd(Aeq)
+    r = int(np.sum(sv > 1e-10 * max(1.0, sv[0] if sv.size else 0.0)))
+    U1, U2 = U[:, :r], U[:, r:]
+    V1, V2 = Vt[:r].T, Vt[r:].T
+    if U2.shape[1] and np.max(np.abs(U2.T @ Seq), initial=0.0) > 1e-9:
+        raise ValueError(
+            "dependent equality rows constrain the parameter: the feasible parameter "
+            "set is lower dimensional"
+        )
+    inconsistent = bool(U2.shape[1] and np.max(np.abs(U2.T @ beq), initial=0.0) > 1e-9)
+    pinv = V1 / sv[:r][None, :] @ U1.T
+    return V2, pinv @ Seq, pinv @ beq, inconsistent
+
+
 class Reduced:
     """See the module docstring. Attributes in theta-space; shapes in the comments."""
 
@@ -76,7 +99,8 @@ class Reduced:
         pA = param_A * D[None, :]
         self.empty = False  # True when no parameter is feasible at all
         # 2. eliminate equalities
-        T, Z0, z0 = self._eliminate(Aeq, beq, Seq)
+        T, Z0, z0, inconsistent = _eliminate(Aeq, beq, Seq, self.nz, d)
+        self.empty = self.empty or inconsistent
         self.T, self.Z0, self.z0 = T, Z0, z0  # (nz, nw), (nz, d), (nz,)
         self._objective(H, c, Cp)
         # 3. rows without w go to the domain; 4. unit rows
@@ -84,30 +108,6 @@ class Reduced:
         self._domain(pA, pb)
         self._solver: DenseQP | None = None
         self._ln_solver: DenseQP | None = None
-
-    def _eliminate(
-        self, Aeq: np.ndarray, beq: np.ndarray, Seq: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``z = T w + Z0 theta + z0`` satisfying the (scaled) equalities for every ``w``:
-        ``T`` (nz, nw) an orthonormal basis of ``null(Aeq)``. Dependent equality rows must
-        agree: on the parameter (else the feasible parameters are lower dimensional, refused)
-        and on the constant (else nothing is feasible: ``empty``)."""
-        nz, d = self.nz, self.d
-        if Aeq.shape[0] == 0:
-            return np.eye(nz), np.zeros((nz, d)), np.zeros(nz)
-        U, sv, Vt = np.linalg.svd(Aeq)
-        r = int(np.sum(sv > 1e-10 * max(1.0, sv[0] if sv.size else 0.0)))
-        U1, U2 = U[:, :r], U[:, r:]
-        V1, V2 = Vt[:r].T, Vt[r:].T
-        if U2.shape[1] and np.max(np.abs(U2.T @ Seq), initial=0.0) > 1e-9:
-            raise ValueError(
-                "dependent equality rows constrain the parameter: the feasible parameter "
-                "set is lower dimensional"
-            )
-        if U2.shape[1] and np.max(np.abs(U2.T @ beq), initial=0.0) > 1e-9:
-            self.empty = True
-        pinv = V1 / sv[:r][None, :] @ U1.T
-        return V2, pinv @ Seq, pinv @ beq
 
     def _objective(self, H: np.ndarray, c: np.ndarray, Cp: np.ndarray) -> None:
         """The objective in ``w``: ``H`` (nw, nw), ``c`` (nw,), ``Cp`` (nw, d); ``H`` must be
