@@ -26,7 +26,7 @@ import scipy.optimize
 
 from oculomotor.control.cache import DiskCache, cache_key
 from oculomotor.control.explicit._native_output import native_stdout_to_stderr
-from oculomotor.control.mpqp import from_lp_matrices, solve_mpqp
+from oculomotor.control.mpqp import Region, from_lp_matrices, solve_mpqp
 from oculomotor.control.polytope import bounding_box, region_vertices
 from oculomotor.control.problems import LPMatrices, ParametricLP
 from oculomotor.errors import ControllerBuildError
@@ -208,6 +208,7 @@ def _build(
     progress: Callable[[int, int], None] | None,
     max_regions: int | None,
 ) -> CompiledLP:
+    """Solve ``lp`` (its matrices ``M``) over the box, keep the record, store it in ``cache``."""
     t0 = time.perf_counter()
     free = np.nonzero(~np.any(M.Gp != 0.0, axis=0) & (M.d == 0.0))[0]
     lo, hi = lower.copy(), upper.copy()
@@ -219,43 +220,16 @@ def _build(
         sol = solve_mpqp(
             from_lp_matrices(M, eps), lo, hi, progress=progress, max_regions=max_regions
         )
-    regs = sol.regions
-    d = lower.size
-    A = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
-    b = np.concatenate([r.b for r in regs]) if regs else np.zeros(0)
-    rptr = np.cumsum([0] + [r.A.shape[0] for r in regs]).astype(np.int64)
-    u_gain = np.array([r.F[u_index] for r in regs]).reshape(-1, d)
-    u_offset = np.array([r.f[u_index] for r in regs])
-    cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
-    cost_offset = np.array([M.c @ r.f for r in regs])
-    # the solver's own vertices where it has them (Qhull per region); enumerated here else
-    vlist = [r.V if r.V is not None else region_vertices(r.A, r.b, lo, hi) for r in regs]
-    boxes = np.array(
-        [
-            bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])
-            for r, V in zip(regs, vlist, strict=True)
-        ]
-    ).reshape(-1, 2, d)
-    verts = np.vstack([V for V in vlist if V is not None] or [np.zeros((0, d))])
-    vptr = np.cumsum([0] + [0 if V is None else V.shape[0] for V in vlist]).astype(np.int64)
+    arrays = _record_arrays(sol.regions, M, u_index, lo, hi)
     build = time.perf_counter() - t0
     out = CompiledLP(
         name=lp.name,
         key=key,
         lower=lower,
         upper=upper,
-        A=A,
-        b=b,
-        rptr=rptr,
-        u_gain=u_gain,
-        u_offset=u_offset,
-        cost_gain=cost_gain,
-        cost_offset=cost_offset,
+        **arrays,
         pinned=free.astype(np.int64),
         u_index=u_index,
-        boxes=boxes,
-        verts=verts,
-        vptr=vptr,
         build_time_s=build,
         from_cache=False,
         complete=bool(sol.stats.get("complete", False)),
@@ -276,6 +250,43 @@ def _build(
         out = CompiledLP(**{**out.__dict__, "path": path})
     log.info("%s: %d regions in %.1f s", lp.name, out.n_regions, build)
     return out
+
+
+def _record_arrays(
+    regs: tuple[Region, ...], M: LPMatrices, u_index: int, lo: np.ndarray, hi: np.ndarray
+) -> dict[str, np.ndarray]:
+    """What a law keeps of the solver's regions (solved over the box ``lo``, ``hi``): their
+    rows, the affine laws of input ``u_index`` and of the LP cost, their vertices (the
+    solver's, from its Qhull call per region, else enumerated here) and bounding boxes."""
+    d = lo.size
+    A = np.vstack([r.A for r in regs]) if regs else np.zeros((0, d))
+    b = np.concatenate([r.b for r in regs]) if regs else np.zeros(0)
+    rptr = np.cumsum([0] + [r.A.shape[0] for r in regs]).astype(np.int64)
+    u_gain = np.array([r.F[u_index] for r in regs]).reshape(-1, d)
+    u_offset = np.array([r.f[u_index] for r in regs])
+    cost_gain = np.array([M.c @ r.F + M.d for r in regs]).reshape(-1, d)
+    cost_offset = np.array([M.c @ r.f for r in regs])
+    vlist = [r.V if r.V is not None else region_vertices(r.A, r.b, lo, hi) for r in regs]
+    boxes = np.array(
+        [
+            bounding_box(r.A, r.b, lo, hi) if V is None else np.array([V.min(0), V.max(0)])
+            for r, V in zip(regs, vlist, strict=True)
+        ]
+    ).reshape(-1, 2, d)
+    verts = np.vstack([V for V in vlist if V is not None] or [np.zeros((0, d))])
+    vptr = np.cumsum([0] + [0 if V is None else V.shape[0] for V in vlist]).astype(np.int64)
+    return {
+        "A": A,
+        "b": b,
+        "rptr": rptr,
+        "u_gain": u_gain,
+        "u_offset": u_offset,
+        "cost_gain": cost_gain,
+        "cost_offset": cost_offset,
+        "boxes": boxes,
+        "verts": verts,
+        "vptr": vptr,
+    }
 
 
 def feasible_box(

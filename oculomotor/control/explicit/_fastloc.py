@@ -74,6 +74,10 @@ def locate_kernel(q: np.ndarray, root: int, forest: tuple, tol: float) -> int:
     return -1
 
 
+# The per-tick kernel, one compiled loop over the flat buffers its docstring lays out: its
+# steps (landing, clip, box, hull, descent, leaf test, affine law) share a dozen offsets into
+# the buffers and the working point q, which helpers would each take as arguments.
+# long: the per-tick compiled kernel, its steps sharing the buffer offsets (see above)
 @numba.njit(cache=True, nogil=True)
 def evaluate_flat(
     p: np.ndarray, F: np.ndarray, J: np.ndarray, fo: np.ndarray, io: np.ndarray, tol: float
@@ -217,6 +221,90 @@ class LawPart:
     hull_b: np.ndarray  # (m,)
 
 
+class _Stacked:
+    """The trees, regions and affine laws of ``parts`` stacked end to end, indices shifted: a
+    node, leaf, candidate list, region row or region of law ``k`` is numbered after those of
+    the laws before it (a leaf ``l`` is stored as ``-(l + 1)`` in the children, as in a
+    tree). ``region_base[k]`` is the first region of law ``k``."""
+
+    def __init__(self, parts: Sequence[LawPart], d: int) -> None:
+        self.d = d
+        self.region_base = np.zeros(len(parts) + 1, dtype=np.int64)
+        self.roots = np.zeros(len(parts), dtype=np.int64)
+        self.na: list[np.ndarray] = []
+        self.nb: list[np.ndarray] = []
+        self.nch: list[np.ndarray] = []
+        self.lptr: list[np.ndarray] = [np.zeros(1, dtype=np.int64)]
+        self.lcand: list[np.ndarray] = []
+        self.A: list[np.ndarray] = []
+        self.b: list[np.ndarray] = []
+        self.rptr: list[np.ndarray] = [np.zeros(1, dtype=np.int64)]
+        self.u_gain: list[np.ndarray] = []
+        self.u_offset: list[np.ndarray] = []
+        self.cost_gain: list[np.ndarray] = []
+        self.cost_offset: list[np.ndarray] = []
+        self.n_nodes = 0
+        leaf0 = cand0 = row0 = reg0 = 0
+        for k, part in enumerate(parts):
+            t = part.tree
+            self._add_tree(k, t, leaf0, cand0, reg0)
+            self._add_regions(part, row0)
+            leaf0 += t.lptr.size - 1
+            cand0 += t.lcand.size
+            row0 += part.b.size
+            reg0 += part.rptr.size - 1
+            self.region_base[k + 1] = reg0
+
+    def _add_tree(self, k: int, t: TreeArrays, leaf0: int, cand0: int, reg0: int) -> None:
+        """Tree ``t`` of law ``k``, after ``n_nodes`` nodes, ``leaf0`` leaves, ``cand0``
+        candidates and ``reg0`` regions."""
+        d, node0 = self.d, self.n_nodes
+        n_nodes = t.nb.size
+        ch = t.nch.astype(np.int64).reshape(-1, 2)
+        # shift nodes by node0 and leaves by leaf0 (leaf l is stored as -(l + 1))
+        ch = np.where(ch >= 0, ch + node0, ch - leaf0)
+        self.roots[k] = t.root + node0 if t.root >= 0 else t.root - leaf0
+        self.na.append(np.asarray(t.na, dtype=float).reshape(n_nodes, d))
+        self.nb.append(np.asarray(t.nb, dtype=float))
+        self.nch.append(ch)
+        self.lptr.append(t.lptr[1:].astype(np.int64) + cand0)
+        self.lcand.append(t.lcand.astype(np.int64) + reg0)
+        self.n_nodes += n_nodes
+
+    def _add_regions(self, part: LawPart, row0: int) -> None:
+        """The regions and affine laws of ``part``, after ``row0`` region rows."""
+        d = self.d
+        self.A.append(np.asarray(part.A, dtype=float).reshape(-1, d))
+        self.b.append(np.asarray(part.b, dtype=float))
+        self.rptr.append(part.rptr[1:].astype(np.int64) + row0)
+        self.u_gain.append(np.asarray(part.u_gain, dtype=float).reshape(-1, d))
+        self.u_offset.append(np.asarray(part.u_offset, dtype=float))
+        self.cost_gain.append(np.asarray(part.cost_gain, dtype=float).reshape(-1, d))
+        self.cost_offset.append(np.asarray(part.cost_offset, dtype=float))
+
+    def floats(self) -> list[np.ndarray]:
+        """The float arrays 9..16 of :func:`evaluate_flat`, in its order."""
+        return [
+            np.vstack(self.na) if self.n_nodes else np.zeros((0, self.d)),
+            np.concatenate(self.nb),
+            np.vstack(self.A),
+            np.concatenate(self.b),
+            np.vstack(self.u_gain),
+            np.concatenate(self.u_offset),
+            np.vstack(self.cost_gain),
+            np.concatenate(self.cost_offset),
+        ]
+
+    def ints(self) -> list[np.ndarray]:
+        """The int arrays 4..7 of :func:`evaluate_flat`, in its order."""
+        return [
+            np.vstack(self.nch) if self.n_nodes else np.zeros((0, 2), dtype=np.int64),
+            np.concatenate(self.lptr),
+            np.concatenate(self.lcand),
+            np.concatenate(self.rptr),
+        ]
+
+
 class LawTable:
     """``K`` laws stacked for :func:`evaluate_flat`; ``evaluate(p)`` tries them in order.
 
@@ -238,44 +326,8 @@ class LawTable:
         self.n_params = d
         self._shape = (d,)
         self.n_laws = len(parts)
-        self.region_base = np.zeros(len(parts) + 1, dtype=np.int64)
-        na, nb, nch, lptr, lcand = [], [], [], [np.zeros(1, dtype=np.int64)], []
-        A, b, rptr, u_gain, u_offset, cost_gain, cost_offset = (
-            [],
-            [],
-            [np.zeros(1, dtype=np.int64)],
-            [],
-            [],
-            [],
-            [],
-        )
-        roots = np.zeros(len(parts), dtype=np.int64)
-        node0 = leaf0 = cand0 = row0 = reg0 = 0
-        for k, part in enumerate(parts):
-            t = part.tree
-            n_nodes, n_leaves = t.nb.size, t.lptr.size - 1
-            ch = t.nch.astype(np.int64).reshape(-1, 2)
-            # shift nodes by node0 and leaves by leaf0 (leaf l is stored as -(l + 1))
-            ch = np.where(ch >= 0, ch + node0, ch - leaf0)
-            roots[k] = t.root + node0 if t.root >= 0 else t.root - leaf0
-            na.append(np.asarray(t.na, dtype=float).reshape(n_nodes, d))
-            nb.append(np.asarray(t.nb, dtype=float))
-            nch.append(ch)
-            lptr.append(t.lptr[1:].astype(np.int64) + cand0)
-            lcand.append(t.lcand.astype(np.int64) + reg0)
-            A.append(np.asarray(part.A, dtype=float).reshape(-1, d))
-            b.append(np.asarray(part.b, dtype=float))
-            rptr.append(part.rptr[1:].astype(np.int64) + row0)
-            u_gain.append(np.asarray(part.u_gain, dtype=float).reshape(-1, d))
-            u_offset.append(np.asarray(part.u_offset, dtype=float))
-            cost_gain.append(np.asarray(part.cost_gain, dtype=float).reshape(-1, d))
-            cost_offset.append(np.asarray(part.cost_offset, dtype=float))
-            node0 += n_nodes
-            leaf0 += n_leaves
-            cand0 += t.lcand.size
-            row0 += part.b.size
-            reg0 += part.rptr.size - 1
-            self.region_base[k + 1] = reg0
+        st = _Stacked(parts, d)
+        self.region_base = st.region_base
         if landing is None:
             landing_a, landing_b = np.zeros((0, d)), np.zeros(0)
         else:
@@ -293,40 +345,21 @@ class LawTable:
         hull_b = np.concatenate([np.asarray(p.hull_b, dtype=float) for p in parts])
         lo = np.array([p.lower for p in parts], dtype=float)
         hi = np.array([p.upper for p in parts], dtype=float)
-
         # the order evaluate_flat reads them in (see its docstring)
         self._F, self._fo = _pack(
             [
-                landing_a,
-                landing_b,
-                dom[0],
-                dom[1],
-                lo,
-                hi,
-                0.5 * (lo + hi),
-                hull_a,
-                hull_b,
-                np.vstack(na) if node0 else np.zeros((0, d)),
-                np.concatenate(nb),
-                np.vstack(A),
-                np.concatenate(b),
-                np.vstack(u_gain),
-                np.concatenate(u_offset),
-                np.vstack(cost_gain),
-                np.concatenate(cost_offset),
+                *(landing_a, landing_b, dom[0], dom[1], lo, hi, 0.5 * (lo + hi), hull_a, hull_b),
+                *st.floats(),
             ],
             np.float64,
         )
         self._I, self._io = _pack(
             [
-                roots,
+                st.roots,
                 np.array([p.clip for p in parts], dtype=np.int64),
                 pinned.astype(np.int64),
                 hull_ptr,
-                np.vstack(nch) if node0 else np.zeros((0, 2), dtype=np.int64),
-                np.concatenate(lptr),
-                np.concatenate(lcand),
-                np.concatenate(rptr),
+                *st.ints(),
             ],
             np.int64,
         )
