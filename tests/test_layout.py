@@ -20,9 +20,6 @@ _LONG = re.compile(r"#\s*long:\s*\S")
 # Offenders still to split (an entry that no longer offends fails the test, so the set only
 # shrinks; issue 21 empties it).
 PENDING = {
-    "oculomotor/control/laws.py:_axis_jobs",
-    "oculomotor/control/laws.py:prebuild_parallel",
-    "oculomotor/control/laws.py:build_laws",
     "oculomotor/scenario/model.py:Scenario.__post_init__",
     "oculomotor/hw/emulator.py:Emulator",
 }

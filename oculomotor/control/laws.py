@@ -22,14 +22,16 @@ a law belongs to is passed explicitly (``"pan"``/``"tilt"``), never recovered by
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
 import functools
 import logging
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -48,6 +50,8 @@ from oculomotor.control.problems import (
     OnlineMinTimeSaccadeLaw,
     OnlinePursuitLaw,
     ParametricLP,
+    PursuitProblem,
+    SaccadeProblems,
     build_pursuit,
     build_saccades,
     landing_set,
@@ -145,41 +149,12 @@ def _axis_jobs(
     model = tracking_model(axis, period_s, pursuit_tuning.target_speed_time_constant_s)
     pursuit = build_pursuit(model, pursuit_tuning)
     sacc = build_saccades(model, saccade_tuning, pursuit)
-    r = axis.max_rate_rad_s
     jobs: list[CompileJob] = []
     if LawKind.PURSUIT in kinds:
-        # psi plays no part in the pursuit LP (pinned): a canonical cap, so both axes share it
-        cap_lo = np.array([-1.0, -r, -CAP_ERROR_RAD, -CAP_ERROR_RATE_RAD_S])
-        lo, hi = _checked_box(pursuit.lp, cap_lo, -cap_lo, free_ok=(0, 1))
-        jobs.append(
-            CompileJob(
-                f"pursuit-{axis_name}",
-                axis_name,
-                LawKind.PURSUIT,
-                None,
-                pursuit.lp,
-                lo,
-                hi,
-                pursuit.u_index,
-            )
-        )
+        jobs.append(_pursuit_job(axis_name, axis, pursuit))
     dom_lo, dom_hi = saccade_domain(axis)
     if LawKind.SACCADE in kinds:
-        n = len(sacc.horizons) if max_n is None else min(max_n, len(sacc.horizons))
-        for N, lp in enumerate(sacc.horizons[:n], start=1):
-            lo, hi = feasible_box(lp, dom_lo, dom_hi)
-            jobs.append(
-                CompileJob(
-                    f"saccade-N{N}-{axis_name}",
-                    axis_name,
-                    LawKind.SACCADE,
-                    N,
-                    lp,
-                    lo,
-                    hi,
-                    lp.labels["u"].start,
-                )
-            )
+        jobs += _saccade_jobs(axis_name, sacc, dom_lo, dom_hi, max_n)
     if LawKind.FALLBACK in kinds:
         lp = sacc.fallback
         jobs.append(
@@ -195,6 +170,52 @@ def _axis_jobs(
             )
         )
     return tuple(jobs)
+
+
+def _pursuit_job(axis_name: str, axis: AxisPlant, pursuit: PursuitProblem) -> CompileJob:
+    """The pursuit law of an axis, over its LP's feasible box within a cap."""
+    r = axis.max_rate_rad_s
+    # psi plays no part in the pursuit LP (pinned): a canonical cap, so both axes share it
+    cap_lo = np.array([-1.0, -r, -CAP_ERROR_RAD, -CAP_ERROR_RATE_RAD_S])
+    lo, hi = _checked_box(pursuit.lp, cap_lo, -cap_lo, free_ok=(0, 1))
+    return CompileJob(
+        f"pursuit-{axis_name}",
+        axis_name,
+        LawKind.PURSUIT,
+        None,
+        pursuit.lp,
+        lo,
+        hi,
+        pursuit.u_index,
+    )
+
+
+def _saccade_jobs(
+    axis_name: str,
+    sacc: SaccadeProblems,
+    dom_lo: np.ndarray,
+    dom_hi: np.ndarray,
+    max_n: int | None,
+) -> list[CompileJob]:
+    """The saccade laws of an axis, ``N = 1..n`` (all horizons, or the first ``max_n``), each
+    over its LP's feasible box within the saccade domain."""
+    n = len(sacc.horizons) if max_n is None else min(max_n, len(sacc.horizons))
+    jobs = []
+    for N, lp in enumerate(sacc.horizons[:n], start=1):
+        lo, hi = feasible_box(lp, dom_lo, dom_hi)
+        jobs.append(
+            CompileJob(
+                f"saccade-N{N}-{axis_name}",
+                axis_name,
+                LawKind.SACCADE,
+                N,
+                lp,
+                lo,
+                hi,
+                lp.labels["u"].start,
+            )
+        )
+    return jobs
 
 
 def _checked_box(
@@ -332,8 +353,6 @@ def prebuild_parallel(
     per process; default: one process per core, at most one per missing law). Returns the
     labels built. With one missing law, or one core, nothing is done here (the caller builds
     it in-process, with its region-by-region progress)."""
-    import concurrent.futures
-    import multiprocessing
     import os
 
     jobs = compile_jobs(plant, pursuit, saccade)
@@ -341,52 +360,14 @@ def prebuild_parallel(
     n = min(workers or os.cpu_count() or 1, len(missing))
     if n < 2:
         return []
-    # the longest first, so the processes end together: the largest saccade horizons, then
-    # the pursuit, then the shorter horizons
-    n_max = saccade.n_max
-
-    def order(j: CompileJob) -> tuple[int, int]:
-        if j.kind is LawKind.SACCADE:
-            return (0 if j.horizon == n_max else 2, -(j.horizon or 0))
-        return (1, 0)
-
-    missing.sort(key=order)
+    missing.sort(key=functools.partial(_build_order, n_max=saccade.n_max))
     out = resolve(stream)
-    done: list[str] = []
-    ctx = multiprocessing.get_context("spawn")
     t0 = time.perf_counter()
-    bar = None
-    if out is not None:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=len(missing),
-            desc=f"  building {len(missing)} laws on {n} processes",
-            unit=" laws",
-            file=out,
-            leave=False,
-            dynamic_ncols=True,
-        )
-    # One BLAS thread per process: the processes already fill the cores, and numpy's threads
-    # on top of them oversubscribe (59.7 s -> 46.8 s for the default tuning on 2 cores).
-    # Spawned processes copy the environment when they start; a user's setting is kept.
-    single = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-    added = [k for k in single if k not in os.environ]
-    for k in added:
-        os.environ[k] = "1"
+    bar = _pool_bar(out, len(missing), n)
     try:
-        with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
-            futures = [
-                pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
-                for j in missing
-            ]
-            for f in concurrent.futures.as_completed(futures):
-                done.append(f.result())
-                if bar is not None:
-                    bar.update(1)
+        with _one_blas_thread():
+            done = _build_in_pool(plant, pursuit, saccade, cache, missing, n, bar)
     finally:
-        for k in added:
-            os.environ.pop(k, None)
         if bar is not None:
             bar.close()
     if out is not None:
@@ -394,6 +375,76 @@ def prebuild_parallel(
             f"  built {len(done)} laws on {n} processes in {time.perf_counter() - t0:.1f} s\n"
         )
         out.flush()
+    return done
+
+
+def _build_order(j: CompileJob, n_max: int) -> tuple[int, int]:
+    """Sort key: the longest builds first, so the processes end together: the largest saccade
+    horizons, then the pursuit, then the shorter horizons."""
+    if j.kind is LawKind.SACCADE:
+        return (0 if j.horizon == n_max else 2, -(j.horizon or 0))
+    return (1, 0)
+
+
+def _pool_bar(out: TextIO | None, n_laws: int, n: int) -> Any:
+    """A bar counting the laws built on ``n`` processes on ``out`` (None: silent, no bar)."""
+    if out is None:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(
+        total=n_laws,
+        desc=f"  building {n_laws} laws on {n} processes",
+        unit=" laws",
+        file=out,
+        leave=False,
+        dynamic_ncols=True,
+    )
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """One BLAS thread per process: the processes already fill the cores, and numpy's threads
+    on top of them oversubscribe (59.7 s -> 46.8 s for the default tuning on 2 cores).
+    Spawned processes copy the environment when they start; a user's setting is kept."""
+    import os
+
+    single = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    added = [k for k in single if k not in os.environ]
+    for k in added:
+        os.environ[k] = "1"
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
+def _build_in_pool(
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    cache: DiskCache,
+    missing: list[CompileJob],
+    n: int,
+    bar: Any,
+) -> list[str]:
+    """Build ``missing`` on ``n`` spawned processes (each rebuilds its job from the tunings,
+    which pickle, unlike the CasADi problems); the labels built, in order of completion."""
+    import concurrent.futures
+    import multiprocessing
+
+    done: list[str] = []
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
+        futures = [
+            pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
+            for j in missing
+        ]
+        for f in concurrent.futures.as_completed(futures):
+            done.append(f.result())
+            if bar is not None:
+                bar.update(1)
     return done
 
 
@@ -439,52 +490,62 @@ def build_laws(
     every call.
     """
     backend = Backend.parse(backend)
-    period = plant.camera.period_s
-    axes: list[AxisLaws] = []
     if backend is Backend.ONLINE:
-        for name in AXES:
-            axis = getattr(plant, name)
-            model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
-            problem = build_pursuit(model, pursuit)
-            saccades = build_saccades(model, saccade, problem)
-            axes.append(
-                AxisLaws(
-                    axis_name=name,
-                    model=model,
-                    pursuit=OnlinePursuitLaw(problem),
-                    saccade=PlannedSaccadeLaw(
-                        OnlineMinTimeSaccadeLaw(saccades, fallback=False),
-                        MinTimePlanner(model, saccade),
-                    ),
-                )
-            )
-        return UnitLaws(axes[0], axes[1])
+        return UnitLaws(*(_online_axis(plant, name, pursuit, saccade) for name in AXES))
     cache = DiskCache() if cache is None else cache
     cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
     prebuild_parallel(plant, pursuit, saccade, cache, stream=stream)
-    for name in AXES:
-        axis = getattr(plant, name)
-        model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
-        jobs = list(_axis_jobs(name, axis, period, pursuit, saccade))
-        laws = [_explicit(job, cache, stream)[0] for job in jobs]
-        by_kind = {j.kind: law for j, law in zip(jobs, laws, strict=True)}
-        horizons: Sequence[ExplicitLaw] = [
-            law for j, law in zip(jobs, laws, strict=True) if j.kind is LawKind.SACCADE
-        ]
-        axes.append(
-            AxisLaws(
-                axis_name=name,
-                model=model,
-                pursuit=by_kind[LawKind.PURSUIT],
-                saccade=PlannedSaccadeLaw(
-                    ExplicitMinTimeSaccadeLaw(
-                        landing_set(saccade), horizons, None, saccade_domain(axis)
-                    ),
-                    MinTimePlanner(model, saccade),
-                ),
-            )
-        )
-    return UnitLaws(axes[0], axes[1])
+    return UnitLaws(
+        *(_explicit_axis(plant, name, pursuit, saccade, cache, stream) for name in AXES)
+    )
+
+
+def _online_axis(
+    plant: EyePlant, name: str, pursuit: PursuitTuning, saccade: SaccadeTuning
+) -> AxisLaws:
+    """The laws of axis ``name`` as LPs solved by HiGHS at every call."""
+    axis = getattr(plant, name)
+    model = tracking_model(axis, plant.camera.period_s, pursuit.target_speed_time_constant_s)
+    problem = build_pursuit(model, pursuit)
+    saccades = build_saccades(model, saccade, problem)
+    return AxisLaws(
+        axis_name=name,
+        model=model,
+        pursuit=OnlinePursuitLaw(problem),
+        saccade=PlannedSaccadeLaw(
+            OnlineMinTimeSaccadeLaw(saccades, fallback=False),
+            MinTimePlanner(model, saccade),
+        ),
+    )
+
+
+def _explicit_axis(
+    plant: EyePlant,
+    name: str,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    cache: DiskCache,
+    stream: Stream,
+) -> AxisLaws:
+    """The explicit laws of axis ``name``, loaded from ``cache`` (compiled where missing)."""
+    axis = getattr(plant, name)
+    period = plant.camera.period_s
+    model = tracking_model(axis, period, pursuit.target_speed_time_constant_s)
+    jobs = list(_axis_jobs(name, axis, period, pursuit, saccade))
+    laws = [_explicit(job, cache, stream)[0] for job in jobs]
+    by_kind = {j.kind: law for j, law in zip(jobs, laws, strict=True)}
+    horizons: Sequence[ExplicitLaw] = [
+        law for j, law in zip(jobs, laws, strict=True) if j.kind is LawKind.SACCADE
+    ]
+    return AxisLaws(
+        axis_name=name,
+        model=model,
+        pursuit=by_kind[LawKind.PURSUIT],
+        saccade=PlannedSaccadeLaw(
+            ExplicitMinTimeSaccadeLaw(landing_set(saccade), horizons, None, saccade_domain(axis)),
+            MinTimePlanner(model, saccade),
+        ),
+    )
 
 
 def format_reports(reports: Sequence[LawReport]) -> str:
