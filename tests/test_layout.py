@@ -21,7 +21,6 @@ _LONG = re.compile(r"#\s*long:\s*\S")
 # shrinks; issue 21 empties it).
 PENDING = {
     "oculomotor/scenario/model.py:Scenario.__post_init__",
-    "oculomotor/hw/emulator.py:Emulator",
 }
 
 

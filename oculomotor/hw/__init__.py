@@ -1,8 +1,9 @@
 """Hardware: Directed Perception PTU-D46 pan-tilt units over RS-232.
 
 :mod:`.d46` the protocol and motion model (pure), :mod:`.emulator` an emulated unit (pty or
-the in-process ``ptuemu://`` pyserial handler), :mod:`.driver` the driver, :mod:`.unit` the
-frame loop's actuator (the ``emulate-ptu`` command is :mod:`oculomotor.cli.emulate_ptu`).
+the in-process ``ptuemu://`` pyserial handler; its parts in :mod:`.emu`), :mod:`.driver` the
+driver, :mod:`.unit` the frame loop's actuator (the ``emulate-ptu`` command is
+:mod:`oculomotor.cli.emulate_ptu`).
 """
 
 from typing import TYPE_CHECKING

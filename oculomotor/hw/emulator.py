@@ -11,96 +11,45 @@ Two ways to reach it: :func:`serve_pty` (a pseudo-terminal served by a backgroun
 ``ptuemu://NAME?baud=..&banner=..&time_scale=..`` pyserial handler (:mod:`.protocol_ptuemu`),
 whose emulators are kept in a registry (:func:`emulator_for`) so tests can inspect them and
 inject faults.
+
+The unit's parts, one job each, are in :mod:`oculomotor.hw.emu`: the wire's timing, the axes and
+their motion, the command set and its replies, the faults, the pseudo-terminal. This module
+holds the clock, the lock and the order in which they act: a byte arrives, is echoed, ends a
+command token, the command runs, its reply goes through the faults onto the wire.
 """
 
 from __future__ import annotations
 
-import contextlib
-import errno
 import math
-import os
-import select
 import threading
 import time
-import tty
-from collections import deque
-from dataclasses import dataclass
 
-from oculomotor.hw.d46 import (
-    AXIS_COMMANDS,
-    BITS_PER_CHAR,
-    UNIT_COMMANDS,
-    Axis,
-    AxisMotion,
-    Cmd,
-    parse_number,
-    plan_move,
-)
+from oculomotor.hw.d46 import Axis
+from oculomotor.hw.emu.axes import Axes, Factory
+from oculomotor.hw.emu.commands import HARDWARE_MAX_SPEED, VERSION, CommandSet
+from oculomotor.hw.emu.faults import GARBAGE, Faults, LogEntry
+from oculomotor.hw.emu.pty import PtyServer
+from oculomotor.hw.emu.wire import Wire
 
-VERSION = "Pan-Tilt Controller v2.14.0(C3/E), (C)1988-2024 Directed Perception (emulated)"
+__all__ = [
+    "BANNER",
+    "GARBAGE",
+    "HARDWARE_MAX_SPEED",
+    "VERSION",
+    "Emulator",
+    "Factory",
+    "Faults",
+    "LogEntry",
+    "PtyServer",
+    "emulator_for",
+    "forget",
+    "register",
+    "serve_pty",
+]
+
 BANNER = VERSION + "\r\nInitializing...\r\n"
-HARDWARE_MAX_SPEED = 10_000  # steps/s: the largest upper speed bound PU accepts
-GARBAGE = b"\x00\xfe#@%\x7f~\xff\r\n"
-
-
-@dataclass(frozen=True)
-class Factory:
-    """The unit's factory settings (what a power cycle restores)."""
-
-    speed: int = 1000  # desired speed for position moves (steps/s)
-    accel: int = 2000  # steps/s^2
-    base: int = 0  # start-up speed (stored, not modelled)
-    upper: int = 2902  # upper speed bound
-    lower: int = 0  # lower speed bound
-    echo: bool = True
-    verbose: bool = True
-
-
-@dataclass
-class LogEntry:
-    """One command the unit read: its emulated time, its text, whether it ran."""
-
-    t: float
-    text: str
-    executed: bool
-
-
-@dataclass
-class Faults:
-    """The faults in force (tests switch them at run time).
-
-    ``no_reply``: commands are swallowed (logged, not run, no reply); ``partial``: each reply is
-    cut to its first half, no line end; ``garbage``: each reply is replaced by garbage bytes;
-    ``reply_delay_s``: each reply leaves this much later.
-    """
-
-    no_reply: bool = False
-    partial: bool = False
-    garbage: bool = False
-    reply_delay_s: float = 0.0
-
-
-class _Axis:
-    def __init__(self, axis: Axis, lo: int, hi: int, arcsec: float, factory: Factory):
-        self.axis = axis
-        self.lo, self.hi, self.arcsec = lo, hi, arcsec
-        self.motion = AxisMotion(lo=lo, hi=hi)
-        self.factory(factory)
-
-    def factory(self, f: Factory) -> None:
-        self.move_speed = f.speed
-        self.vel_cmd = 0
-        self.accel = f.accel
-        self.base = f.base
-        self.upper = f.upper
-        self.lower = f.lower
-        self.slaved_target: int | None = None
-
-    def target(self) -> int:
-        m = self.motion
-        if m.end_position is not None:
-            return round(m.end_position)
-        return round(m.position)
+TOKEN_ENDS = (0x20, 0x0D, 0x0A, 0x09)  # space, CR, LF, tab end a command
+MAX_TOKEN = 64  # a longer token is dropped with "! Illegal Command"
 
 
 class Emulator:
@@ -128,34 +77,33 @@ class Emulator:
         if not (baud > 0 and time_scale > 0):
             raise ValueError(f"expected baud > 0 and time_scale > 0, got {baud}, {time_scale}")
         self.name = name
-        self.baud = float(baud)
         self.banner = banner
         self.time_scale = float(time_scale)
         self.factory_settings = factory or Factory()
         self._cond = threading.Condition(threading.RLock())
         self._t0 = time.monotonic()
-        self.axes = {
-            Axis.PAN: _Axis(Axis.PAN, *pan_range, arcsec_per_step, self.factory_settings),
-            Axis.TILT: _Axis(Axis.TILT, *tilt_range, arcsec_per_step, self.factory_settings),
-        }
+        self.axes = Axes(pan_range, tilt_range, arcsec_per_step, self.factory_settings)
         self.faults = Faults()
         self.log: list[LogEntry] = []
         self.unplugged = False
         self.vanished = False  # the port itself is gone (in-process handler: I/O raises)
-        self._in: deque[tuple[float, int]] = deque()
-        self._out: deque[tuple[float, int]] = deque()
-        self._in_free = -math.inf
-        self._out_free = -math.inf
+        self._wire = Wire(float(baud))
         self._token = bytearray()
         self._busy_until = -math.inf
         self._pending_replies: list[tuple[float, str]] = []  # (time, text) not yet due
+        self._protocol = CommandSet(self.axes, self._reply, self._hold)
         self._power_up(self.now(), home=home_on_start)
 
     # ------------------------------------------------------------ time
     @property
+    def baud(self) -> float:
+        """The wire's rate (bits per second)."""
+        return self._wire.baud
+
+    @property
     def char_s(self) -> float:
         """Emulated seconds per character on the wire."""
-        return BITS_PER_CHAR / self.baud
+        return self._wire.char_s
 
     def now(self) -> float:
         """The emulator's time (s)."""
@@ -174,10 +122,7 @@ class Emulator:
             t = self.now() if t_real is None else self.to_emu(t_real)
             if self.unplugged or self.vanished:
                 return
-            c = self.char_s
-            for b in data:
-                self._in_free = max(self._in_free, t) + c
-                self._in.append((self._in_free, b))
+            self._wire.arrive(data, t)
             self._pump(self.now())
             self._cond.notify_all()
 
@@ -186,35 +131,29 @@ class Emulator:
         with self._cond:
             now = self.now()
             self._pump(now)
-            out = bytearray()
-            while (
-                self._out and self._out[0][0] <= now and (max_bytes is None or len(out) < max_bytes)
-            ):
-                out.append(self._out.popleft()[1])
-            return bytes(out)
+            return self._wire.take(now, max_bytes)
 
     def in_waiting(self) -> int:
         with self._cond:
             now = self.now()
             self._pump(now)
-            return sum(1 for t, _ in self._out if t <= now)
+            return self._wire.ready(now)
 
     def discard_ready(self) -> None:
         """Drop the output bytes already on the wire (a client's reset_input_buffer)."""
         with self._cond:
             now = self.now()
             self._pump(now)
-            while self._out and self._out[0][0] <= now:
-                self._out.popleft()
+            self._wire.discard_ready(now)
 
     def next_event_real(self) -> float:
         """The real (monotonic) time of the next output byte or queued input, or inf."""
         with self._cond:
             ts = []
-            if self._out:
-                ts.append(self._out[0][0])
-            if self._in:
-                ts.append(max(self._in[0][0], self._busy_until))
+            if self._wire.outgoing:
+                ts.append(self._wire.outgoing[0][0])
+            if self._wire.incoming:
+                ts.append(max(self._wire.incoming[0][0], self._busy_until))
             if self._pending_replies:
                 ts.append(min(t for t, _ in self._pending_replies))
             return self.to_real(min(ts)) if ts else math.inf
@@ -232,8 +171,7 @@ class Emulator:
         with self._cond:
             self.unplugged = True
             self.vanished = vanish
-            self._in.clear()
-            self._out.clear()
+            self._wire.clear()
             self._pending_replies.clear()
             self._token.clear()
             self._cond.notify_all()
@@ -242,7 +180,7 @@ class Emulator:
         with self._cond:
             self.unplugged = False
             self.vanished = False
-            self._in_free = self._out_free = -math.inf
+            self._wire.idle()
             self._cond.notify_all()
 
     def inject_notice(self, axis: Axis = Axis.PAN) -> None:
@@ -259,22 +197,18 @@ class Emulator:
         enabled, then the homing cycle (the unit answers again when it ends)."""
         with self._cond:
             t = self.now()
-            for ax in self.axes.values():
+            for ax in self.axes:
                 ax.motion.advance(t)
-            self._in.clear()
-            self._out.clear()
+            self._wire.clear()
             self._pending_replies.clear()
             self._token.clear()
-            self._in_free = self._out_free = -math.inf
+            self._wire.idle()
             self._power_up(t, home=True)
             self._cond.notify_all()
 
     def homing_time_s(self) -> float:
         """How long the homing cycle of :meth:`power_cycle` / ``R`` takes from rest at 0."""
-        m = [AxisMotion(), AxisMotion()]
-        for mm, ax in zip(m, self.axes.values(), strict=True):
-            mm.plan = self._homing_plan(ax, 0.0, 0.0)
-        return max(sum(d for d, _ in mm.plan) for mm in m)
+        return self.axes.homing_time_s()
 
     # ------------------------------------------------------------ state (for tests)
     def position(self, axis: Axis) -> float:
@@ -296,65 +230,46 @@ class Emulator:
 
     @property
     def echo(self) -> bool:
-        return self._echo
+        return self._protocol.modes.echo
 
     @property
     def verbose(self) -> bool:
-        return self._verbose
+        return self._protocol.modes.verbose
 
     @property
     def velocity_mode(self) -> bool:
-        return self._velocity_mode
+        return self._protocol.modes.velocity
 
     # ------------------------------------------------------------ internals
     def _power_up(self, t: float, home: bool) -> None:
+        """Factory settings and modes; the banner if enabled; the homing cycle if ``home``."""
         f = self.factory_settings
-        self._echo, self._verbose = f.echo, f.verbose
-        self._velocity_mode = False
-        self._slaved = False
-        self._limits = True
-        for ax in self.axes.values():
-            ax.factory(f)
-            ax.motion.enforce = True
+        self._protocol.power_up(f)
+        self.axes.power_up(f)
         if self.banner:
             self._send(BANNER, t)
         if home:
-            self._start_homing(t)
+            self._hold(self.axes.start_homing(t))
 
-    def _homing_plan(self, ax: _Axis, p: float, v: float) -> list[tuple[float, float]]:
-        speed, accel = ax.upper, ax.accel
-        plan = plan_move(p, v, ax.hi, speed, accel)
-        plan += plan_move(ax.hi, 0.0, ax.lo, speed, accel)
-        plan += plan_move(ax.lo, 0.0, 0.0, speed, accel)
-        return plan
-
-    def _start_homing(self, t: float) -> float:
-        end = t
-        for ax in self.axes.values():
-            m = ax.motion
-            m.advance(t)
-            m.plan = self._homing_plan(ax, m.position, m.velocity)
-            m.end_position = 0.0
-            end = max(end, m.settle_time())
-        self._busy_until = max(self._busy_until, end)
-        return end
+    def _hold(self, t: float) -> None:
+        """Read no command before ``t`` (the unit is busy until then)."""
+        self._busy_until = max(self._busy_until, t)
 
     def _advance(self, t: float) -> None:
-        for ax in self.axes.values():
-            hit = ax.motion.advance(t)
-            if hit is not None:
-                ax.vel_cmd = 0
-                self._send(f"!{ax.axis.value}\r\n", hit)
+        """The motion run to ``t``; a ``!P`` / ``!T`` notice for each limit stop on the way."""
+        for ax, hit in self.axes.advance(t):
+            self._send(f"!{ax.axis.value}\r\n", hit)
 
     def _pump(self, now: float) -> None:
         """Run everything due by ``now``: arrived commands (in order, not before the unit is
         free), late replies, limit stops."""
-        while self._in:
-            arrival, b = self._in[0]
+        incoming = self._wire.incoming
+        while incoming:
+            arrival, b = incoming[0]
             t = max(arrival, self._busy_until)
             if t > now:
                 break
-            self._in.popleft()
+            incoming.popleft()
             self._advance(t)
             self._byte(b, t)
         due = [r for r in self._pending_replies if r[0] <= now]
@@ -365,238 +280,41 @@ class Emulator:
         self._advance(now)
 
     def _send(self, text: str | bytes, t: float) -> None:
+        """Put ``text`` on the wire from ``t`` (nothing when unplugged)."""
         if self.unplugged:
             return
         data = text.encode("latin-1") if isinstance(text, str) else text
-        c = self.char_s
-        for b in data:
-            self._out_free = max(self._out_free, t) + c
-            self._out.append((self._out_free, b))
+        self._wire.send(data, t)
 
     def _byte(self, b: int, t: float) -> None:
-        if self._echo:
+        """One byte read at ``t``: echoed (echo on), and a command run when it ends a token."""
+        if self._protocol.modes.echo:
             self._send(bytes([b]), t)
-        if b in (0x20, 0x0D, 0x0A, 0x09):
+        if b in TOKEN_ENDS:
             token = self._token.decode("latin-1").strip()
             self._token.clear()
             if token:
                 self._command(token, t)
         else:
             self._token.append(b)
-            if len(self._token) > 64:
+            if len(self._token) > MAX_TOKEN:
                 self._token.clear()
                 self._reply("! Illegal Command", t)
 
     def _reply(self, text: str, t: float) -> None:
-        f = self.faults
-        data = text + "\r\n"
-        if f.garbage:
-            data = GARBAGE.decode("latin-1")
-        elif f.partial:
-            data = text[: max(1, len(text) // 2)]
-        if f.reply_delay_s > 0:
-            self._pending_replies.append((t + f.reply_delay_s, data))
+        """The reply ``text`` at ``t``, as the faults in force let it leave."""
+        data = self.faults.shape(text)
+        if self.faults.reply_delay_s > 0:
+            self._pending_replies.append((t + self.faults.reply_delay_s, data))
         else:
             self._send(data, t)
 
-    # ------------------------------------------------------------ the command set
     def _command(self, token: str, t: float) -> None:
+        """A command read at ``t``: logged, then run (unless swallowed by ``no_reply``)."""
         executed = not self.faults.no_reply
         self.log.append(LogEntry(t, token, executed))
-        if not executed:
-            return
-        tok = token.upper()
-        if tok[0] in "PT" and len(tok) >= 2 and tok[1] in AXIS_COMMANDS:
-            ax = self.axes[Axis(tok[0])]
-            cmd = AXIS_COMMANDS[tok[1]]
-            rest = tok[2:]
-            if rest == "":
-                value = None
-            else:
-                n = parse_number(rest)
-                if not isinstance(n, int):
-                    self._reply("! Illegal argument", t)
-                    return
-                value = n
-            self._reply(self._axis_command(ax, cmd, value, t), t)
-            return
-        if tok in ("HP", "HT"):
-            ax = self.axes[Axis(tok[1])]
-            self._halt(ax, t)
-            self._reply("*", t)
-            return
-        ucmd = UNIT_COMMANDS.get(tok)
-        if ucmd is None:
-            self._reply("! Illegal Command", t)
-            return
-        text = self._unit_command(ucmd, t)
-        if text is not None:
-            self._reply(text, t)
-
-    def _value(self, terse: object, sentence: str) -> str:
-        return f"* {terse}" if not self._verbose else f"* {sentence}"
-
-    def _halt(self, ax: _Axis, t: float) -> None:
-        ax.motion.halt(t, ax.accel)
-        ax.slaved_target = None
-        if self._velocity_mode:
-            ax.vel_cmd = 0
-
-    def _move(self, ax: _Axis, target: int, t: float) -> None:
-        speed = ax.move_speed if not self._velocity_mode else ax.upper
-        ax.motion.command_position(t, target, speed, ax.accel)
-
-    def _axis_command(self, ax: _Axis, cmd: Cmd, value: int | None, t: float) -> str:
-        name = ax.axis.label
-        if value is None:
-            return self._axis_query(ax, cmd, t)
-        if cmd in (Cmd.POSITION, Cmd.OFFSET):
-            target = (
-                value
-                if cmd is Cmd.POSITION
-                else ((ax.slaved_target if ax.slaved_target is not None else ax.target()) + value)
-            )
-            if self._limits and target > ax.hi:
-                return f"! Maximum allowable {name} position is {ax.hi}"
-            if self._limits and target < ax.lo:
-                return f"! Minimum allowable {name} position is {ax.lo}"
-            if self._slaved:
-                ax.slaved_target = target
-            else:
-                self._move(ax, target, t)
-            return "*"
-        if cmd is Cmd.SPEED:
-            return self._axis_speed(ax, value, t)
-        if cmd is Cmd.ACCEL:
-            if value < 1:
-                return "! Illegal argument"
-            ax.accel = value
-            return "*"
-        if cmd is Cmd.BASE_SPEED:
-            if value > ax.upper:
-                return f"! Maximum allowable {name} base speed is {ax.upper}"
-            ax.base = value
-            return "*"
-        if cmd is Cmd.UPPER_SPEED:
-            if value > HARDWARE_MAX_SPEED:
-                return f"! Maximum allowable {name} speed bound is {HARDWARE_MAX_SPEED}"
-            if value < ax.lower or value < 1:
-                return "! Illegal argument"
-            ax.upper = value
-            return "*"
-        if cmd is Cmd.LOWER_SPEED:
-            if value > ax.upper:
-                return "! Illegal argument"
-            ax.lower = value
-            return "*"
-        return "! Illegal argument"  # a query-only command given a value
-
-    def _axis_speed(self, ax: _Axis, value: int, t: float) -> str:
-        """``PS``/``TS`` with a value: the velocity (velocity mode) or the move speed."""
-        name = ax.axis.label
-        m = ax.motion
-        if self._velocity_mode:
-            if abs(value) > ax.upper:
-                return f"! Maximum allowable {name} speed is {ax.upper}"
-            ax.vel_cmd = value
-            m.command_velocity(t, float(value), ax.accel)
-            return "*"
-        if value < 0:
-            return "! Illegal argument"
-        if value > ax.upper:
-            return f"! Maximum allowable {name} speed is {ax.upper}"
-        if value < ax.lower:
-            return f"! Minimum allowable {name} speed is {ax.lower}"
-        ax.move_speed = value
-        m.advance(t)
-        if m.end_position is not None:  # a move under way takes the new speed
-            self._move(ax, round(m.end_position), t)
-        return "*"
-
-    def _axis_query(self, ax: _Axis, cmd: Cmd, t: float) -> str:
-        name = ax.axis.label
-        m = ax.motion
-        p, v = m.at(t)
-        if cmd is Cmd.POSITION:
-            return self._value(round(p), f"Current {name} position is {round(p)}")
-        if cmd is Cmd.SPEED:
-            s = ax.vel_cmd if self._velocity_mode else ax.move_speed
-            return self._value(s, f"Target {name} speed is {s} positions/sec")
-        if cmd is Cmd.ACCEL:
-            return self._value(ax.accel, f"{name} acceleration is {ax.accel} positions/sec^2")
-        if cmd is Cmd.BASE_SPEED:
-            return self._value(ax.base, f"{name} base speed is {ax.base} positions/sec")
-        if cmd is Cmd.UPPER_SPEED:
-            return self._value(ax.upper, f"Maximum {name} speed is {ax.upper} positions/sec")
-        if cmd is Cmd.LOWER_SPEED:
-            return self._value(ax.lower, f"Minimum {name} speed is {ax.lower} positions/sec")
-        if cmd is Cmd.MIN_POSITION:
-            return self._value(ax.lo, f"Minimum {name} position is {ax.lo}")
-        if cmd is Cmd.MAX_POSITION:
-            return self._value(ax.hi, f"Maximum {name} position is {ax.hi}")
-        if cmd is Cmd.RESOLUTION:
-            return self._value(
-                ax.arcsec, f"{name} resolution is {ax.arcsec} seconds arc per position"
-            )
-        if cmd is Cmd.CURRENT_SPEED:
-            return self._value(round(v), f"Current {name} speed is {round(v)} positions/sec")
-        return "! Illegal argument"  # OFFSET has no query form
-
-    def _unit_command(self, cmd: Cmd, t: float) -> str | None:
-        if cmd is Cmd.LIMITS:
-            on = "ENABLED" if self._limits else "DISABLED"
-            return self._value("LE" if self._limits else "LD", f"Limit bounds are {on}")
-        if cmd in (Cmd.LIMITS_ENABLE, Cmd.LIMITS_DISABLE):
-            self._limits = cmd is Cmd.LIMITS_ENABLE
-            for ax in self.axes.values():
-                ax.motion.advance(t)
-                ax.motion.enforce = self._limits
-            return "*"
-        if cmd is Cmd.IMMEDIATE:
-            self._slaved = False
-            for ax in self.axes.values():
-                ax.slaved_target = None
-            return "*"
-        if cmd is Cmd.SLAVED:
-            self._slaved = True
-            return "*"
-        if cmd is Cmd.AWAIT:
-            for ax in self.axes.values():
-                if ax.slaved_target is not None:
-                    self._move(ax, ax.slaved_target, t)
-                    ax.slaved_target = None
-            end = t
-            for ax in self.axes.values():
-                s = ax.motion.settle_time()
-                if math.isfinite(s):
-                    end = max(end, s)
-            self._busy_until = max(self._busy_until, end)
-            self._reply("*", end)
-            return None
-        if cmd is Cmd.HALT:
-            for ax in self.axes.values():
-                self._halt(ax, t)
-            return "*"
-        if cmd is Cmd.RESET:
-            end = self._start_homing(t)
-            self._reply("*", end)
-            return None
-        if cmd in (Cmd.CONTROL_INDEPENDENT, Cmd.CONTROL_VELOCITY):
-            want = cmd is Cmd.CONTROL_VELOCITY
-            if want != self._velocity_mode:
-                for ax in self.axes.values():
-                    self._halt(ax, t)
-                self._velocity_mode = want
-            return "*"
-        if cmd in (Cmd.ECHO_ON, Cmd.ECHO_OFF):
-            self._echo = cmd is Cmd.ECHO_ON
-            return "*"
-        if cmd in (Cmd.TERSE, Cmd.VERBOSE):
-            self._verbose = cmd is Cmd.VERBOSE
-            return "*"
-        if cmd is Cmd.VERSION:
-            return f"* {VERSION}"
-        return "! Illegal Command"
+        if executed:
+            self._protocol.run(token, t)
 
 
 # ---------------------------------------------------------------- registry (ptuemu://)
@@ -626,73 +344,6 @@ def emulator_for(name: str, **create: object) -> Emulator:
 def forget(name: str) -> None:
     with _REGISTRY_LOCK:
         _REGISTRY.pop(name, None)
-
-
-# ---------------------------------------------------------------- pseudo-terminal
-class PtyServer:
-    """An emulator served on a pseudo-terminal by a background thread.
-
-    ``device_path`` is the slave's path (open it with pyserial); the slave is in raw mode
-    before anything is written, and the server keeps its own slave descriptor open so a
-    client may close and reopen the path (reads of the master would raise EIO otherwise,
-    which the thread takes as "no client" and waits).
-    """
-
-    def __init__(self, emulator: Emulator, poll_s: float = 0.002):
-        self.emulator = emulator
-        self._poll_s = poll_s
-        self._master, self._slave = os.openpty()
-        tty.setraw(self._slave)
-        self.device_path = os.ttyname(self._slave)
-        self._stop = threading.Event()
-        self.bytes_in = 0
-        self.bytes_out = 0
-        self._thread = threading.Thread(
-            target=self._run, name=f"ptuemu-pty-{self.device_path}", daemon=True
-        )
-        self._thread.start()
-
-    def _run(self) -> None:
-        emu = self.emulator
-        while not self._stop.is_set():
-            wait = min(self._poll_s, max(0.0, emu.next_event_real() - time.monotonic()))
-            try:
-                r, _, _ = select.select([self._master], [], [], wait)
-            except (OSError, ValueError):
-                return
-            if r:
-                try:
-                    data = os.read(self._master, 4096)
-                except OSError as e:
-                    if e.errno == errno.EIO:  # no slave open: nobody plugged in
-                        time.sleep(0.01)
-                        continue
-                    return
-                t = time.monotonic()
-                if data:
-                    self.bytes_in += len(data)
-                    emu.receive(data, t)
-            out = emu.take()
-            if out:
-                self.bytes_out += len(out)
-                try:
-                    os.write(self._master, out)
-                except OSError:
-                    time.sleep(0.01)
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(timeout=2.0)
-        for fd in (self._slave, self._master):
-            with contextlib.suppress(OSError):
-                os.close(fd)
-
-    def __enter__(self) -> PtyServer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def serve_pty(emulator: Emulator | None = None, **create: object) -> PtyServer:
