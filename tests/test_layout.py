@@ -20,18 +20,7 @@ _LONG = re.compile(r"#\s*long:\s*\S")
 # Offenders still to split (an entry that no longer offends fails the test, so the set only
 # shrinks; issue 21 empties it).
 PENDING = {
-    "oculomotor/control/explicit/_compiled.py:_build",
-    "oculomotor/control/explicit/_fastloc.py:evaluate_flat",
-    "oculomotor/control/explicit/_fastloc.py:LawTable.__init__",
-    "oculomotor/control/laws.py:_axis_jobs",
-    "oculomotor/control/laws.py:prebuild_parallel",
-    "oculomotor/control/laws.py:build_laws",
-    "oculomotor/control/mpqp/_solver.py:from_lp_matrices",
-    "oculomotor/control/mpqp/_solver.py:solve_mpqp",
-    "oculomotor/control/mpqp/_reduce.py:Reduced.__init__",
     "oculomotor/scenario/model.py:Scenario.__post_init__",
-    "oculomotor/control/mpqp/_explore.py:Explorer",
-    "oculomotor/hw/emulator.py:Emulator",
 }
 
 
