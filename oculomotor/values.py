@@ -97,6 +97,8 @@ class Bounded(Protocol):
     @property
     def exclusive(self) -> bool: ...
     @property
+    def exclusive_max(self) -> bool: ...
+    @property
     def allow_inf(self) -> bool: ...
     @property
     def choices(self) -> tuple[str, ...]: ...
@@ -106,12 +108,17 @@ class Bounded(Protocol):
     def expected(self) -> str: ...
 
 
-def bound_text(minimum: float | None, maximum: float | None, exclusive: bool) -> str:
+def bound_text(
+    minimum: float | None, maximum: float | None, exclusive: bool, exclusive_max: bool = False
+) -> str:
     if minimum is not None and maximum is not None:
-        return f" in {'(' if exclusive else '['}{minimum:g}, {maximum:g}]"
+        close = ")" if exclusive_max else "]"
+        return f" in {'(' if exclusive else '['}{minimum:g}, {maximum:g}{close}"
     if minimum is not None:
         return f" {'>' if exclusive else '>='} {minimum:g}"
-    return f" <= {maximum:g}" if maximum is not None else ""
+    if maximum is not None:
+        return f" {'<' if exclusive_max else '<='} {maximum:g}"
+    return ""
 
 
 def check_scalar(spec: Bounded, raw: Any, key: str, file: str | None = None) -> Any:
@@ -148,7 +155,8 @@ def check_scalar(spec: Bounded, raw: Any, key: str, file: str | None = None) -> 
             raise fail(f"expected a finite number, got {describe(raw)}")
     lo, hi = spec.minimum, spec.maximum
     low = lo is not None and (value <= lo if spec.exclusive else value < lo)
-    if low or (hi is not None and value > hi):
+    high = hi is not None and (value >= hi if spec.exclusive_max else value > hi)
+    if low or high:
         raise fail(f"expected a value{spec.bound()}, got {describe(raw)}")
     return value if spec.kind is not Kind.INT else raw
 
@@ -160,7 +168,8 @@ class Value:
     key : dotted key in the file (relative to its table inside an array of tables).
     kind : what the file holds (INT, FLOAT, STR, BOOL, NUMBERS, ROWS).
     unit : file unit -> SI (``None``: the same).  minimum / maximum : bounds in file units
-    (``exclusive``: the minimum itself is refused).  allow_inf : FLOAT also takes ``inf``.
+    (``exclusive``: the minimum itself is refused; ``exclusive_max``: the maximum).
+    allow_inf : FLOAT also takes ``inf``.
     choices : the strings a STR takes; ``enum``: the enum the object holds for it (its
     values are the choices).  length : of a NUMBERS array; width, min_items, column_units :
     of ROWS.  ordered : a NUMBERS pair needs ``min < max``.  why : the reason for the
@@ -173,6 +182,7 @@ class Value:
     minimum: float | None = None
     maximum: float | None = None
     exclusive: bool = False
+    exclusive_max: bool = False
     allow_inf: bool = False
     choices: tuple[str, ...] = ()
     enum: type[enum.Enum] | None = None
@@ -193,7 +203,7 @@ class Value:
         return self.key.rsplit(".", 1)[-1]
 
     def bound(self) -> str:
-        return bound_text(self.minimum, self.maximum, self.exclusive) + (
+        return bound_text(self.minimum, self.maximum, self.exclusive, self.exclusive_max) + (
             f" ({self.why})" if self.why else ""
         )
 
@@ -258,6 +268,8 @@ class Value:
 POS: dict[str, Any] = {"minimum": 0.0, "exclusive": True}
 NONNEG: dict[str, Any] = {"minimum": 0.0}
 FRACTION: dict[str, Any] = {"minimum": 0.0, "maximum": 1.0}
+PROBABILITY: dict[str, Any] = {"minimum": 0.0, "maximum": 1.0, "exclusive_max": True}  # [0, 1)
+MS = Unit(1e-3)
 FLT, INT, STR, BOOL, NUMS, ROWS = Kind.FLOAT, Kind.INT, Kind.STR, Kind.BOOL, Kind.NUMBERS, Kind.ROWS
 
 
@@ -367,6 +379,24 @@ CAMERA_BACKGROUND_CONTRAST = Value("camera.background_contrast", FLT, minimum=0.
 CAMERA_SENSOR_NOISE = Value("camera.sensor_noise", FLT, minimum=0.0, maximum=64.0)
 CAMERA_DISTRACTORS = Value("camera.distractors", INT, minimum=0)
 CAMERA_MIN_CONFIDENCE = Value("camera.min_confidence", FLT, **FRACTION)
+# what a real camera does besides its noise (:mod:`oculomotor.sim.camera`), both kinds
+MAX_LATENCY_FRAMES = 10
+CAMERA_LATENCY = Value("camera.latency_frames", INT, minimum=0, maximum=MAX_LATENCY_FRAMES)
+CAMERA_DROPOUT = Value("camera.dropout_probability", FLT, **PROBABILITY)
+CAMERA_OUTLIER = Value("camera.outlier_probability", FLT, **PROBABILITY)
+CAMERA_OUTLIER_DEG = Value("camera.outlier_deg", FLT, DEG, **POS)
+CAMERA_EXPOSURE = Value("camera.exposure_ms", FLT, MS, **NONNEG)  # rendered: motion blur
+
+# [actuator]: the simulated unit against its model (:mod:`oculomotor.sim.actuator`); the laws
+# are built from the plant file whatever these say
+ACTUATOR_ACCEL_SCALE = Value("actuator.accel_scale", FLT, **POS)
+ACTUATOR_RATE_SCALE = Value("actuator.rate_scale", FLT, **POS)
+ACTUATOR_RESOLUTION = Value("actuator.resolution_deg", FLT, DEG, **NONNEG)
+MAX_COMMAND_DELAY_FRAMES = 10
+ACTUATOR_DELAY = Value(
+    "actuator.command_delay_frames", INT, minimum=0, maximum=MAX_COMMAND_DELAY_FRAMES
+)
+ACTUATOR_LAG_SCALE = Value("actuator.lag_scale", FLT, **POS)
 
 
 # [pursuit] and [saccade] of a behaviour (weights are unit-free, applied to radian quantities)

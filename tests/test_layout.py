@@ -29,7 +29,6 @@ PENDING = {
     "oculomotor/control/mpqp/_solver.py:from_lp_matrices",
     "oculomotor/control/mpqp/_solver.py:solve_mpqp",
     "oculomotor/control/mpqp/_reduce.py:Reduced.__init__",
-    "oculomotor/scenario/model.py:Scenario.__post_init__",
     "oculomotor/control/mpqp/_explore.py:Explorer",
     "oculomotor/hw/emulator.py:Emulator",
 }

@@ -125,6 +125,20 @@ Scenario file (-> :class:`~oculomotor.scenario.model.Scenario`, ``source`` = the
     sensor_noise = 2.0             # grey levels, in [0, 64]
     distractors = 0                # lighter discs, dark squares and rings around the head
     min_confidence = 0.5           # the detector's, in [0, 1]
+    # what a real camera does, both kinds (oculomotor.sim.camera); defaults: a perfect camera
+    latency_frames = 0             # integer 0-10: the eye at frame k sees frame k - latency
+    dropout_probability = 0.0      # in [0, 1): a frame with no detection
+    outlier_probability = 0.0      # in [0, 1): a false detection outlier_deg from the truth
+    outlier_deg = 3.0              # > 0
+    exposure_ms = 0.0              # rendered: motion blur over the exposure (<= one frame)
+
+    [actuator]                     # optional: the simulated unit unlike its model (the laws
+                                   # are still built from the plant file; oculomotor.sim.actuator)
+    accel_scale = 1.0              # > 0: the true acceleration bound over the plant's
+    rate_scale = 1.0               # > 0: the true rate bound over the plant's
+    resolution_deg = 0.0           # >= 0: the unit moves in whole steps of this (0: continuous)
+    command_delay_frames = 0       # integer 0-10: a command takes effect this many frames later
+    lag_scale = 1.0                # > 0: the servo's time constant over the plant's
 
     [[targets]]                    # at least one
     name = "dot"                   # optional
@@ -162,6 +176,7 @@ Scenario file (-> :class:`~oculomotor.scenario.model.Scenario`, ``source`` = the
     lost_after_saccade = 1         # integer >= 1
     max_saccade_overshoot_deg = 0.5  # how far any saccade may carry the camera past the target
     max_saccade_duration_s = 0.5   # the longest saccade
+    within_unit_limits = true      # the simulated unit's true rate and acceleration bounds held
 """
 
 from __future__ import annotations
@@ -199,6 +214,7 @@ from oculomotor.models.trajectory import (
     Target,
 )
 from oculomotor.scenario.model import (
+    ActuatorSpec,
     CameraKind,
     CameraMode,
     Check,
@@ -499,6 +515,8 @@ def _scenario(
         cam["kind"] = CameraKind(cam["kind"])
     with _located(file, v["camera"]):
         camera = CameraMode(**cam)
+    with _located(file, v["actuator"]):
+        actuator = ActuatorSpec(**v["actuator"].kwargs())
     targets = []
     for sec in v["targets"]:
         profiles = {k: _profile(file, sec.values[k]) for k in ("azimuth", "elevation")}
@@ -523,6 +541,7 @@ def _scenario(
             eyes=eyes,
             targets=tuple(targets),
             camera=camera,
+            actuator=actuator,
             expectations=_expectations(file, v["expect"]),
             description=meta.values["description"],
             source=file,

@@ -54,7 +54,13 @@ class CameraMode:
     """How the eyes measure: ``kind`` of source; for ``ideal``, Gaussian noise on the image
     errors (rad, per axis); for ``rendered``, the frames' background (kind, mean grey level,
     contrast), the sensor noise (grey levels), the number of distractors placed around the
-    head and the detector's minimum confidence (:mod:`oculomotor.vision`)."""
+    head and the detector's minimum confidence (:mod:`oculomotor.vision`).
+
+    What a real camera does, for both kinds (:mod:`oculomotor.sim.camera`): the observation
+    reaching the eye at frame k shows frame ``k - latency_frames``; a frame has no detection
+    with ``dropout_probability``, and a false one ``outlier_rad`` from the truth with
+    ``outlier_probability``; a rendered frame is exposed over ``exposure_s`` (motion blur).
+    The defaults are a perfect camera."""
 
     kind: CameraKind = CameraKind.IDEAL
     noise_rad: float = 0.0
@@ -64,6 +70,21 @@ class CameraMode:
     sensor_noise: float = 2.0
     distractors: int = 0
     min_confidence: float = 0.5
+    latency_frames: int = 0
+    dropout_probability: float = 0.0
+    outlier_probability: float = 0.0
+    outlier_rad: float = math.radians(3.0)
+    exposure_s: float = 0.0
+
+    @property
+    def realistic(self) -> bool:
+        """Whether any effect beyond the noise is on (else the sources run unwrapped)."""
+        return bool(
+            self.latency_frames
+            or self.dropout_probability
+            or self.outlier_probability
+            or self.exposure_s
+        )
 
     def __post_init__(self) -> None:
         v.CAMERA_KIND.check(self.kind)
@@ -74,12 +95,44 @@ class CameraMode:
         v.CAMERA_SENSOR_NOISE.check(self.sensor_noise)
         v.CAMERA_DISTRACTORS.check(self.distractors)
         v.CAMERA_MIN_CONFIDENCE.check(self.min_confidence)
+        v.CAMERA_LATENCY.check(self.latency_frames)
+        v.CAMERA_DROPOUT.check(self.dropout_probability)
+        v.CAMERA_OUTLIER.check(self.outlier_probability)
+        v.CAMERA_OUTLIER_DEG.check(self.outlier_rad)
+        v.CAMERA_EXPOSURE.check(self.exposure_s)
         v.check_grey_range(
             self.background,
             self.background_level,
             self.background_contrast,
             key=v.CAMERA_BACKGROUND_LEVEL.key,
         )
+
+
+@dataclass(frozen=True)
+class ActuatorSpec:
+    """The simulated unit against the plant file's model (``[actuator]``; the laws are built
+    from the plant file whatever this says): its true acceleration and rate bounds over the
+    modelled ones, its position step (rad; 0: continuous), the frames a command waits before
+    it takes effect, and its velocity servo's time constant over the modelled one. The
+    defaults are the plant exactly (:mod:`oculomotor.sim.actuator`)."""
+
+    accel_scale: float = 1.0
+    rate_scale: float = 1.0
+    resolution_rad: float = 0.0
+    command_delay_frames: int = 0
+    lag_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        v.ACTUATOR_ACCEL_SCALE.check(self.accel_scale)
+        v.ACTUATOR_RATE_SCALE.check(self.rate_scale)
+        v.ACTUATOR_RESOLUTION.check(self.resolution_rad)
+        v.ACTUATOR_DELAY.check(self.command_delay_frames)
+        v.ACTUATOR_LAG_SCALE.check(self.lag_scale)
+
+    @property
+    def exact(self) -> bool:
+        """Whether the unit is its model (every value at its default)."""
+        return self == ActuatorSpec()
 
 
 class Check(enum.Enum):
@@ -105,6 +158,8 @@ class Check(enum.Enum):
     SYNCHRONOUS_SACCADES_TOGETHER = "synchronous_saccades_together"  # bool: lags 0
     MAX_RANGE_RMSE_M = "max_range_rmse_m"
     FINAL_COORDINATION = "final_coordination"
+    # bool: the simulated unit's rate and acceleration stayed within its true bounds
+    WITHIN_UNIT_LIMITS = "within_unit_limits"
 
 
 HEAD_CHECKS = frozenset(
@@ -147,6 +202,7 @@ LIMITS: dict[Check, v.Value] = {
     C.MIN_SCAN_CORRELATION: _limit(C.MIN_SCAN_CORRELATION, FLT, minimum=-1.0, maximum=1.0),
     C.SYNCHRONOUS_SACCADES_TOGETHER: _limit(C.SYNCHRONOUS_SACCADES_TOGETHER, BOOL),
     C.MAX_RANGE_RMSE_M: _limit(C.MAX_RANGE_RMSE_M, FLT, **v.NONNEG),
+    C.WITHIN_UNIT_LIMITS: _limit(C.WITHIN_UNIT_LIMITS, BOOL),
     C.FINAL_COORDINATION: _limit(
         C.FINAL_COORDINATION, STR, choices=tuple(r.name.lower() for r in Region)
     ),
@@ -183,6 +239,7 @@ class Scenario:
     expectations: tuple[Expectation, ...] = ()
     description: str = ""
     source: str = ""
+    actuator: ActuatorSpec = ActuatorSpec()  # the simulated unit against the plant's model
 
     def __post_init__(self) -> None:
         v.SCENARIO_NAME.check(self.name)
@@ -191,6 +248,17 @@ class Scenario:
         if not isinstance(self.behavior, Behavior):
             raise ConfigError(f"expected a Behavior, got {self.behavior!r}", key="head.behavior")
         v.SEED.check(self.seed)
+        self._check_duration()
+        self._check_parts()
+        self._check_targets()
+        for i, spec in enumerate(self.eyes):
+            if not isinstance(spec, EyeSpec):
+                raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
+        self._check_expectations()
+        self.build_head()  # one eye at least, unique names, valid mounts
+        self._check_start_poses()
+
+    def _check_duration(self) -> None:
         period = self.plant.camera.period_s
         d = float(v.DURATION.check(self.duration_s))
         lo, hi = MIN_TICKS * period, MAX_DURATION_S
@@ -200,12 +268,43 @@ class Scenario:
                 f"{period:g} s, at most {hi / 3600:g} h), got {d:g}",
                 key="scenario.duration_s",
             )
+
+    def _check_parts(self) -> None:
+        """The camera and the simulated unit: their types, and what they ask of the plant (an
+        exposure within one frame; a servo lag only for a servo)."""
         if not isinstance(self.camera, CameraMode):
             raise ConfigError(f"expected a CameraMode, got {self.camera!r}", key="camera")
+        if not isinstance(self.actuator, ActuatorSpec):
+            raise ConfigError(f"expected an ActuatorSpec, got {self.actuator!r}", key="actuator")
+        period = self.plant.camera.period_s
+        if self.camera.exposure_s > 0 and self.camera.kind is not CameraKind.RENDERED:
+            raise ConfigError(
+                f"expected exposure_ms = 0 for a camera of kind "
+                f"{self.camera.kind.value!r} (motion blur is drawn in rendered frames), got "
+                f"{self.camera.exposure_s * 1e3:g}",
+                key=v.CAMERA_EXPOSURE.key,
+            )
+        if self.camera.exposure_s > period:
+            raise ConfigError(
+                f"expected an exposure of at most one frame ({period * 1e3:g} ms), got "
+                f"{self.camera.exposure_s * 1e3:g}",
+                key=v.CAMERA_EXPOSURE.key,
+            )
+        servo = all(a.kind is v.AxisKind.VELOCITY_SERVO for a in (self.plant.pan, self.plant.tilt))
+        if self.actuator.lag_scale != 1.0 and not servo:
+            raise ConfigError(
+                f"expected lag_scale = 1 for a plant whose axes are not velocity servos (no "
+                f"lag to scale), got {self.actuator.lag_scale:g}",
+                key=v.ACTUATOR_LAG_SCALE.key,
+            )
+
+    def _check_targets(self) -> None:
+        """Every target clear of the eyes, smaller than its clearance, and slower than half the
+        frame rate."""
         if not self.targets:
             raise ConfigError("expected at least one target", key="targets")
         reach = max((math.hypot(*e.position_m) for e in self.eyes), default=0.0)
-        nyquist = 0.5 / period
+        nyquist = 0.5 / self.plant.camera.period_s
         for i, target in enumerate(self.targets):
             if not isinstance(target, Target):
                 raise ConfigError(f"expected a Target, got {target!r}", key=f"targets[{i}]")
@@ -230,9 +329,9 @@ class Scenario:
                         f"frame rate: faster motion is aliased), got {f:g}",
                         key=f"targets[{i}].{axis}.frequency_hz",
                     )
-        for i, spec in enumerate(self.eyes):
-            if not isinstance(spec, EyeSpec):
-                raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
+
+    def _check_expectations(self) -> None:
+        """Head checks only for two eyes or more; every min no greater than its max."""
         by_check = {e.check: e.limit for e in self.expectations}
         heads = sorted(e.check.value for e in self.expectations if e.check in HEAD_CHECKS)
         if heads and len(self.eyes) < 2:
@@ -251,7 +350,9 @@ class Scenario:
                     f"{by_check[low]:g}",
                     key=f"expect.{low.value}",
                 )
-        head = self.build_head()  # one eye at least, unique names, valid mounts
+
+    def _check_start_poses(self) -> None:
+        """Every eye's initial pose inside the plant's ranges."""
         for i, spec in enumerate(self.eyes):
             for axis_name, attr in (("pan", "pan_rad"), ("tilt", "tilt_rad")):
                 axis = getattr(self.plant, axis_name)
@@ -263,7 +364,6 @@ class Scenario:
                         f"{hi:.1f}] deg, got {math.degrees(angle):g}",
                         key=f"head.eyes[{i}].{axis_name}_deg",
                     )
-        del head
 
     def build_head(self) -> Head:
         """The head (rig) of this scenario: every eye on the scenario's plant, at its mount."""

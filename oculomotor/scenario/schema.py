@@ -47,7 +47,8 @@ class Field:
 
     name : the key in the file.  attr : the keyword of the object built from the table
     (``None``: not passed on).  aliases : other names an object's own check may report.
-    minimum / maximum : bounds in file units (``exclusive``: the minimum itself is refused).
+    minimum / maximum : bounds in file units (``exclusive``: the minimum itself is refused;
+    ``exclusive_max``: the maximum).
     length : exact length of a NUMBERS array; width : length of each ROWS row;
     column_units : unit of each ROWS column.  ordered : a NUMBERS pair needs ``min < max``.
     allow_inf : FLOAT also takes ``inf`` or the string ``"inf"``.
@@ -65,6 +66,7 @@ class Field:
     minimum: float | None = None
     exclusive: bool = False
     maximum: float | None = None
+    exclusive_max: bool = False
     length: int | None = None
     width: int = 0
     ordered: bool = False
@@ -89,6 +91,7 @@ class Field:
             column_units=value.column_units,
             minimum=value.minimum,
             exclusive=value.exclusive,
+            exclusive_max=value.exclusive_max,
             maximum=value.maximum,
             length=value.length,
             ordered=value.ordered,
@@ -102,7 +105,7 @@ class Field:
 
     def bound(self) -> str:
         why = f" ({self.why})" if self.why else ""
-        return bound_text(self.minimum, self.maximum, self.exclusive) + why
+        return bound_text(self.minimum, self.maximum, self.exclusive, self.exclusive_max) + why
 
     def expected(self) -> str:
         """What this key takes, in words."""
@@ -537,6 +540,25 @@ SCENARIO_FILE = Table(
                     of(v.CAMERA_SENSOR_NOISE, "sensor_noise"),
                     of(v.CAMERA_DISTRACTORS, "distractors"),
                     of(v.CAMERA_MIN_CONFIDENCE, "min_confidence"),
+                    # what a real camera does (oculomotor.sim.camera), both kinds
+                    of(v.CAMERA_LATENCY, "latency_frames"),
+                    of(v.CAMERA_DROPOUT, "dropout_probability"),
+                    of(v.CAMERA_OUTLIER, "outlier_probability"),
+                    of(v.CAMERA_OUTLIER_DEG, "outlier_rad"),
+                    of(v.CAMERA_EXPOSURE, "exposure_s"),
+                )
+            ),
+        ),
+        opt(
+            "actuator",
+            TAB,
+            table=Table(
+                (
+                    of(v.ACTUATOR_ACCEL_SCALE, "accel_scale"),
+                    of(v.ACTUATOR_RATE_SCALE, "rate_scale"),
+                    of(v.ACTUATOR_RESOLUTION, "resolution_rad"),
+                    of(v.ACTUATOR_DELAY, "command_delay_frames"),
+                    of(v.ACTUATOR_LAG_SCALE, "lag_scale"),
                 )
             ),
         ),

@@ -108,8 +108,13 @@ class HeadLoop:
     @staticmethod
     def _observe(slot: EyeSlot, scene: SceneAt, state: EyeState) -> Any:
         """The source's observation now, or, for a source that processes images (``lazy``),
-        a function the eye calls only if it takes the frame in."""
+        a function the eye calls only if it takes the frame in. A source that must see every
+        frame (``capture``: a camera with latency, :mod:`oculomotor.sim.camera`) is given it
+        and answers either way."""
         pose = EyePose(slot.mount, state[0][0], state[1][0])
+        capture = getattr(slot.source, "capture", None)
+        if capture is not None:
+            return capture(scene, pose)
         if getattr(slot.source, "lazy", False):
             return functools.partial(slot.source.observe, scene, pose)
         return slot.source.observe(scene, pose)

@@ -10,6 +10,7 @@ import numpy as np
 
 from oculomotor.automaton.chart import Mode, Region
 from oculomotor.models.geometry import forward_component_array
+from oculomotor.models.plant import AxisPlant
 from oculomotor.scenario.model import HEAD_CHECKS, Check, Expectation, Scenario
 from oculomotor.sim.result import LOST_CAUSES, SimResult
 
@@ -91,7 +92,55 @@ def direction_change_times(scenario: Scenario, result: SimResult, eye: str) -> n
     return np.asarray(result.t[idx + 1])
 
 
+LIMIT_TOLERANCE = 1e-6  # relative: what the float arithmetic of a unit at its bound may add
+
+
+def _axis_motion(
+    scenario: Scenario, result: SimResult, eye: str
+) -> list[tuple[AxisPlant, float, float]]:
+    """Per axis (pan, tilt): the modelled axis, the largest rate and the largest acceleration
+    (rad/s, rad/s^2) of the simulated unit, read from the trace's true rates (see
+    :func:`unit_motion`)."""
+    tr = result.eyes[eye]
+    plant = scenario.plant
+    step = max(scenario.actuator.resolution_rad, 1e-12)
+    out = []
+    for axis, angle, r in ((plant.pan, tr.pan, tr.pan_rate), (plant.tilt, tr.tilt, tr.tilt_rate)):
+        rate = float(np.max(np.abs(r))) if r.size else 0.0
+        stop = (angle[1:] >= axis.angle_max_rad - step) | (angle[1:] <= axis.angle_min_rad + step)
+        dv = np.abs(np.diff(r))[~stop]
+        accel = float(np.max(dv)) / result.period_s if dv.size else 0.0
+        out.append((axis, rate, accel))
+    return out
+
+
+def unit_motion(scenario: Scenario, result: SimResult, eye: str) -> dict[str, float]:
+    """The simulated unit's largest rate (deg/s) and acceleration (deg/s^2: the rate's change
+    over each period, a servo's lag averaged over the period as its bound is stated), over
+    both axes. A period that ends on a hard stop (the range end, where the rate is set to
+    zero) is not the drive's acceleration and is left out."""
+    motion = _axis_motion(scenario, result, eye)
+    return {
+        "max_rate_deg_s": math.degrees(max(m[1] for m in motion)),
+        "max_accel_deg_s2": math.degrees(max(m[2] for m in motion)),
+    }
+
+
+def within_unit_limits(scenario: Scenario, result: SimResult, eye: str) -> bool:
+    """Whether the simulated unit's rate and acceleration stayed within its true bounds (the
+    plant's, scaled by ``[actuator]``) on both axes, to :data:`LIMIT_TOLERANCE`."""
+    a = scenario.actuator
+    slack = 1.0 + LIMIT_TOLERANCE
+    return all(
+        rate <= axis.max_rate_rad_s * a.rate_scale * slack
+        and accel <= axis.max_accel_rad_s2 * a.accel_scale * slack
+        for axis, rate, accel in _axis_motion(scenario, result, eye)
+    )
+
+
 def _value(check: Check, scenario: Scenario, result: SimResult, eye: str) -> Any:
+    if check is Check.WITHIN_UNIT_LIMITS:
+        return within_unit_limits(scenario, result, eye)
     sacc = result.saccades(eye)
     if check in (Check.MAX_SACCADES, Check.MIN_SACCADES):
         return len(sacc)
@@ -145,7 +194,13 @@ def _passed(check: Check, value: Any, limit: Any) -> bool:
         return bool(value <= limit)
     if check in (Check.MIN_SACCADES, Check.MIN_IN_WINDOW_FRACTION, Check.MIN_SACCADE_RATE_HZ):
         return bool(value >= limit)
-    if check in (Check.LOST, Check.FINAL_MODE, Check.SACCADES_REACQUIRE, Check.LOST_AFTER_SACCADE):
+    if check in (
+        Check.LOST,
+        Check.FINAL_MODE,
+        Check.SACCADES_REACQUIRE,
+        Check.LOST_AFTER_SACCADE,
+        Check.WITHIN_UNIT_LIMITS,
+    ):
         return bool(value == limit)
     if check is Check.SACCADES_NEAR_DIRECTION_CHANGES_S:
         return value is not None and bool(value <= limit)
@@ -318,6 +373,7 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
             "final_mode": result.final_mode(eye),
             "transitions": len(result.transitions_of(eye)),
             "frames_processed": dict(result.frames_processed.get(eye, {})),
+            **{k: round(x, 4) for k, x in unit_motion(scenario, result, eye).items()},
         }
     return {
         "scenario": scenario.name,

@@ -29,7 +29,9 @@ from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, HeadEye
 from oculomotor.progress import STDERR, Stream
 from oculomotor.scenario.model import CameraKind, EyeSpec, Scenario, StartMode
+from oculomotor.sim.actuator import simulated_unit
 from oculomotor.sim.binocular import RangeSink
+from oculomotor.sim.camera import with_effects
 from oculomotor.sim.loop import EyeSlot, HeadLoop
 from oculomotor.sim.parts import (
     Actuator,
@@ -38,7 +40,6 @@ from oculomotor.sim.parts import (
     MeasurementSource,
     Scene,
     SimClock,
-    SimulatedUnit,
     Sink,
 )
 from oculomotor.sim.rendered import RenderedSource, place_distractors
@@ -229,10 +230,16 @@ def build_rig(
     head = scenario.build_head()
     plant = scenario.plant
     Ts = plant.camera.period_s
-    if scenario.camera.kind is CameraKind.RENDERED:
-        defaults: Mapping[str, MeasurementSource] = rendered_sources(scenario)
-    else:
-        defaults = ideal_sources(scenario)
+    scene = Scene(scenario.targets)
+    chosen: dict[str, MeasurementSource] = dict(
+        rendered_sources(scenario)
+        if scenario.camera.kind is CameraKind.RENDERED
+        else ideal_sources(scenario)
+    )
+    chosen.update(sources or {})
+    names = [e.name for e in scenario.eyes]
+    # what a real camera does, over whichever source each eye has (oculomotor.sim.camera)
+    chosen = with_effects(chosen, names, scenario.camera, scenario.seed, scene.at, Ts)
     policy = scenario.behavior.scan if scan is None else scan
     per_eye = _scan_per_eye(scenario, head, policy)
     starts = start_states(scenario)
@@ -240,9 +247,10 @@ def build_rig(
     for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
         start = starts[spec.name]
         eye = _eye(scenario, spec, laws, per_eye.get(spec.name, scan), ChartEngine(engine), start)
-        source = (sources or {}).get(spec.name) or defaults[spec.name]
-        unit = (actuators or {}).get(spec.name) or SimulatedUnit(plant, Ts, start[0])
-        slots.append(EyeSlot(eye, head_eye.mount, source, unit))
+        unit = (actuators or {}).get(spec.name) or simulated_unit(
+            plant, scenario.actuator, Ts, start[0]
+        )
+        slots.append(EyeSlot(eye, head_eye.mount, chosen[spec.name], unit))
     coordinator = None
     if len(slots) >= 2:
         coordinator = HeadCoordinator(
@@ -253,7 +261,7 @@ def build_rig(
             mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
         )
     n = round(scenario.duration_s / Ts)
-    return Rig(scenario, slots, Scene(scenario.targets), head, coordinator, Ts, n)
+    return Rig(scenario, slots, scene, head, coordinator, Ts, n)
 
 
 def result_of(
