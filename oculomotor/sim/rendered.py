@@ -90,23 +90,48 @@ class RenderedSource:
             return None
         return Disc(dpsi, dth, math.asin(radius / dist), **kw)  # type: ignore[arg-type]
 
-    def render(self, scene: SceneAt, pose: EyePose) -> np.ndarray:
-        """The frame the eye's camera takes of ``scene`` at ``pose``."""
-        discs = []
-        for point, radius in zip(scene.points, self.radii_m, strict=True):
-            disc = self._disc(pose, point, radius)
-            if disc is not None:
-                discs.append(disc)
+    def _discs(self, scene: SceneAt, pose: EyePose) -> list[Disc | None]:
+        """Every target's disc, then every distractor's (None: not drawn)."""
+        discs = [
+            self._disc(pose, point, radius)
+            for point, radius in zip(scene.points, self.radii_m, strict=True)
+        ]
         for dis in self.distractors:
-            disc = self._disc(
-                pose, dis.point, dis.radius_m, level=dis.level, kind="distractor", shape=dis.shape
-            )
-            if disc is not None:
-                discs.append(disc)
-        return self.renderer.render(discs)
+            discs.append(
+                self._disc(
+                    pose, dis.point, dis.radius_m, level=dis.level, kind="distractor",
+                    shape=dis.shape,
+                )
+            )  # fmt: skip
+        return discs
+
+    def render(
+        self, scene: SceneAt, pose: EyePose, start: tuple[SceneAt, EyePose] | None = None
+    ) -> np.ndarray:
+        """The frame the eye's camera takes of ``scene`` at ``pose``; with ``start`` (the
+        scene and pose when the exposure began), each disc smeared along its image motion
+        since then (motion blur)."""
+        discs = self._discs(scene, pose)
+        if start is not None:
+            for i, (end, begin) in enumerate(zip(discs, self._discs(*start), strict=True)):
+                if end is not None and begin is not None:
+                    discs[i] = end._replace(
+                        blur_psi_rad=begin.d_psi_rad - end.d_psi_rad,
+                        blur_theta_rad=begin.d_theta_rad - end.d_theta_rad,
+                    )
+        return self.renderer.render(d for d in discs if d is not None)
 
     def observe(self, scene: SceneAt, pose: EyePose) -> Observation | None:
-        frame = self.render(scene, pose)
+        return self._detect(self.render(scene, pose))
+
+    def observe_exposed(
+        self, start_scene: SceneAt, start_pose: EyePose, scene: SceneAt, pose: EyePose
+    ) -> Observation | None:
+        """The observation of a frame exposed from ``(start_scene, start_pose)`` to
+        ``(scene, pose)`` (:mod:`oculomotor.sim.camera`)."""
+        return self._detect(self.render(scene, pose, (start_scene, start_pose)))
+
+    def _detect(self, frame: np.ndarray) -> Observation | None:
         self.last_frame = frame
         self.frames += 1
         det = self.detector.detect(frame)

@@ -91,6 +91,12 @@ NOISE_FIELD_MARGIN_PX = 16
 FRESH_NOISE_MARGIN_PX = 6
 """Fresh noise reaches this far past each shape's window (the detector's window margin)."""
 
+BLUR_STEP_PX = 0.25
+"""A blurred shape is averaged over positions this far apart along its image path."""
+
+MAX_BLUR_POSITIONS = 256
+"""At most this many positions per blurred shape (a 64-pixel streak)."""
+
 _TEXTURE_CELL_PX = 16  # feature size of the smooth texture
 _CLUTTER_AREA_PX = 5000  # one clutter item per this many pixels
 _SUPERSAMPLE = 4  # sub-samples per pixel side for squares
@@ -246,6 +252,9 @@ class Disc(NamedTuple):
     kind : ``"target"`` or ``"distractor"``.
     shape : ``"disc"``, ``"square"`` or ``"ring"`` (a target is always a disc; see the module).
     angle_rad : rotation of a square in the image.
+    blur_psi_rad, blur_theta_rad : where its centre was when the exposure began, relative to
+        where it is at its end (motion blur: a disc or ring is drawn as the average of its
+        coverage along the straight image path between the two; a square is not blurred).
     """
 
     d_psi_rad: float
@@ -255,6 +264,8 @@ class Disc(NamedTuple):
     kind: str = "target"
     shape: str = "disc"
     angle_rad: float = 0.0
+    blur_psi_rad: float = 0.0
+    blur_theta_rad: float = 0.0
 
 
 class Projected(NamedTuple):
@@ -275,7 +286,7 @@ def _check_disc(disc: Disc, i: int) -> None:
         )
     if disc.kind == "target" and disc.shape != "disc":
         raise ConfigError(f"expected a target to be a disc, got {disc.shape!r}", key=f"{key}.shape")
-    for name in ("d_psi_rad", "d_theta_rad", "angle_rad"):
+    for name in ("d_psi_rad", "d_theta_rad", "angle_rad", "blur_psi_rad", "blur_theta_rad"):
         val = getattr(disc, name)
         if not math.isfinite(val):
             raise ConfigError(f"expected a finite angle, got {val!r}", key=f"{key}.{name}")
@@ -407,11 +418,20 @@ class Renderer:
                 continue
             u, v, r = p
             kind = _SHAPE_CODES[disc.shape]
+            du, dv, n_sub = self._streak(disc, u, v) if kind != _SQUARE else (0.0, 0.0, 1)
             reach = r * (math.sqrt(2.0) if kind == _SQUARE else 1.0) + 1.0
-            x0, x1 = max(0, math.floor(u - reach)), min(w, math.ceil(u + reach))
-            y0, y1 = max(0, math.floor(v - reach)), min(h, math.ceil(v + reach))
+            x0, x1 = (
+                max(0, math.floor(min(u, u + du) - reach)),
+                min(w, math.ceil(max(u, u + du) + reach)),
+            )
+            y0, y1 = (
+                max(0, math.floor(min(v, v + dv) - reach)),
+                min(h, math.ceil(max(v, v + dv) + reach)),
+            )
             if x0 < x1 and y0 < y1:  # else wholly outside the frame
-                shapes.append((kind, x0, y0, x1, y1, u, v, r, disc.angle_rad, disc.level))
+                shapes.append(
+                    (kind, x0, y0, x1, y1, u, v, r, disc.angle_rad, disc.level, du, dv, n_sub)
+                )
         if shapes:
             field = self._field
             _draw_frame(
@@ -425,6 +445,21 @@ class Renderer:
                 frame,
             )
         return frame
+
+    def _streak(self, disc: Disc, u: float, v: float) -> tuple[float, float, int]:
+        """A blurred disc's path in pixels (from its end ``(u, v)`` to its start) and how many
+        positions along it are averaged (one per :data:`BLUR_STEP_PX`; 1: not blurred)."""
+        if disc.blur_psi_rad == 0.0 and disc.blur_theta_rad == 0.0:
+            return 0.0, 0.0, 1
+        try:
+            u0, v0 = self.pinhole.pixel_from_angles(
+                disc.d_psi_rad + disc.blur_psi_rad, disc.d_theta_rad + disc.blur_theta_rad
+            )
+        except ValueError:
+            return 0.0, 0.0, 1
+        du, dv = u0 - u, v0 - v
+        n = min(MAX_BLUR_POSITIONS, 1 + math.ceil(math.hypot(du, dv) / BLUR_STEP_PX))
+        return du, dv, n
 
     def _draw(self, frame: NDArray[np.float32], disc: Disc) -> tuple[int, int, int, int] | None:
         """Draw ``disc`` into ``frame`` (float, noise-free); its window ``(x0, y0, x1, y1)``,
@@ -465,6 +500,24 @@ def _draw_shape(shape: np.ndarray, clean: np.ndarray) -> None:
     u, v, r, angle = shape[5], shape[6], shape[7], shape[8]
     level = np.float32(shape[9])
     hole = _RING_INNER_RATIO * r if kind == _RING else -1.0
+    n_sub = int(shape[12])
+    if n_sub > 1:  # motion blur: a disc or ring's coverage averaged along its path
+        du, dv = shape[10], shape[11]
+        for j in range(y1 - y0):
+            row = clean[y0 + j, x0:x1]
+            for i in range(x1 - x0):
+                acc = 0.0
+                for s in range(n_sub):
+                    f = s / (n_sub - 1)
+                    dx = x0 + i + 0.5 - (u + f * du)
+                    dy = y0 + j + 0.5 - (v + f * dv)
+                    d = math.sqrt(dx * dx + dy * dy)
+                    a = min(max(r + 0.5 - d, 0.0), 1.0)
+                    if hole > 0.0:
+                        a -= min(max(hole + 0.5 - d, 0.0), 1.0)
+                    acc += a
+                row[i] += np.float32(acc / n_sub) * (level - row[i])
+        return
     # the square's sub-samples in float32, as _square_coverage takes them
     cs, sn = np.float32(math.cos(angle)), np.float32(math.sin(angle))
     uf, vf, rf = np.float32(u), np.float32(v), np.float32(r)
@@ -537,8 +590,9 @@ def _draw_frame(
     margin: int,
     frame: np.ndarray,
 ) -> None:
-    """Draw ``shapes`` (rows ``kind, x0, y0, x1, y1, u, v, r, angle, level``: the shape, its
-    window in the frame and what :class:`Disc` and :class:`Projected` say) into ``frame``:
+    """Draw ``shapes`` (rows ``kind, x0, y0, x1, y1, u, v, r, angle, level, du, dv, n``: the
+    shape, its window in the frame, what :class:`Disc` and :class:`Projected` say, and its
+    blur: the path to its start and the positions averaged along it) into ``frame``:
     each over ``clean`` (the noise-free background) in its window, in order; then every
     window, ``margin`` wider, as ``round(clean + noise)`` clipped to 0-255 (rounding half to
     even, as OpenCV and ``np.rint``), the noise a window of ``field`` placed by two numbers
