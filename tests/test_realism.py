@@ -244,7 +244,8 @@ def test_rate_and_acceleration_are_clamped_at_the_scaled_bounds(accel, rate):
         top = axis.max_rate_rad_s * rate
         a_top = axis.max_accel_rad_s2 * accel
         r = np.abs(x[:, col])
-        a = np.abs(np.diff(x[:, col])) / TS
+        stop = np.isin(x[1:, col - 1], (axis.angle_min_rad, axis.angle_max_rad))  # hard stop
+        a = (np.abs(np.diff(x[:, col])) / TS)[~stop]
         assert r.max() <= top * (1 + 1e-12) and r.max() >= top * (1 - 1e-2)  # the lag nears it
         assert a.max() <= a_top * (1 + 1e-9) and a.max() >= a_top * (1 - 1e-6)
 

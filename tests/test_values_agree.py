@@ -54,6 +54,7 @@ EYE = ("head.eyes[0].", _obj(lambda: SC.eyes[0]), {})
 WHERE: dict[str, tuple[str, Build, dict[str, Any]]] = {
     "scenario": ("", _obj(lambda: SC), {}),
     "camera": ("", _obj(lambda: SC.camera), {}),
+    "actuator": ("", _obj(lambda: SC.actuator), {}),
     "estimator": ("behavior.", _obj(lambda: SC.behavior.estimator), {}),
     "reacquire": ("behavior.", _obj(lambda: SC.behavior), {}),
     "saccade.timeout_s": ("behavior.", _obj(lambda: SC.behavior), {}),
@@ -104,6 +105,7 @@ ATTR = {
     "tilt_deg": "tilt_rad",
     "rest_deg": "rest_rad",
     "camera.noise_deg": "noise_rad",
+    "camera.exposure_ms": "exposure_s",
     "camera.fov_h_deg": "fov_h_rad",
     "estimator.jerk_psd_deg2_s5": "jerk_psd",
     "estimator.meas_std_deg": "meas_var_rad2",
@@ -177,7 +179,7 @@ def bad_values(x: decl.Value) -> list[Any]:
     if x.minimum is not None:
         out.append(x.minimum if x.exclusive else x.minimum - gap(x.minimum))
     if x.maximum is not None:
-        out.append(x.maximum + gap(x.maximum))
+        out.append(x.maximum if x.exclusive_max else x.maximum + gap(x.maximum))
     if x.kind is decl.Kind.FLOAT:
         out.append(math.nan)
         if not x.allow_inf:
