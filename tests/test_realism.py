@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import oculomotor
-from oculomotor.automaton.eye import AxisState, Command, EyeState
 from oculomotor.automaton.chart import Mode
+from oculomotor.automaton.eye import AxisState, Command, EyeState
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.scenario.model import ActuatorSpec, CameraKind, CameraMode
