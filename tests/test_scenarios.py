@@ -30,6 +30,10 @@ def run(path: Path):
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_scenario_expectations_hold(path):
     sc, res = run(path)
+    if path.parent.name == "real" and not sc.expectations:
+        # a real-world twin waiting for an eye that holds it: it must run, whole
+        assert len(res.t) == round(sc.duration_s / sc.plant.camera.period_s)
+        return
     assert sc.expectations, f"{path} has no [expect] checks"
     checks = check_expectations(sc, res)
     failed = [c for c in checks if not c.passed]
