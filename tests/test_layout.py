@@ -17,13 +17,6 @@ MAX_FUNCTION_LINES = 60
 MAX_CLASS_LINES = 300
 _LONG = re.compile(r"#\s*long:\s*\S")
 
-# Offenders still to split (an entry that no longer offends fails the test, so the set only
-# shrinks; issue 21 empties it).
-PENDING = {
-    "oculomotor/scenario/model.py:Scenario.__post_init__",
-}
-
-
 def _has_reason(lines: list[str], node: ast.AST, first: int) -> bool:
     """Whether a ``# long:`` comment stands on the definition's line or the line before it
     or before its first decorator (1-based ``first``)."""
@@ -68,15 +61,8 @@ def test_no_long_functions_or_classes_without_a_reason():
         f"{key.split(':')[0]}:{line}: {key.split(':')[1]} is {length} lines (limit {limit}); "
         "split it, or say why on the line before it with '# long: <reason>'"
         for key, line, length, limit in found
-        if key not in PENDING
     ]
     assert not bad, "\n".join(bad)
-
-
-def test_pending_entries_still_offend():
-    """An entry that no longer offends has been fixed: remove it from PENDING."""
-    stale = PENDING - {key for key, *_ in _all_offenders()}
-    assert not stale, f"no longer too long, remove from PENDING: {sorted(stale)}"
 
 
 def _function(n_lines: int, before: str = "", on_def: str = "") -> str:
