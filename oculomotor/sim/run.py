@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from oculomotor.automaton.chart import Mode
-from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState
+from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState, SensorModel
 from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
 from oculomotor.automaton.head_scan import head_view
 from oculomotor.automaton.scan import AnyScanPolicy, ScanPolicy
@@ -172,6 +172,20 @@ def _scan_per_eye(scenario: Scenario, head: Head, policy: AnyScanPolicy | None) 
     return dict(for_head(view, scenario.seed))
 
 
+def sensor_model(scenario: Scenario) -> SensorModel:
+    """What an eye of ``scenario`` knows of its camera: its noise, latency, dropouts and
+    false detections (the detector's own spread on rendered frames is not added: a filter
+    told of it lags the target more than the spread costs, measured on the rendered 0.6 Hz
+    sinusoid)."""
+    cam = scenario.camera
+    return SensorModel(
+        noise_rad=cam.noise_rad,
+        latency_frames=cam.latency_frames,
+        dropout_probability=cam.dropout_probability,
+        outlier_probability=cam.outlier_probability,
+    )
+
+
 def _eye(
     scenario: Scenario,
     spec: EyeSpec,
@@ -197,6 +211,7 @@ def _eye(
         start=Mode.SMOOTH_PURSUIT if on_target else Mode.SCAN,
         engine=engine,
         field_of_view_rad=scenario.plant.camera.field_of_view_rad,
+        sensor=sensor_model(scenario),
     )
     state, rates = start
     if rates is not None:

@@ -22,6 +22,7 @@ from oculomotor.automaton.eye.records import (
     EyeState,
     EyeStep,
     Observation,
+    SensorModel,
     TargetEstimate,
 )
 from oculomotor.automaton.eye.tracker import Tracker, kalman_config
@@ -39,6 +40,7 @@ __all__ = [
     "EyeStep",
     "Guard",
     "Observation",
+    "SensorModel",
     "TargetEstimate",
     "Tracker",
     "kalman_config",

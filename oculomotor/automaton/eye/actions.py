@@ -58,7 +58,7 @@ def next_scan_goal(e: EyeParts, m: EyeMemory) -> tuple[float, float]:
     kf0, kf1 = m.track.kf
     if kf0 is not None and kf1 is not None and e.tracker.knows_where(m.track, search_sigma(e)):
         return e.clip((kf0.angle, kf1.angle))
-    m.track.kf = [None, None]  # the track says nothing any more: a detection starts afresh
+    e.tracker.clear(m.track)  # the track says nothing any more: a detection starts afresh
     return e.scan.fixation(e.name, m.scan.fix_index)
 
 
@@ -80,7 +80,7 @@ def enter(e: EyeParts, m: EyeMemory, mode: Mode) -> None:
         pred, vbar, at = m.saccade.pred, m.saccade.vbar, m.reacquire.found_at
         rates = (pred[0][1], pred[1][1])
         accels = tuple(vbar[i] - e.tracker.predictors[i].leak * rates[i] for i in range(2))
-        e.tracker.restart(m.track, at, rates, accels)  # type: ignore[arg-type]
+        e.tracker.restart(m.track, at, rates, accels, captured=True)  # type: ignore[arg-type]
         m.reacquire.found_at = None
     elif mode is Mode.SCAN:
         # Start with the target's expected area: the track keeps predicting (no image during

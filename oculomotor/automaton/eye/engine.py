@@ -14,6 +14,7 @@ The chart states the topology; the engine takes its transitions in one of two wa
 from __future__ import annotations
 
 import enum
+from collections import deque
 from collections.abc import Callable, Mapping
 
 from oculomotor.automaton.chart import Event, EyeChart, Mode, Transition
@@ -62,6 +63,9 @@ class EyeEngine:
         self.guards = bind_guards(table, guards)
         self.targets = {(mode, ev): target for mode, row in table.items() for ev, target in row}
         self.listeners: list[Callable[[Transition], None]] = []
+        # the unit's states of the last frames: an image reaches the eye the camera's latency
+        # after it was taken, from the pose the unit had then
+        self.poses: deque[EyeState] = deque(maxlen=parts.tracker.latency + 1)
 
     # ------------------------------------------------------------------ transitions
     def fire(self, event: Event, numbers: dict[str, object]) -> None:
@@ -124,6 +128,9 @@ class EyeEngine:
         f = m.frame
         f.tick, f.time_s = tick, time_s
         f.transitions = []
+        poses = self.poses
+        poses.append(state)
+        f.capture = poses[0] if len(poses) == poses.maxlen else None
         f.hooks = hooks
         self.parts.laws.clear()
         if m.mode is Mode.SMOOTH_PURSUIT:
@@ -187,8 +194,11 @@ class EyeEngine:
                 return
 
     def estimate(self, state: EyeState, obs: Observation | None) -> None:
-        """The frame into the track (the tracker's update)."""
-        self.parts.tracker.update(self.memory.track, state, obs)
+        """The frame into the track (the tracker's update), seen from the pose the unit had
+        when the image was taken."""
+        m = self.memory
+        capture = m.frame.capture
+        self.parts.tracker.update(m.track, state if capture is None else capture, obs)
 
     def finish(self, state: EyeState) -> EyeStep:
         """The second half of a frame: the current mode's law, and the frame's record."""

@@ -28,6 +28,7 @@ from oculomotor.automaton.eye.records import (
     EyeState,
     EyeStep,
     Observation,
+    SensorModel,
     TargetEstimate,
 )
 from oculomotor.automaton.eye.tracker import Tracker
@@ -45,7 +46,9 @@ class Eye:
     ``scan`` is the scan policy (default: the behaviour's fixations); ``start`` the initial
     mode (:data:`Mode.SMOOTH_PURSUIT` wants :meth:`start_on_target` before the first step);
     ``guards`` replaces guards of :data:`~oculomotor.automaton.eye.guards.GUARDS` by event;
-    ``tracker`` replaces the Kalman tracker. Laws may be shared between eyes (a stateful law
+    ``tracker`` replaces the Kalman tracker; ``sensor`` is what the eye knows of its camera
+    (noise, latency, dropouts, false detections), which the tracker's measurement model
+    follows. Laws may be shared between eyes (a stateful law
     is reset by the loop at the start of a run, :class:`~oculomotor.control.law.StatefulLaw`).
     """
 
@@ -61,6 +64,7 @@ class Eye:
         field_of_view_rad: tuple[float, float] | None = None,
         guards: Mapping[Event | str, Guard] | None = None,
         tracker: Tracker | None = None,
+        sensor: SensorModel | None = None,
     ):
         self.name = name
         self.behavior = behavior
@@ -72,7 +76,7 @@ class Eye:
             behavior=behavior,
             period_s=axes[0].model.period_s,
             laws=LawBank(name, axes),
-            tracker=Tracker(behavior, (axes[0].model, axes[1].model))
+            tracker=Tracker(behavior, (axes[0].model, axes[1].model), sensor)
             if tracker is None
             else tracker,
             scan=bind_policy(policy, axes, field_of_view_rad, name),

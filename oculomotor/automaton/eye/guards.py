@@ -124,11 +124,13 @@ def found(e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None) -
     r = e.behavior.reacquire_radius_rad
     if obs is None or abs(obs.d_psi_rad) > r or abs(obs.d_theta_rad) > r:
         return None
-    pan, tilt = state[0][0], state[1][0]
-    seen = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, pan, tilt)
-    for i in range(2):  # pursuit must hold the target where it was found
+    capture = m.frame.capture or state  # the image was taken the camera's latency ago
+    seen = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, capture[0][0], capture[1][0])
+    ahead = e.tracker.latency * e.period_s
+    for i in range(2):  # pursuit must hold the target where it was found (now)
         cam = state[i]
-        angle, rate = float(seen[i]), m.saccade.pred[i][1]
+        rate = m.saccade.pred[i][1]
+        angle = float(seen[i]) + ahead * rate if ahead else float(seen[i])
         p = (cam[0], cam[1], angle - cam[0], rate - cam[1])
         if not e.laws.call(PURSUIT, i, p)[1].feasible:
             return None

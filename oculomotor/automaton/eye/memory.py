@@ -20,9 +20,18 @@ from oculomotor.models.estimator import KalmanState
 @dataclass(slots=True)
 class TrackMemory:
     """The target track: one Kalman state ``[angle, rate, accel]`` per axis (pan, tilt), unit
-    frame; None on both axes when the eye has no track."""
+    frame, now; None on both axes when the eye has no track.
+
+    With a camera's latency the filter runs at the capture time of the last image
+    (``lagged``) and ``kf`` is its prediction to now; without latency the two are one.
+    ``candidate``: a measurement the gate refused (an outlier, or the first frame of a jump:
+    a second one near it is a jump); ``refused``: measurements refused in a row.
+    """
 
     kf: list[KalmanState | None] = field(default_factory=lambda: [None, None])
+    lagged: list[KalmanState | None] = field(default_factory=lambda: [None, None])
+    candidate: tuple[float, float] | None = None
+    refused: int = 0
 
 
 @dataclass(slots=True)
@@ -81,14 +90,17 @@ class ScanMemory:
 class FrameMemory:
     """The frame under way, between :meth:`Eye.update` and :meth:`Eye.act`.
 
-    ``pending``: a lazy source's observation, taken in (called) only if the eye uses the
-    frame; ``taken``: the observation taken in; ``estimated``: the frame has gone into the
-    estimate; ``hooks``: the coordinator's, for this frame; ``transitions``: this frame's.
+    ``capture``: the unit's state when the frame's image was taken (the camera's latency
+    ago; None before that much history); ``pending``: a lazy source's observation, taken in
+    (called) only if the eye uses the frame; ``taken``: the observation taken in;
+    ``estimated``: the frame has gone into the estimate; ``hooks``: the coordinator's, for
+    this frame; ``transitions``: this frame's.
     """
 
     tick: int = 0
     time_s: float = 0.0
     state: EyeState | None = None
+    capture: EyeState | None = None
     obs: Observation | None = None
     pending: Callable[[], Observation | None] | None = None
     taken: Observation | None = None

@@ -60,6 +60,20 @@ class TargetEstimate(NamedTuple):
     accel_rad_s2: float
 
 
+class SensorModel(NamedTuple):
+    """What the eye knows of its camera (from the scenario's ``[camera]``, or a real camera's
+    own figures): the standard deviation of a detection's image errors per axis
+    (``noise_rad``), the frames between an image's capture and its observation reaching the
+    eye (``latency_frames``), and the fractions of frames with no detection
+    (``dropout_probability``) and with a false one (``outlier_probability``). The defaults are
+    a perfect camera."""
+
+    noise_rad: float = 0.0
+    latency_frames: int = 0
+    dropout_probability: float = 0.0
+    outlier_probability: float = 0.0
+
+
 class EyeStep(NamedTuple):
     """What happened in one frame of an eye (sismic's macro step, in spirit).
 

@@ -9,15 +9,27 @@ A :class:`Tracker` is the eye's fixed part; the track itself is the eye's
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from oculomotor.automaton.config import Behavior
 from oculomotor.automaton.eye.memory import TrackMemory
-from oculomotor.automaton.eye.records import EyeState, Observation, TargetEstimate
+from oculomotor.automaton.eye.records import EyeState, Observation, SensorModel, TargetEstimate
 from oculomotor.models import kinematics as kin
-from oculomotor.models.estimator import KalmanConfig, kf_init, kf_step
+from oculomotor.models.estimator import (
+    KalmanConfig,
+    KalmanState,
+    kf_init,
+    kf_predict,
+    kf_step,
+    kf_update,
+)
 from oculomotor.models.plant import TrackingModel, zoh
+
+# A measurement more innovation standard deviations than this from the prediction is refused
+# (with false detections declared): 4 sigma refuses 1 in 16,000 true ones per axis.
+GATE_SIGMA = 4.0
 
 
 class TargetPredictor:
@@ -54,64 +66,157 @@ def kalman_config(behavior: Behavior, period_s: float) -> KalmanConfig:
 class Tracker:
     """Keeps an eye's target track from its observations (both axes, unit frame).
 
-    ``predictors``: the target model per axis (pan, tilt), for the ballistic prediction.
+    The measurement model follows the camera (:class:`SensorModel`): the filter's measurement
+    variance is at least the camera's noise; with a latency of ``L`` frames an observation is
+    taken from the unit's pose at its capture, the filter runs at the capture time and the
+    track now is its prediction ``L`` frames on; with false detections declared, a measurement
+    outside the innovation gate is refused (a second one near it is a jump: the track restarts
+    there). ``predictors``: the target model per axis (pan, tilt), for the ballistic prediction.
     """
 
-    def __init__(self, behavior: Behavior, models: tuple[TrackingModel, TrackingModel]):
-        self.period_s = models[0].period_s
-        self.kalman = kalman_config(behavior, self.period_s)
+    def __init__(
+        self,
+        behavior: Behavior,
+        models: tuple[TrackingModel, TrackingModel],
+        sensor: SensorModel | None = None,
+    ):
+        sensor = SensorModel() if sensor is None else sensor
+        self.period_s = T = models[0].period_s
+        self.sensor = sensor
+        cfg = kalman_config(behavior, T)
+        if sensor.noise_rad**2 > cfg.meas_var_rad2:
+            cfg = replace(cfg, meas_var_rad2=sensor.noise_rad**2)
+        self.kalman = cfg
         self.jump_rad = behavior.estimator.jump_rad
+        self.latency = sensor.latency_frames
+        self.gated = sensor.outlier_probability > 0.0
+        self.gate_sigma = GATE_SIGMA
+        # one frame's surprise of a target accelerating at twice the unit's bound
+        self.maneuver_rad = tuple(m.axis.max_accel_rad_s2 * T * T for m in models)
         self.predictors = (TargetPredictor(models[0]), TargetPredictor(models[1]))
 
+    # ------------------------------------------------------------------ starting a track
     def start(
         self, track: TrackMemory, angles: tuple[float, float], rates: tuple[float, float]
     ) -> None:
-        """A new track of a target at ``angles`` moving at ``rates``."""
-        for i in range(2):
-            track.kf[i] = kf_init(self.kalman, angles[i], rates[i], 0.0)
+        """A new track of a target at ``angles`` moving at ``rates`` (now)."""
+        self.restart(track, angles, rates, (0.0, 0.0), captured=False)
 
     def restart(
         self, track: TrackMemory, angles: tuple[float, float], rates: tuple[float, float],
-        accels: tuple[float, float],
+        accels: tuple[float, float], captured: bool = False,
     ) -> None:  # fmt: skip
-        """A new track with a known acceleration per axis (from the ballistic prediction)."""
+        """A new track with a known acceleration per axis; ``captured``: ``angles`` are where
+        the last image saw the target (the camera's latency ago), else where it is now."""
+        L, T = self.latency, self.period_s
         for i in range(2):
-            track.kf[i] = kf_init(self.kalman, angles[i], rates[i], accels[i])
+            a = angles[i] if captured or L == 0 else angles[i] - L * T * rates[i]
+            track.lagged[i] = kf_init(self.kalman, a, rates[i], accels[i])
+        self._now(track)
+        track.candidate, track.refused = None, 0
 
-    def update(self, track: TrackMemory, state: EyeState, obs: Observation | None) -> None:
-        """One frame: predict, and correct with ``obs`` (image errors at the unit's ``state``)
-        when there is one. A measurement farther than the jump threshold from where the
-        track predicts restarts the track there."""
-        kf = track.kf
+    def clear(self, track: TrackMemory) -> None:
+        """No track any more: a detection starts afresh."""
+        track.kf = [None, None]
+        track.lagged = [None, None]
+        track.candidate, track.refused = None, 0
+
+    # ------------------------------------------------------------------ a frame
+    def update(self, track: TrackMemory, capture: EyeState, obs: Observation | None) -> None:
+        """One frame: predict, and correct with ``obs`` (image errors taken at the unit's
+        ``capture`` state) when there is one the gate lets through."""
+        if self.latency == 0:
+            track.lagged = track.kf
+        lagged = track.lagged
         if obs is None:
             for i in range(2):
-                k = kf[i]
+                k = lagged[i]
                 if k is not None:
-                    kf[i] = kf_step(self.kalman, k, None)
+                    lagged[i] = kf_step(self.kalman, k, None)
+            self._now(track)
             return
-        tgt = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, state[0][0], state[1][0])
+        tgt = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, capture[0][0], capture[1][0])
         zs = [float(tgt[0]), float(tgt[1])]
-        kf0 = kf[0]
+        kf0 = lagged[0]
         if kf0 is not None:  # keep the pan estimate continuous across +-pi
             zs[0] = kf0.angle + kin.wrap_angle(zs[0] - kf0.angle)
-        if self.jumped(track, zs):
+        if self.gated:
+            self._gated_update(track, zs)
+        elif self.jumped(lagged, zs):
             # the target jumped: the old track's rate and acceleration say nothing about where
             # it went, and differencing the jump would invent a speed that sends a saccade past
-            track.kf = [kf_init(self.kalman, zs[0]), kf_init(self.kalman, zs[1])]
-            return
-        for i in range(2):
-            k = kf[i]
-            kf[i] = kf_init(self.kalman, zs[i]) if k is None else kf_step(self.kalman, k, zs[i])
+            track.lagged = self.fresh(zs)
+        else:
+            for i in range(2):
+                k = lagged[i]
+                lagged[i] = (
+                    kf_init(self.kalman, zs[i]) if k is None else kf_step(self.kalman, k, zs[i])
+                )
+        self._now(track)
 
-    def jumped(self, track: TrackMemory, zs: list[float]) -> bool:
+    def _gated_update(self, track: TrackMemory, zs: list[float]) -> None:
+        """The update of a camera with false detections: a measurement outside the gate is
+        refused and kept as the candidate; a second one near the candidate (as far as the
+        track's rate takes it in a frame, within the gate) is a jump, and so is a third refusal
+        in a row (the track itself has gone wrong)."""
+        lagged = track.lagged
+        if lagged[0] is None or lagged[1] is None:
+            track.lagged = self.fresh(zs)
+            track.candidate, track.refused = None, 0
+            return
+        predicted = [kf_predict(self.kalman, k) for k in lagged]  # type: ignore[arg-type]
+        widths = [self.gate(predicted[i], i) for i in range(2)]
+        if all(abs(zs[i] - predicted[i].angle) <= widths[i] for i in range(2)):
+            for i in range(2):
+                lagged[i] = kf_update(self.kalman, predicted[i], zs[i])
+            track.candidate, track.refused = None, 0
+            return
+        c = track.candidate
+        T = self.period_s
+        near = c is not None and all(
+            abs(zs[i] - c[i] - T * predicted[i].rate) <= widths[i] for i in range(2)
+        )
+        if near or track.refused >= 2:
+            track.lagged = self.fresh(zs)
+            track.candidate, track.refused = None, 0
+            return
+        track.lagged = predicted  # type: ignore[assignment]
+        track.candidate = (zs[0], zs[1])
+        track.refused += 1
+
+    def fresh(self, zs: list[float]) -> list[KalmanState | None]:
+        """A new track at the measurement ``zs``, at rest."""
+        return [kf_init(self.kalman, zs[0]), kf_init(self.kalman, zs[1])]
+
+    def gate(self, predicted: KalmanState, i: int) -> float:
+        """How far a measurement of axis ``i`` may lie from the prediction and still be the
+        target: ``gate_sigma`` innovation standard deviations, widened by a frame's surprise
+        of a target at twice the unit's acceleration, at most the jump threshold."""
+        s = math.sqrt(predicted.angle_var + self.kalman.meas_var_rad2)
+        return min(self.jump_rad, max(self.gate_sigma * s, self.maneuver_rad[i]))
+
+    def _now(self, track: TrackMemory) -> None:
+        """The track now: the filter at the last capture, predicted over the latency."""
+        if self.latency == 0:
+            track.kf = track.lagged
+            return
+        now: list[KalmanState | None] = []
+        for k in track.lagged:
+            if k is not None:
+                for _ in range(self.latency):
+                    k = kf_predict(self.kalman, k)
+            now.append(k)
+        track.kf = now
+
+    def jumped(self, kf: list[KalmanState | None], zs: list[float]) -> bool:
         """Whether a measurement lies farther than the behaviour's jump threshold from where
         the track predicts the target (per axis, one period ahead)."""
         jump = self.jump_rad
         T = self.period_s
         for i in (0, 1):
-            kf = track.kf[i]
-            if kf is not None:
-                predicted = kf.angle + T * kf.rate + 0.5 * T * T * kf.accel
+            k = kf[i]
+            if k is not None:
+                predicted = k.angle + T * k.rate + 0.5 * T * T * k.accel
                 if abs(zs[i] - predicted) > jump:
                     return True
         return False
