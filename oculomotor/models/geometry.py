@@ -257,24 +257,29 @@ class Triangulation(NamedTuple):
 def triangulate(a: Ray, b: Ray) -> Triangulation | None:
     """The midpoint of the shortest segment between rays ``a`` and ``b``; None when they are
     (nearly) parallel (sine of their angle below :data:`MIN_SINE`) or the closest points lie
-    behind an origin."""
-    p, u = np.asarray(a.origin, dtype=float), np.asarray(a.direction, dtype=float)
-    q, v = np.asarray(b.origin, dtype=float), np.asarray(b.direction, dtype=float)
-    w = p - q
-    uu, vv, uv = float(u @ u), float(v @ v), float(u @ v)
+    behind an origin. Written out on floats: the head coordinator and the range sink call it
+    every frame, and NumPy's call overhead on 3-vectors was half of a two-eye tick."""
+    (px, py, pz), (ux, uy, uz) = a
+    (qx, qy, qz), (vx, vy, vz) = b
+    wx, wy, wz = px - qx, py - qy, pz - qz
+    uu = ux * ux + uy * uy + uz * uz
+    vv = vx * vx + vy * vy + vz * vz
+    uv = ux * vx + uy * vy + uz * vz
     den = uu * vv - uv * uv
     if den <= (MIN_SINE**2) * uu * vv:
         return None
-    s = (uv * float(v @ w) - vv * float(u @ w)) / den
-    t = (uu * float(v @ w) - uv * float(u @ w)) / den
+    vw = vx * wx + vy * wy + vz * wz
+    uw = ux * wx + uy * wy + uz * wz
+    s = (uv * vw - vv * uw) / den
+    t = (uu * vw - uv * uw) / den
     if s <= 0.0 or t <= 0.0:
         return None
-    pa, pb = p + s * u, q + t * v
-    mid = 0.5 * (pa + pb)
+    ax, ay, az = px + s * ux, py + s * uy, pz + s * uz
+    bx, by, bz = qx + t * vx, qy + t * vy, qz + t * vz
+    mx, my, mz = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
+    dx, dy, dz = ax - bx, ay - by, az - bz
     return Triangulation(
-        (float(mid[0]), float(mid[1]), float(mid[2])),
-        float(np.linalg.norm(mid)),
-        float(np.linalg.norm(pa - pb)),
+        (mx, my, mz), _sqrt(mx * mx + my * my + mz * mz), _sqrt(dx * dx + dy * dy + dz * dz)
     )
 
 
