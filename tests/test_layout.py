@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,7 +88,12 @@ def test_the_check_counts_lines_and_honours_a_reason():
 def test_imports_point_down_the_layers():
     """The layered import contract of pyproject.toml (``[tool.importlinter]``): a module imports
     only from layers below its own (import-linter reads every import, in functions too)."""
-    from importlinter.cli import lint_imports
-
-    code = lint_imports(config_filename=str(ROOT / "pyproject.toml"), no_cache=True, no_logo=True)
-    assert code == 0, "a lower layer imports an upper one: run `lint-imports` to see which"
+    # in a fresh interpreter: import-linter reconfigures logging, which would hide the
+    # warnings later tests of this session look for
+    code = (
+        "from importlinter.cli import lint_imports; "
+        f"raise SystemExit(lint_imports(config_filename={str(ROOT / 'pyproject.toml')!r}, "
+        "no_cache=True, no_logo=True))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-2000:]
