@@ -13,7 +13,13 @@ the same ``law(p) -> (u, info)`` contract:
   :func:`~oculomotor.control.explicit.feasible_box`), so the explicit feasible set ``K_N`` is
   the LP's whole feasible set, not a guessed box's share of it. The fallback is feasible
   everywhere; it is compiled over a cap box and its parameter clipped to it.
-* :attr:`Backend.ONLINE`: the LPs solved by HiGHS at every call.
+* :attr:`Backend.ONLINE`: the LPs solved at every call by DAQP, a dual active-set solver set
+  up once per LP (:class:`~oculomotor.control.problems.DaqpLP`): it agrees with HiGHS (cost
+  within 1e-6, same feasibility; ``oculomotor bench`` checks it on a run's inputs) at ~30x
+  less time a call. Without the ``daqp`` package (the ``bench`` and ``test`` extras) the LPs
+  go to HiGHS, as :attr:`Backend.ONLINE_HIGHS` does.
+* :attr:`Backend.ONLINE_HIGHS`: the LPs solved by HiGHS through CasADi at every call (the
+  reference the bench and the tests hold the others against).
 
 :func:`compile_explicit` fills the cache ahead of time (``oculomotor compile``, the test
 suite's session fixture) through the same per-law path, so each build is paid once. Which axis
@@ -46,6 +52,8 @@ from oculomotor.control.explicit import (
 from oculomotor.control.law import AxisLaws, UnitLaws
 from oculomotor.control.planner import MinTimePlanner, PlannedSaccadeLaw
 from oculomotor.control.problems import (
+    DaqpLP,
+    LPSolverFactory,
     OnlineLP,
     OnlineMinTimeSaccadeLaw,
     OnlinePursuitLaw,
@@ -54,6 +62,7 @@ from oculomotor.control.problems import (
     SaccadeProblems,
     build_pursuit,
     build_saccades,
+    daqp_available,
     landing_set,
     saccade_domain,
 )
@@ -73,7 +82,8 @@ CAP_ERROR_RATE_RAD_S = 4.0
 
 class Backend(enum.Enum):
     EXPLICIT = "explicit"  # piecewise-affine laws, compiled once and cached
-    ONLINE = "online"  # the LPs solved by HiGHS at every call
+    ONLINE = "online"  # the LPs solved at every call, by DAQP (HiGHS without it)
+    ONLINE_HIGHS = "online-highs"  # the LPs solved by HiGHS (through CasADi) at every call
 
     @classmethod
     def parse(cls, value: Backend | str, key: str = "backend") -> Backend:
@@ -292,7 +302,7 @@ def _explicit(
             "region are solved online",
             job.label,
         )
-        backstop = OnlineLP(job.lp)
+        backstop = online_solver()(job.lp)  # the fastest online solver that agrees
     with build_bar(out, f"{job.label} tree") as tree_bar:
         law = ExplicitLaw(
             compiled,
@@ -486,12 +496,13 @@ def build_laws(
 
     ``backend="explicit"`` (the default): piecewise-affine laws from the disk cache (``cache``,
     default the user cache, see :class:`~oculomotor.control.cache.DiskCache`), compiled with a
-    progress bar on ``stream`` where missing; ``"online"``: the same LPs solved by HiGHS at
-    every call.
+    progress bar on ``stream`` where missing; ``"online"``: the same LPs solved at every call
+    (by DAQP, or HiGHS without it); ``"online-highs"``: by HiGHS.
     """
     backend = Backend.parse(backend)
-    if backend is Backend.ONLINE:
-        return UnitLaws(*(_online_axis(plant, name, pursuit, saccade) for name in AXES))
+    if backend is Backend.ONLINE or backend is Backend.ONLINE_HIGHS:
+        solver = online_solver(backend)
+        return UnitLaws(*(_online_axis(plant, name, pursuit, saccade, solver) for name in AXES))
     cache = DiskCache() if cache is None else cache
     cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
     prebuild_parallel(plant, pursuit, saccade, cache, stream=stream)
@@ -500,10 +511,25 @@ def build_laws(
     )
 
 
+def online_solver(backend: Backend | str = Backend.ONLINE) -> LPSolverFactory:
+    """The LP solver of an online backend: DAQP for :attr:`Backend.ONLINE` when installed,
+    else (and for :attr:`Backend.ONLINE_HIGHS`) HiGHS through CasADi."""
+    backend = Backend.parse(backend)
+    if backend is Backend.ONLINE and daqp_available():
+        return DaqpLP
+    if backend is Backend.ONLINE:
+        log.info("daqp is not installed: the online laws are solved by HiGHS")
+    return OnlineLP
+
+
 def _online_axis(
-    plant: EyePlant, name: str, pursuit: PursuitTuning, saccade: SaccadeTuning
+    plant: EyePlant,
+    name: str,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    solver: LPSolverFactory,
 ) -> AxisLaws:
-    """The laws of axis ``name`` as LPs solved by HiGHS at every call."""
+    """The laws of axis ``name`` as LPs solved by ``solver`` at every call."""
     axis = getattr(plant, name)
     model = tracking_model(axis, plant.camera.period_s, pursuit.target_speed_time_constant_s)
     problem = build_pursuit(model, pursuit)
@@ -511,9 +537,9 @@ def _online_axis(
     return AxisLaws(
         axis_name=name,
         model=model,
-        pursuit=OnlinePursuitLaw(problem),
+        pursuit=OnlinePursuitLaw(problem, solver=solver),
         saccade=PlannedSaccadeLaw(
-            OnlineMinTimeSaccadeLaw(saccades, fallback=False),
+            OnlineMinTimeSaccadeLaw(saccades, fallback=False, solver=solver),
             MinTimePlanner(model, saccade),
         ),
     )

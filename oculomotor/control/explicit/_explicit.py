@@ -19,7 +19,7 @@ from oculomotor.control.explicit._fastloc import LANDED, LawPart, LawTable, Tree
 from oculomotor.control.explicit._pointloc import TREE_VERSION, HyperplaneTree, hull_rows
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.polytope import Polytope
-from oculomotor.control.problems import OnlineLP, SolveStatus
+from oculomotor.control.problems import LPSolver, SolveStatus
 
 
 def _tree(
@@ -138,7 +138,7 @@ class ExplicitLaw:
         horizon: int | None,
         *,
         clip: bool = False,
-        backstop: OnlineLP | None = None,
+        backstop: LPSolver | None = None,
         tree_cache: DiskCache | None = None,
         announce: Callable[[], None] | None = None,
     ):

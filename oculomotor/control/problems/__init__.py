@@ -3,7 +3,8 @@
 The robust min-max smooth pursuit over a scenario tree (with its robust invariant terminal
 set), the minimum-time saccade LPs and their fallback, the LP assembly they share
 (:class:`LPBuilder`, :class:`ParametricLP`: the matrices of ``min c(p)'z s.t. A z <= b(p)``),
-the online laws that solve those LPs at every call, and the dense QP the mp-QP solver solves
+the online laws that solve those LPs at every call (HiGHS through CasADi, or DAQP with
+its matrices set up once, :class:`DaqpLP`), and the dense QP the mp-QP solver solves
 pointwise (:class:`DenseQP`). This is the only place under :mod:`oculomotor.control` that
 imports CasADi; the layers above get matrices and solvers from here, never CasADi objects.
 
@@ -15,6 +16,10 @@ control-level modules :mod:`~oculomotor.control.law`, :mod:`~oculomotor.control.
 from oculomotor.control.problems._builder import (
     LPBuilder,
 )
+from oculomotor.control.problems._daqp import (
+    DaqpLP,
+    daqp_available,
+)
 from oculomotor.control.problems._invariant import (
     PursuitConstraints,
     TerminalSet,
@@ -25,6 +30,8 @@ from oculomotor.control.problems._invariant import (
 from oculomotor.control.problems._lp import (
     LPMatrices,
     LPSolution,
+    LPSolver,
+    LPSolverFactory,
     OnlineLP,
     ParametricLP,
     SolveStatus,
@@ -47,10 +54,13 @@ from oculomotor.control.problems._saccade import (
 )
 
 __all__ = [
+    "DaqpLP",
     "DenseQP",
     "LPBuilder",
     "LPMatrices",
     "LPSolution",
+    "LPSolver",
+    "LPSolverFactory",
     "OnlineLP",
     "OnlineMinTimeSaccadeLaw",
     "OnlinePursuitLaw",
@@ -63,6 +73,7 @@ __all__ = [
     "build_pursuit",
     "build_saccades",
     "check_landing_inside_pursuit",
+    "daqp_available",
     "dlqr",
     "landing_set",
     "pursuit_constraints",

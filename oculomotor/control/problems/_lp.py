@@ -12,8 +12,9 @@ from __future__ import annotations
 import enum
 import hashlib
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -142,6 +143,19 @@ class ParametricLP:
             lbx=self.lbx.copy(),
             ubx=self.ubx.copy(),
         )
+
+
+class LPSolver(Protocol):
+    """What the online laws ask of an LP solver: ``solve(p)`` with a status, never raising
+    on numbers (:class:`OnlineLP` with HiGHS, :class:`~oculomotor.control.problems.DaqpLP`)."""
+
+    lp: ParametricLP
+
+    def solve(self, p: np.ndarray) -> LPSolution: ...
+
+
+# How a law makes the solver of each of its LPs (a class such as OnlineLP or DaqpLP).
+LPSolverFactory = Callable[[ParametricLP], LPSolver]
 
 
 class OnlineLP:

@@ -22,7 +22,7 @@ from oculomotor.control.problems._invariant import (
     pursuit_constraints,
     robust_invariant_set,
 )
-from oculomotor.control.problems._lp import OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._lp import LPSolverFactory, OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.tuning import PursuitTuning
 from oculomotor.models.plant import TrackingModel
 
@@ -93,13 +93,15 @@ def build_pursuit(model: TrackingModel, tuning: PursuitTuning) -> PursuitProblem
 
 
 class OnlinePursuitLaw:
-    """The pursuit LP solved online (HiGHS). ``p = x`` : (4,)."""
+    """The pursuit LP solved online (by ``solver``'s kind: HiGHS by default,
+    :class:`~oculomotor.control.problems.DaqpLP` for the fast online backend). ``p = x`` : (4,).
+    """
 
     n_params = 4
 
-    def __init__(self, problem: PursuitProblem):
+    def __init__(self, problem: PursuitProblem, *, solver: LPSolverFactory = OnlineLP):
         self.problem = problem
-        self._solver = OnlineLP(problem.lp)
+        self._solver = solver(problem.lp)
         self._iu = problem.u_index
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:

@@ -20,7 +20,7 @@ import numpy as np
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.polytope import Polytope
 from oculomotor.control.problems._builder import LPBuilder
-from oculomotor.control.problems._lp import OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._lp import LPSolverFactory, OnlineLP, ParametricLP, SolveStatus
 from oculomotor.control.problems._pursuit import OnlinePursuitLaw, PursuitProblem
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.errors import ControllerBuildError
@@ -165,15 +165,22 @@ class OnlineMinTimeSaccadeLaw:
 
     With ``fallback=False`` (what the eye uses) a state outside ``K_nmax`` answers
     ``INFEASIBLE``, for :class:`~oculomotor.control.planner.PlannedSaccadeLaw` to plan.
+    Each LP is solved by a ``solver`` (HiGHS by default, see :class:`OnlinePursuitLaw`).
     """
 
     n_params = 5
 
-    def __init__(self, problems: SaccadeProblems, *, fallback: bool = True):
+    def __init__(
+        self,
+        problems: SaccadeProblems,
+        *,
+        fallback: bool = True,
+        solver: LPSolverFactory = OnlineLP,
+    ):
         self.problems = problems
         self.use_fallback = fallback
-        self._solvers = [OnlineLP(lp) for lp in problems.horizons]
-        self._fallback = OnlineLP(problems.fallback)
+        self._solvers = [solver(lp) for lp in problems.horizons]
+        self._fallback = solver(problems.fallback)
         self._iu = [lp.labels["u"].start for lp in problems.horizons]
         self._iu_fb = problems.fallback.labels["u"].start
         self.domain = saccade_domain(problems.model.axis)
