@@ -18,6 +18,8 @@ import numpy as np
 
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import AxisLaws, Law, LawInfo, StatefulLaw, UnitLaws
+from oculomotor.peers.compare import Contender, LawLPs, compare
+from oculomotor.peers.compare import ratios as peer_ratios
 from oculomotor.scenario.model import Scenario
 from oculomotor.sim.parts import BaseSink, Tick
 from oculomotor.sim.run import scenario_laws, simulate
@@ -73,77 +75,65 @@ def percentiles_us(samples: list[float]) -> tuple[float, float]:
     return float(np.percentile(a, 50)), float(np.percentile(a, 99))
 
 
-def time_calls(
-    fn: Callable[[np.ndarray], Any], params: list[np.ndarray], repeat: int = 1
-) -> list[float]:
-    out = []
-    for _ in range(repeat):
-        for p in params:
-            t0 = time.perf_counter()
-            fn(p)
-            out.append(time.perf_counter() - t0)
-    return out
+def _law_contenders(
+    kind: str, axis: str, laws: dict[str, AxisLaws], peer: Callable[[np.ndarray], Any] | None
+) -> tuple[list[Contender], Any, LawLPs]:
+    """The contenders for one law (``kind`` of ``axis``), the reference, and the LPs its
+    answers are checked with. For the saccade, the minimum-time selection over the horizons
+    (``K_1 .. K_nmax``; the plan beyond is timed apart, see :func:`_saccade_bench`)."""
+    from oculomotor.control.problems import OnlineMinTimeSaccadeLaw, OnlinePursuitLaw
+    from oculomotor.peers.highs_direct import HighsLP
+
+    def law_of(backend: str) -> Any:
+        a = laws[backend]
+        return a.pursuit if kind == "pursuit" else getattr(a.saccade, "near", a.saccade)
+
+    highs = law_of("online-highs")
+    if kind == "pursuit":
+        reference: Any = OnlinePursuitLaw(highs.problem, solver=HighsLP)
+        lps = LawLPs((highs.problem.lp,), (highs.problem.u_index,))
+    else:
+        reference = OnlineMinTimeSaccadeLaw(highs.problems, fallback=False, solver=HighsLP)
+        horizons = highs.problems.horizons
+        lps = LawLPs(horizons, tuple(lp.labels["u"].start for lp in horizons), highs.domain)
+    contenders = [Contender(b, law_of(b)) for b in ("explicit", "online-daqp", "online-highs")]
+    contenders.insert(2, Contender("highs-direct", reference))
+    if kind == "pursuit" and axis == "pan" and peer is not None:
+        contenders.append(Contender("do-mpc", peer, max_calls=100))
+    return contenders, reference, lps
+
+
+# Warm calls per input: the explicit law's are short enough to want more samples.
+WARM_REPEAT = {"explicit": 10, "online-daqp": 3}
 
 
 def _law_rows(
     recorded: UnitLaws,
-    explicit: UnitLaws,
-    online: UnitLaws,
+    laws: dict[str, UnitLaws],
     peer: Callable[[np.ndarray], Any] | None,
     max_calls: int,
 ) -> list[dict[str, Any]]:
-    """One row per law and backend: each law timed on (up to ``max_calls`` of) the
-    parameters it was called with in the recorded run."""
+    """One row per law and backend: each law's contenders on (up to ``max_calls`` of) the
+    parameters it was called with in the recorded run, checked against HiGHS direct."""
     rows: list[dict[str, Any]] = []
-    pairs = zip(("pan", "tilt"), recorded.axes, explicit.axes, online.axes, strict=True)
-    for axis, r, e, o in pairs:
+    for i, axis in enumerate(("pan", "tilt")):
         for kind in ("pursuit", "saccade"):
-            wrapper = getattr(r, kind)
+            wrapper = getattr(recorded.axes[i], kind)
             assert isinstance(wrapper, Recording)
             calls = wrapper.calls[:max_calls]
             if not calls:
                 continue
-            backends: list[tuple[str, Callable[[np.ndarray], Any], int]] = [
-                ("explicit", getattr(e, kind), 10),
-                ("online-highs", getattr(o, kind), 1),
-            ]
-            if kind == "pursuit" and axis == "pan" and peer is not None:
-                backends.append(("do-mpc", peer, 1))
-            for backend, fn, repeat in backends:
-                some = calls if backend != "do-mpc" else calls[: min(len(calls), 100)]
-                p50, p99 = percentiles_us(time_calls(fn, some, repeat))
-                rows.append(
-                    {
-                        "law": f"{kind}-{axis}",
-                        "backend": backend,
-                        "calls": len(some),
-                        "p50_us": round(p50, 1),
-                        "p99_us": round(p99, 1),
-                    }
-                )
+            by_backend = {b: u.axes[i] for b, u in laws.items()}
+            contenders, reference, lps = _law_contenders(kind, axis, by_backend, peer)
+            rows += compare(
+                f"{kind}-{axis}",
+                contenders,
+                reference,
+                lps,
+                calls,
+                warm_repeat=lambda b: WARM_REPEAT.get(b, 1),
+            )
     return rows
-
-
-def _ratios(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Each other backend's percentiles over the explicit law's, law by law."""
-    ratios = []
-    by_law: dict[str, dict[str, dict[str, Any]]] = {}
-    for row in rows:
-        by_law.setdefault(row["law"], {})[row["backend"]] = row
-    for name, backends_ in by_law.items():
-        ex = backends_["explicit"]
-        for other in ("online-highs", "do-mpc"):
-            if other in backends_:
-                o_ = backends_[other]
-                ratios.append(
-                    {
-                        "law": name,
-                        "versus": other,
-                        "p50_ratio": round(o_["p50_us"] / ex["p50_us"], 1),
-                        "p99_ratio": round(o_["p99_us"] / ex["p99_us"], 1),
-                    }
-                )
-    return ratios
 
 
 def run_bench(
@@ -157,24 +147,26 @@ def run_bench(
     """Explicit and online laws of ``scenario``'s behaviour side by side (and the do-mpc peer
     for the pursuit when it is installed and ``peers``)."""
     explicit = scenario_laws(scenario, "explicit", cache)
-    online = scenario_laws(scenario, "online")
+    online = scenario_laws(scenario, "online")  # DAQP
+    online_highs = scenario_laws(scenario, "online-highs")
     recorded = explicit.replace_laws(lambda axis, kind, law: Recording(law))
     timer = TickTimer(tuple(a.saccade for a in explicit.axes))
     simulate(scenario, laws=recorded, sinks=(timer,))
     ticks = timer.intervals
     frame_ticks = timer.frame_intervals()
     throughput = {}
-    for name, laws in (("explicit", explicit), ("online-highs", online)):
+    for name, laws in (("explicit", explicit), ("online-daqp", online)):
         t0 = time.perf_counter()
         result = simulate(scenario, laws=laws)
         throughput[name] = len(result.t) * len(result.eyes) / (time.perf_counter() - t0)
     head = _head_bench(head_scenario or default_head_scenario(), cache)
     saccades = _saccade_bench(cache)
-    peer = _peer_pursuit(online.pan) if peers else None
-    rows = _law_rows(recorded, explicit, online, peer, max_calls)
+    peer = _peer_pursuit(online_highs.pan) if peers else None
+    by_backend = {"explicit": explicit, "online-daqp": online, "online-highs": online_highs}
+    rows = _law_rows(recorded, by_backend, peer, max_calls)
     t50, t99 = percentiles_us(ticks)
     f50, f99 = percentiles_us(frame_ticks or ticks)
-    ratios = _ratios(rows)
+    ratios = peer_ratios(rows)
     vision = _vision_bench(scenario, cache)
     return {
         "scenario": scenario.name,
@@ -191,7 +183,7 @@ def run_bench(
         **saccades,
         **vision,
         "sim_ticks_per_s": round(throughput["explicit"], 1),
-        "sim_ticks_per_s_online": round(throughput["online-highs"], 1),
+        "sim_ticks_per_s_online": round(throughput["online-daqp"], 1),
         "peer": "do-mpc" if peer is not None else "not installed (pip install -e '.[bench]')",
     }
 
@@ -393,21 +385,36 @@ def _format_extras(res: dict[str, Any]) -> list[str]:
     return lines
 
 
-def format_bench(res: dict[str, Any]) -> str:
+def _format_laws(res: dict[str, Any]) -> list[str]:
+    """The law table (warm, then cold, p50/p99/max; whether the answers agree with HiGHS
+    direct) and the ratios of every agreeing backend to the explicit law."""
+    q = ("p50", "p99", "max")
+    head = "".join(f"{k + ' us':>9}" for k in q)
     lines = [
-        f"bench on scenario {res['scenario']}",
-        f"  {'law':<16}{'backend':<22}{'calls':>7}{'p50 us':>10}{'p99 us':>10}",
+        f"  {'law':<14}{'backend':<14}{'calls':>6}{head}  | cold{head}  agrees with HiGHS direct"
     ]
     for r in res["laws"]:
+        warm = "".join(f"{r[k + '_us']:>9.1f}" for k in q)
+        cold = "".join(f"{r['cold_' + k + '_us']:>9.1f}" for k in q)
+        agrees = "yes" if r["agrees"] else f"NO ({r['disagreements']}: {r['disagreement']})"
         lines.append(
-            f"  {r['law']:<16}{r['backend']:<22}{r['calls']:>7}"
-            f"{r['p50_us']:>10.1f}{r['p99_us']:>10.1f}"
+            f"  {r['law']:<14}{r['backend']:<14}{r['calls']:>6}{warm}  |     {cold}  {agrees}"
         )
-    for q in res["ratios"]:
-        label = f"{q['versus']} / explicit"
-        lines.append(
-            f"  {q['law']:<16}{label:<22}{'':>7}{q['p50_ratio']:>9.1f}x{q['p99_ratio']:>9.1f}x"
-        )
+    lines.append("  ratios to the explicit law (warm p50/p99/max | cold p50/p99/max):")
+    for x in res["ratios"]:
+        keys = ("p50_ratio", "p99_ratio", "max_ratio", "cold_p50_ratio", "cold_p99_ratio")
+        if not x["agrees"]:
+            text = "disagrees with the reference: not timed as a win"
+        else:
+            v = [x[k] for k in (*keys, "cold_max_ratio")]
+            text = " / ".join(f"{a:.1f}x" for a in v[:3]) + " | "
+            text += " / ".join(f"{a:.1f}x" for a in v[3:])
+        lines.append(f"    {x['law']:<14}{x['versus']:<14}{text}")
+    return lines
+
+
+def format_bench(res: dict[str, Any]) -> str:
+    lines = [f"bench on scenario {res['scenario']}", *_format_laws(res)]
     t = res["tick"]
     lines.append(
         f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"

@@ -1,6 +1,7 @@
-"""``oculomotor bench --json``: the documented shape, every default law explicit and online side
-by side (and the do-mpc peer for the pursuit), and clean JSON on stdout even while a native
-solver prints its banner during an (uncached) build."""
+"""``oculomotor bench --json``: the documented shape, every default law explicit, online (DAQP and
+HiGHS through CasADi) and HiGHS direct side by side (and the do-mpc peer for the pursuit), each
+checked against HiGHS direct, and clean JSON on stdout even while a native solver prints its
+banner during an (uncached) build; the check catches a solver whose answers are off."""
 
 from __future__ import annotations
 
@@ -31,10 +32,22 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
         assert {"law", "backend", "p50_us", "p99_us"} <= set(row)
         assert isinstance(row["law"], str) and isinstance(row["backend"], str)
         assert row["p50_us"] > 0 and row["p99_us"] >= row["p50_us"] * 0.999
+        # warm and cold, each checked against HiGHS direct in the same run
+        assert {"max_us", "cold_p50_us", "cold_p99_us", "cold_max_us"} <= set(row)
+        assert row["max_us"] >= row["p99_us"] and row["cold_max_us"] >= row["cold_p50_us"]
+        assert isinstance(row["agrees"], bool) and row["disagreements"] >= 0
+        assert row["agrees"] == (row["disagreements"] == 0)
     pairs = {(r["law"], r["backend"]) for r in out["laws"]}
+    backends = ("explicit", "online-daqp", "highs-direct", "online-highs")
     for law in ("pursuit-pan", "saccade-pan", "pursuit-tilt"):
-        assert {(law, "explicit"), (law, "online-highs")} <= pairs, law
+        assert {(law, b) for b in backends} <= pairs, law
+        for r in out["laws"]:
+            if r["law"] == law and r["backend"] != "do-mpc":
+                assert r["agrees"], r  # the project's laws and HiGHS agree
     assert ("pursuit-pan", "do-mpc") in pairs
+    for q in out["ratios"]:
+        assert {"law", "versus", "agrees", "p50_ratio", "cold_p50_ratio", "max_ratio"} <= set(q)
+        assert (q["p50_ratio"] is None) == (not q["agrees"]), q
     assert {"p50_us", "p99_us"} <= set(out["tick"]) and out["tick"]["p99_us"] > 0
     # ticks that planned a saccade (onset work) are reported apart
     assert 0 < out["tick"]["without_onset_p99_us"] <= out["tick"]["p99_us"]
@@ -56,3 +69,51 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
         assert d["frames_per_s"] > 0 and d["rms_px"] < 0.25, size
     r = out["rendered_run"]
     assert r["frames_processed"] > 100 and r["ideal_wall_s"] > 0 and r["ratio"] > 0
+
+
+def test_agreement_check_flags_a_perturbed_solver():
+    """The bench's check holds each solver to HiGHS direct: the DAQP pursuit law agrees on
+    recorded-like inputs, and the same law with its input moved by 0.01 does not (its cost
+    is still the optimum's: only the fixed-input re-solve catches it)."""
+    from pathlib import Path
+
+    import numpy as np
+    import pytest
+
+    pytest.importorskip("daqp")
+    import oculomotor
+    from oculomotor.control.laws import LawKind, compile_jobs
+    from oculomotor.control.problems import DaqpLP, OnlinePursuitLaw, build_pursuit
+    from oculomotor.models.plant import tracking_model
+    from oculomotor.peers.compare import Contender, LawLPs, compare
+    from oculomotor.peers.highs_direct import HighsLP
+    from tests.feasible import sample_feasible
+
+    root = Path(__file__).resolve().parents[1]
+    sc = oculomotor.load_scenario(root / "scenarios" / "paper" / "sinusoid-0.60hz.toml")
+    b = sc.behavior
+    model = tracking_model(sc.plant.pan, sc.plant.camera.period_s,
+                           b.pursuit.target_speed_time_constant_s)  # fmt: skip
+    problem = build_pursuit(model, b.pursuit)
+    job = next(j for j in compile_jobs(sc.plant, b.pursuit, b.saccade)
+               if j.kind is LawKind.PURSUIT)  # fmt: skip
+    rng = np.random.default_rng(1)
+    params = list(sample_feasible(job.lp, job.lower, job.upper, 60, rng))
+    params += list(rng.uniform(job.lower, job.upper, (60, 4)))
+    daqp_law = OnlinePursuitLaw(problem, solver=DaqpLP)
+
+    def perturbed(p):
+        u, info = daqp_law(p)
+        return (u + 0.01 if info.feasible else u), info
+
+    reference = OnlinePursuitLaw(problem, solver=HighsLP)
+    lps = LawLPs((problem.lp,), (problem.u_index,))
+    contenders = [Contender("online-daqp", daqp_law), Contender("perturbed", perturbed)]
+    rows = compare("pursuit-pan", contenders, reference, lps, params)
+    by = {r["backend"]: r for r in rows}
+    assert by["online-daqp"]["agrees"] and by["online-daqp"]["disagreements"] == 0
+    bad = by["perturbed"]
+    assert not bad["agrees"] and bad["disagreements"] >= 50, bad
+    assert "outside the optimal set" in bad["disagreement"]
+    for key in ("p50_us", "p99_us", "max_us", "cold_p50_us", "cold_p99_us", "cold_max_us"):
+        assert by["online-daqp"][key] > 0, key
