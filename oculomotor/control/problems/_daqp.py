@@ -5,13 +5,13 @@ Why DAQP: measured side by side on the bench's recorded inputs of the default tu
 HiGHS's per-call set-up; DAQP on the same LPs answers in ~15-25 us with the same optimal cost
 (within 1e-6) and the same feasibility. Its workspace holds the matrices: per call only the
 row bounds change, ``lbg - Gp p - g0 <= Gz z <= ubg - Gp p - g0``, written into arrays
-allocated once, and the workspace keeps the last active set (a warm start for the next call,
-whose parameter is usually close).
+allocated once. Each solve starts from the empty active set (no warm start from the last
+call): a law is a function of its parameter alone, so a run replayed is bit-identical.
 
-The LP is solved in DAQP's LP mode (a zero Hessian: proximal-point iterations on the exact LP,
-no regularisation bias in the answer), with ``primal_tol = 1e-9`` (the default 1e-6 lets rows
-be violated by more than the agreement tolerance of the explicit laws). The data come from
-:meth:`ParametricLP.matrices`, the one CasADi formulation; nothing is restated here.
+The LP is solved as the QP ``min c'z + eps/2 |z|^2`` (``eps = 1e-6``, see :data:`QP_EPS`;
+DAQP's LP mode agrees as well but carries state between calls), with ``primal_tol = 1e-9``
+(the default 1e-6 lets rows be violated by more than the explicit laws' agreement tolerance).
+The data come from :meth:`ParametricLP.matrices`, the one CasADi formulation.
 """
 
 from __future__ import annotations
@@ -26,6 +26,10 @@ from oculomotor.control.problems._lp import LPSolution, ParametricLP, SolveStatu
 log = logging.getLogger(__name__)
 
 PRIMAL_TOL = 1e-9
+# The Hessian eps * I: a strictly convex QP, whose solve has no state between calls (the LP
+# mode's proximal iterations start from the last answer, and a replayed run then differs in
+# the last bit); its optimum is within eps/2 |z|^2 of the LP's (the explicit laws' own eps).
+QP_EPS = 1e-6
 # DAQP's constraint sense flag for an equality row (lower bound == upper bound).
 _SENSE_EQUALITY = 5
 # DAQP's exit flag for a primal infeasible problem (other negative flags are failures).
@@ -76,9 +80,10 @@ class DaqpLP:
         sense = np.zeros(nz + int(rows.sum()), dtype=np.intc)
         sense[:nz][M.lbx == M.ubx] = _SENSE_EQUALITY
         sense[nz:][M.lbg[rows] == M.ubg[rows]] = _SENSE_EQUALITY
+        self._sense = sense
         self._model: Any = daqp.Model()
         flag, _ = self._model.setup(
-            np.zeros((nz, nz)),
+            QP_EPS * np.eye(nz),
             np.ascontiguousarray(M.c, dtype=float),
             np.ascontiguousarray(M.Gz[rows], dtype=float),
             self._bu,
@@ -101,7 +106,9 @@ class DaqpLP:
         shift = self._Gp @ p
         np.subtract(self._lb, shift, out=self._row_l)
         np.subtract(self._ub, shift, out=self._row_u)
-        self._model.update(bupper=self._bu, blower=self._bl)
+        # the sense flags passed again: each solve starts from the empty active set, so the
+        # answer is a function of p alone (a law is pure: the same run twice is the same run)
+        self._model.update(bupper=self._bu, blower=self._bl, sense=self._sense)
         z, _, flag, _ = self._model.solve()
         if flag > 0:
             z = np.asarray(z, dtype=float)
