@@ -32,7 +32,21 @@ def _fault(text: str) -> tuple[str, float]:
     return name, v
 
 
+def _profiles_help() -> str:
+    from oculomotor.hw.emu.profile import PROFILES
+
+    return "; ".join(f"'{p.name}': {p.description}" for p in PROFILES.values())
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from oculomotor.hw.emu.profile import PROFILES
+
+    p.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="manual",
+        help=f"the kind of unit emulated (default manual): {_profiles_help()}",
+    )
     p.add_argument("--baud", type=float, default=9600, help="wire rate emulated (default 9600)")
     p.add_argument("--banner", action="store_true", help="print the start-up banner")
     p.add_argument(
@@ -54,7 +68,9 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
     if args.baud <= 0 or args.time_scale <= 0:
         print("emulate-ptu: --baud and --time-scale must be > 0", file=sys.stderr)
         return 2
-    emu = Emulator(baud=args.baud, banner=args.banner, time_scale=args.time_scale)
+    emu = Emulator(
+        baud=args.baud, banner=args.banner, time_scale=args.time_scale, profile=args.profile
+    )
     for name, value in args.fault:
         if name == "no-reply":
             emu.faults.no_reply = True

@@ -1,13 +1,16 @@
 """``oculomotor hw``: run a scenario in real time on PTU-D46 units (serial devices, pyserial
 URLs or emulated units), with cameras or the scenario's simulated target; the run's summary
-and the hardware's (frames, late ticks, link times, faults)."""
+and the hardware's (frames, late ticks, link times, faults). A run the hardware ends (a unit
+that cannot be brought up, a fault mid-run) exits 3 with one line saying why, as a simulation
+that cannot go on does: never 1 (a failed ``[expect]``) nor 4 (a bug)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import EXIT_SIMULATION, Command
 
 
 def add_arguments(hw: argparse.ArgumentParser) -> None:
@@ -17,7 +20,8 @@ def add_arguments(hw: argparse.ArgumentParser) -> None:
         required=True,
         metavar="EYE=PORT[,EYE=PORT]",
         help="each eye's unit: a serial device (/dev/ttyUSB0), any pyserial URL, or 'emulate' "
-        "(an emulated unit on a pseudo-terminal)",
+        "(an emulated unit on a pseudo-terminal; 'emulate:PROFILE' a kind of unit of "
+        "'oculomotor emulate-ptu --profile')",
     )
     hw.add_argument(
         "--camera",
@@ -38,22 +42,30 @@ def add_arguments(hw: argparse.ArgumentParser) -> None:
 
 def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
+    from oculomotor.errors import HardwareError, PtuError
     from oculomotor.hw.realtime import parse_assignments, run_hw
     from oculomotor.pipeline import Outputs
     from oculomotor.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     eyes = [e.name for e in scenario.eyes]
-    run = run_hw(
-        scenario,
-        parse_assignments(args.ptu, "--ptu", eyes),
-        parse_assignments(args.camera, "--camera", eyes),
-        baud=args.baud,
-        cache=DiskCache(args.cache),
-        duration_s=args.duration,
-        outputs=Outputs(recording=args.rrd, spawn=args.spawn),
-    )
+    try:
+        run = run_hw(
+            scenario,
+            parse_assignments(args.ptu, "--ptu", eyes),
+            parse_assignments(args.camera, "--camera", eyes),
+            baud=args.baud,
+            cache=DiskCache(args.cache),
+            duration_s=args.duration,
+            outputs=Outputs(recording=args.rrd, spawn=args.spawn),
+        )
+    except (HardwareError, PtuError) as exc:  # the units could not run the scenario
+        print(f"error: the hardware run cannot go on: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION
     print(run.report.json() if args.json else run.table())
+    if run.ended.startswith("fault"):  # a run a unit's fault ended: not a failed [expect]
+        print(f"error: the hardware run cannot go on: {run.ended}", file=sys.stderr)
+        return EXIT_SIMULATION
     return run.report.exit_code
 
 

@@ -15,7 +15,7 @@ import enum
 import math
 import numbers
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from oculomotor.errors import ConfigError, EncodeError, ReplyError
 
@@ -183,7 +183,9 @@ class Reply:
     """One reply line: its kind, its value (int, float, str or None), its text.
 
     ``message`` is the text after the marker; ``echo`` what preceded the marker on the line
-    (the unit's echo of the command when echo is on); ``axis`` the axis of a notice.
+    (the unit's echo of the command when echo is on); ``axis`` the axis of a notice;
+    ``notices`` the limit notices that came first on the same line (an older firmware's ``R``
+    replies ``!T!T!P!P*``: the limits its homing touches, then the acknowledgement).
     """
 
     kind: Kind
@@ -191,6 +193,7 @@ class Reply:
     message: str
     echo: str = ""
     axis: Axis | None = None
+    notices: tuple[Axis, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -199,6 +202,17 @@ class Reply:
 
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _MARKER = re.compile(r"(?:^|(?<=\s))([*!])")
+_LEADING_NOTICES = re.compile(r"^((?:![PT])+)([*!].*)?$")
+
+
+#: an error reply that is a position limit's (``! Maximum allowable Pan position is 3090``), as
+#: opposed to any other error whose text happens to name a position
+_LIMIT_ERROR = re.compile(r"\b(?:maximum|minimum)\b.*\bposition\b", re.IGNORECASE)
+
+
+def is_limit_error(message: str) -> bool:
+    """Whether the ``!`` reply text ``message`` refuses a move beyond a position limit."""
+    return _LIMIT_ERROR.search(message) is not None
 
 
 def parse_number(text: str) -> int | float | None:
@@ -211,18 +225,31 @@ def parse_number(text: str) -> int | float | None:
     return float(t)
 
 
+_VALUE_AFTER = ("is", ":", "=")  # the words after which a verbose sentence puts its value
+
+
 def _value_of(text: str) -> int | float | str | None:
+    """A reply's value: the text itself as a number; in a sentence (a verbose reply, whose
+    wording differs between firmware versions) its only number, else the number right after
+    ``is`` / ``:`` / ``=``, else its first; the text when it holds no number."""
     if not text:
         return None
     n = parse_number(text)
     if n is not None:
         return n
-    # a sentence: its last word that is exactly a number (trailing punctuation dropped)
-    for word in reversed(text.split()):
-        n = parse_number(word.rstrip(".,;:)").lstrip("("))
+    words = text.replace(":", " : ").replace("=", " = ").split()
+    found: list[tuple[int, int | float]] = []
+    for i, word in enumerate(words):
+        n = parse_number(word.rstrip(".,;)").lstrip("("))
         if n is not None:
-            return n
-    return text
+            found.append((i, n))
+    if not found:
+        return text
+    if len(found) > 1:
+        for i, n in found:
+            if i > 0 and words[i - 1].lower() in _VALUE_AFTER:
+                return n
+    return found[0][1]
 
 
 def parse_reply(line: str | bytes) -> Reply:
@@ -236,6 +263,17 @@ def parse_reply(line: str | bytes) -> Reply:
     if isinstance(line, bytes | bytearray):
         line = bytes(line).decode("latin-1")
     text = line.strip("\r\n").strip()
+    lead = _LEADING_NOTICES.match(text)
+    if lead is not None and lead.group(2):
+        # notices, then a reply on the same line: the reply, with the notices it carries
+        inner = parse_reply(lead.group(2))
+        axes = tuple(Axis(c) for c in lead.group(1).replace("!", ""))
+        return replace(inner, notices=axes + inner.notices)
+    if lead is not None and len(text) > 2:  # several notices on one line: the first, and the rest
+        axes = tuple(Axis(c) for c in text.replace("!", ""))
+        return Reply(
+            Kind.NOTICE, axes[0].value, f"{axes[0].label} limit hit", "", axes[0], axes[1:]
+        )
     m = _MARKER.search(text)
     if m is None:
         raise ReplyError(f"expected a reply ('*' or '!' first), got {text!r}")

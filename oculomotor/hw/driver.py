@@ -42,7 +42,7 @@ from oculomotor.errors import PtuDisconnected, PtuError, PtuLimitError, PtuProto
 from oculomotor.hw.d46 import Axis, Cmd, Resolution, wire_time_s
 from oculomotor.hw.link import LinkStats, PtuLink
 from oculomotor.hw.motion import safe_speed
-from oculomotor.hw.ptu_init import AXES, AxisInfo, unit_settings
+from oculomotor.hw.ptu_init import AXES, AxisInfo, Change, unit_settings
 from oculomotor.hw.worker import PtuWorker
 
 if "oculomotor.hw" not in serial.protocol_handler_packages:
@@ -53,6 +53,7 @@ T = TypeVar("T")
 __all__ = [
     "AXES",
     "AxisInfo",
+    "Change",
     "LinkStats",
     "PtuDisconnected",
     "PtuDriver",
@@ -151,6 +152,12 @@ class PtuDriver:
     def version(self) -> str:
         """The unit's version banner, as the last init read it."""
         return self._worker.version
+
+    @property
+    def changes(self) -> tuple[Change, ...]:
+        """What the last init changed on the unit (the lower speed bound lowered, the plant's
+        acceleration and speed bound set), each with the value it had before."""
+        return self._worker.changes
 
     @property
     def last_error(self) -> PtuError | None:

@@ -28,6 +28,7 @@ from oculomotor.hw.d46 import Axis
 from oculomotor.hw.emu.axes import Axes, Factory
 from oculomotor.hw.emu.commands import HARDWARE_MAX_SPEED, VERSION, CommandSet
 from oculomotor.hw.emu.faults import GARBAGE, Faults, LogEntry
+from oculomotor.hw.emu.profile import MANUAL, PROFILES, Echo, LimitBehaviour, Profile, profile_named
 from oculomotor.hw.emu.pty import PtyServer
 from oculomotor.hw.emu.wire import Wire
 
@@ -35,11 +36,13 @@ __all__ = [
     "BANNER",
     "GARBAGE",
     "HARDWARE_MAX_SPEED",
+    "PROFILES",
     "VERSION",
     "Emulator",
     "Factory",
     "Faults",
     "LogEntry",
+    "Profile",
     "PtyServer",
     "emulator_for",
     "forget",
@@ -58,7 +61,9 @@ class Emulator:
     Parameters: ``baud`` (wire timing), ``banner`` (a start-up banner at power-up),
     ``time_scale`` (emulated seconds per real second), the axis ranges (steps) and resolution
     (arc-seconds per step), ``factory`` settings, ``home_on_start`` (run the homing cycle at
-    power-up; off by default so a fresh emulator answers at once).
+    power-up; off by default so a fresh emulator answers at once), ``profile`` the kind of unit
+    (:mod:`oculomotor.hw.emu.profile`, a name or a :class:`Profile`; ``factory`` given
+    overrides the profile's).
     """
 
     def __init__(
@@ -73,16 +78,20 @@ class Emulator:
         factory: Factory | None = None,
         home_on_start: bool = False,
         name: str = "",
+        profile: Profile | str = MANUAL,
     ):
         if not (baud > 0 and time_scale > 0):
             raise ValueError(f"expected baud > 0 and time_scale > 0, got {baud}, {time_scale}")
         self.name = name
         self.banner = banner
         self.time_scale = float(time_scale)
-        self.factory_settings = factory or Factory()
+        self.profile = profile_named(profile) if isinstance(profile, str) else profile
+        self.factory_settings = factory or self.profile.factory
         self._cond = threading.Condition(threading.RLock())
         self._t0 = time.monotonic()
-        self.axes = Axes(pan_range, tilt_range, arcsec_per_step, self.factory_settings)
+        self.axes = Axes(
+            pan_range, tilt_range, arcsec_per_step, self.factory_settings, self.profile.ramps
+        )
         self.faults = Faults()
         self.log: list[LogEntry] = []
         self.unplugged = False
@@ -91,7 +100,7 @@ class Emulator:
         self._token = bytearray()
         self._busy_until = -math.inf
         self._pending_replies: list[tuple[float, str]] = []  # (time, text) not yet due
-        self._protocol = CommandSet(self.axes, self._reply, self._hold)
+        self._protocol = CommandSet(self.axes, self._reply, self._hold, self.profile)
         self._power_up(self.now(), home=home_on_start)
 
     # ------------------------------------------------------------ time
@@ -190,7 +199,11 @@ class Emulator:
 
     def emit_banner(self) -> None:
         with self._cond:
-            self._send(BANNER, self.now())
+            self._send(self._banner(), self.now())
+
+    def _banner(self) -> str:
+        """The start-up banner (with its ``*`` prompt line on a profile that prints one)."""
+        return BANNER + ("*\r\n" if self.profile.banner_prompt else "")
 
     def power_cycle(self) -> None:
         """Power off and on: queues lost, factory settings (echo on, verbose), the banner if
@@ -247,7 +260,7 @@ class Emulator:
         self._protocol.power_up(f)
         self.axes.power_up(f)
         if self.banner:
-            self._send(BANNER, t)
+            self._send(self._banner(), t)
         if home:
             self._hold(self.axes.start_homing(t))
 
@@ -258,7 +271,8 @@ class Emulator:
     def _advance(self, t: float) -> None:
         """The motion run to ``t``; a ``!P`` / ``!T`` notice for each limit stop on the way."""
         for ax, hit in self.axes.advance(t):
-            self._send(f"!{ax.axis.value}\r\n", hit)
+            if self.profile.limits is LimitBehaviour.REFUSE:  # else the stop is silent
+                self._send(f"!{ax.axis.value}\r\n", hit)
 
     def _pump(self, now: float) -> None:
         """Run everything due by ``now``: arrived commands (in order, not before the unit is
@@ -287,12 +301,16 @@ class Emulator:
         self._wire.send(data, t)
 
     def _byte(self, b: int, t: float) -> None:
-        """One byte read at ``t``: echoed (echo on), and a command run when it ends a token."""
-        if self._protocol.modes.echo:
+        """One byte read at ``t``: echoed (echo on; at once, or with its whole command when the
+        delimiter arrives), and a command run when it ends a token."""
+        per_byte = self.profile.echo is Echo.PER_BYTE
+        if self._protocol.modes.echo and per_byte:
             self._send(bytes([b]), t)
         if b in TOKEN_ENDS:
             token = self._token.decode("latin-1").strip()
             self._token.clear()
+            if token and self._protocol.modes.echo and not per_byte:
+                self._send(token.encode("latin-1") + bytes([b]), t)
             if token:
                 self._command(token, t)
         else:

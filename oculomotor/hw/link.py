@@ -31,6 +31,7 @@ from oculomotor.hw.d46 import (
     Reply,
     ReplyError,
     encode,
+    is_limit_error,
     parse_reply,
     wire_time_s,
 )
@@ -275,7 +276,7 @@ class PtuLink:
         if r.kind is Kind.ERROR:
             with self._cv:
                 self._stats.protocol_errors += 1
-            err = PtuLimitError if "position" in r.message.lower() else PtuProtocolError
+            err = PtuLimitError if is_limit_error(r.message) else PtuProtocolError
             raise err(f"{self.name}: the unit refused {what!r}: '! {r.message}'", r)
         wants_value = value is None and cmd.queryable
         if wants_value != (r.value is not None):

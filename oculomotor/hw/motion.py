@@ -104,9 +104,10 @@ class MotionModel:
     def clamp(
         self, a: Axis, info: AxisInfo, rate: float, t_eff: float, margin: int, lookahead_s: float
     ) -> tuple[int, bool]:
-        """The rate ``rate`` (rad/s) of axis ``a`` as whole steps/s within the speed bound and
-        the software limits (``margin`` steps inside the unit's), for a command taking effect
-        at ``t_eff``; and whether it was cut."""
+        """The rate ``rate`` (rad/s) of axis ``a`` as whole steps/s within the speed bounds
+        (:func:`below_bound`) and the software limits (``margin`` steps inside the unit's),
+        for a command taking effect at ``t_eff``; and whether it was cut by the limits or the
+        upper bound (a rate in the lower bound's dead band is not counted)."""
         if not math.isfinite(rate):
             raise ValueError(f"{a.label} rate: expected a finite number (rad/s), got {rate!r}")
         v = info.resolution.to_steps(rate)
@@ -115,10 +116,21 @@ class MotionModel:
         p, v0 = self.axes[a].at(t_eff)
         lo = info.lo + margin
         hi = info.hi - margin
-        if v > 0:
-            s = safe_speed(hi - p, v0, info.accel, lookahead_s, info.upper_speed)
-            v = min(v, math.floor(s))
-        elif v < 0:
-            s = safe_speed(p - lo, -v0, info.accel, lookahead_s, info.upper_speed)
-            v = max(v, -math.floor(s))
-        return v, v != v_in
+        if v == 0:
+            return 0, v != v_in
+        sign = 1 if v > 0 else -1
+        room = hi - p if v > 0 else p - lo
+        s = math.floor(safe_speed(room, sign * v0, info.accel, lookahead_s, info.upper_speed))
+        v = sign * min(abs(v), s)
+        return below_bound(v, info.lower_speed, s), v != v_in
+
+
+def below_bound(v: int, lower: int, allowed: float = math.inf) -> int:
+    """The speed ``v`` (steps/s) as the unit accepts it: no ``0 < |v| < lower``. A speed in
+    the dead band goes to the nearer of 0 and the bound (``lower / 2`` and up: the bound, if
+    the limits allow ``allowed``; under it: 0, a halt of the axis)."""
+    if v == 0 or abs(v) >= lower:
+        return v
+    if 2 * abs(v) >= lower and lower <= allowed:
+        return lower if v > 0 else -lower
+    return 0

@@ -1,5 +1,5 @@
-"""pyserial URL handler ``ptuemu://NAME[?baud=9600&banner=1&time_scale=1]``: an in-process
-emulated PTU-D46 (:class:`oculomotor.hw.emulator.Emulator`).
+"""pyserial URL handler ``ptuemu://NAME[?baud=9600&banner=1&time_scale=1&profile=manual]``:
+an in-process emulated PTU-D46 (:class:`oculomotor.hw.emulator.Emulator`).
 
 ``NAME`` picks the emulator in :func:`oculomotor.hw.emulator.emulator_for`'s registry (created
 from the query parameters on first use, reused after, so a test can fetch it, inspect it and
@@ -15,6 +15,7 @@ from typing import Any
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from oculomotor.hw.emu.profile import profile_named
 from oculomotor.hw.emulator import Emulator, emulator_for
 
 _TRUE = {"1", "true", "yes", "on"}
@@ -36,8 +37,12 @@ def parse_url(url: str) -> tuple[str, dict[str, Any]]:
                 kw["time_scale"] = float(v)
             elif key == "banner":
                 kw["banner"] = v.lower() in _TRUE or v == ""
+            elif key == "profile":
+                kw["profile"] = profile_named(v)
             else:
-                raise ValueError(f"unknown option {key!r} (expected baud, banner, time_scale)")
+                raise ValueError(
+                    f"unknown option {key!r} (expected baud, banner, time_scale, profile)"
+                )
         except ValueError as e:
             raise SerialException(f"{url!r}: {e}") from None
     return name, kw

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from oculomotor.automaton.eye import Observation
-from oculomotor.errors import ConfigError, HardwareError, PtuError
+from oculomotor.errors import ConfigError, HardwareError, PtuDisconnected, PtuError
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
 from oculomotor.hw.unit import PtuUnit
@@ -52,7 +52,7 @@ __all__ = [
     "run_hw",
 ]
 
-EMULATE = "emulate"  # --ptu left=emulate: an emulated unit on a pseudo-terminal
+EMULATE = "emulate"  # --ptu left=emulate[:PROFILE]: an emulated unit on a pseudo-terminal
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
 
@@ -209,6 +209,15 @@ def _slew(
     step = {
         n: max(u.driver.resolution(a).to_rad(1) for a in u.driver.info) for n, u in units.items()
     }
+    # a unit that cannot go slower than its lower speed bound stops in the bound's dead band:
+    # the proportional law's rate is under half the bound within lower / (2 gain) steps
+    tol = {
+        n: max(
+            SLEW_TOLERANCE_STEPS,
+            max(i.lower_speed for i in u.driver.info.values()) / (2 * SLEW_GAIN_PER_S) + 1,
+        )
+        for n, u in units.items()
+    }
     while True:
         done = True
         for name, unit in units.items():
@@ -217,7 +226,7 @@ def _slew(
             st = unit.state()
             ep = poses[name][0] - st.pan.angle_rad
             et = poses[name][1] - st.tilt.angle_rad
-            near = max(abs(ep), abs(et)) <= SLEW_TOLERANCE_STEPS * step[name]
+            near = max(abs(ep), abs(et)) <= tol[name] * step[name]
             slow = max(abs(st.pan.rate_rad_s), abs(st.tilt.rate_rad_s)) < 5 * step[name]
             if near and slow:
                 unit.apply(Command(Mode.SCAN, 0.0, 0.0, -1, -1))
@@ -293,13 +302,13 @@ class EmulatorProcess:
     final: dict[str, Any] | None = None
 
     @classmethod
-    def start(cls, baud: int, timeout_s: float = 30.0) -> EmulatorProcess:
+    def start(cls, baud: int, profile: str = "manual", timeout_s: float = 30.0) -> EmulatorProcess:
         import subprocess
         import sys
 
         code = "import sys; from oculomotor.cli import main; sys.exit(main(sys.argv[1:]))"
         proc = subprocess.Popen(
-            [sys.executable, "-c", code, "emulate-ptu", "--baud", str(baud)],
+            [sys.executable, "-c", code, "emulate-ptu", "--baud", str(baud), "--profile", profile],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -345,8 +354,9 @@ def _emulators(
     urls = dict(ptus)
     try:
         for name, url in ptus.items():
-            if url == EMULATE:
-                procs[name] = EmulatorProcess.start(baud)
+            if url == EMULATE or url.startswith(EMULATE + ":"):
+                profile = url.partition(":")[2] or "manual"
+                procs[name] = EmulatorProcess.start(baud, profile)
                 urls[name] = procs[name].device_path
         yield urls
     finally:
@@ -404,7 +414,13 @@ def _open_units(urls: Mapping[str, str], baud: int, plant: Any) -> dict[str, Ptu
                     accel_steps_s2=settings["accel_steps_s2"],
                     upper_speed_steps_s=settings["upper_speed_steps_s"],
                 )
-            except (PtuError, OSError, ValueError) as exc:
+            except PtuError as exc:
+                if not isinstance(exc, PtuDisconnected):  # it opened: the unit is at fault
+                    raise HardwareError(f"the unit of eye '{name}' at {url!r}: {exc}") from exc
+                raise ConfigError(
+                    f"cannot open the unit of eye '{name}' at {url!r}: {exc}", key="--ptu"
+                ) from exc
+            except (OSError, ValueError) as exc:
                 raise ConfigError(
                     f"cannot open the unit of eye '{name}' at {url!r}: {exc}", key="--ptu"
                 ) from exc
@@ -432,6 +448,17 @@ def _check_units(scenario: Any, ptus: Mapping[str, str], duration_s: float | Non
         raise ConfigError(
             f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
         )
+    for name, url in ptus.items():
+        if url.startswith(EMULATE + ":"):
+            from oculomotor.hw.emu.profile import PROFILES
+
+            profile = url.partition(":")[2]
+            if profile not in PROFILES:
+                raise ConfigError(
+                    f"eye '{name}': expected emulate or emulate:PROFILE with a profile in "
+                    f"{sorted(PROFILES)}, got {url!r}",
+                    key="--ptu",
+                )
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
 

@@ -27,7 +27,7 @@ from oculomotor.hw.d46 import Axis, Cmd, wire_time_s
 from oculomotor.hw.faults import reply_int
 from oculomotor.hw.link import Command, LinkStats, PtuLink
 from oculomotor.hw.motion import MotionModel
-from oculomotor.hw.ptu_init import AXES, AxisInfo, Setting, init_unit
+from oculomotor.hw.ptu_init import AXES, AxisInfo, Change, Setting, init_unit
 from oculomotor.hw.recovery import Recovery
 
 T = TypeVar("T")
@@ -63,6 +63,7 @@ class PtuWorker:
         self.motion = MotionModel()
         self.info: dict[Axis, AxisInfo] = {}
         self.version = ""
+        self.changes: tuple[Change, ...] = ()
         self.recovery = Recovery(link, self, backoff_s=backoff_s, lock=lock, stats=stats)
         self.closed = False
         self._stopping = False
@@ -189,6 +190,7 @@ class PtuWorker:
         with self.cv:
             self.info = config.info
             self.version = config.version
+            self.changes = config.changes
             self.motion.set_limits(config.info)
         self._resync()
         if self.poll_interval_s is not None:
@@ -232,13 +234,20 @@ class PtuWorker:
 
     def do_velocity(self, pair: tuple[int, int]) -> None:
         sent = self.motion.sent
-        cmds = [(Cmd.SPEED, a, v) for a, v in zip(AXES, pair, strict=True) if v != sent[a]]
-        if not cmds:
+        todo = [(a, v) for a, v in zip(AXES, pair, strict=True) if v != sent[a]]
+        if not todo:
             return
+        # a unit with a lower speed bound may refuse even PS0: stop such an axis with HP / HT
+        cmds: list[Command] = [
+            (Cmd.HALT_AXIS, a, None)
+            if v == 0 and self.info[a].lower_speed > 0
+            else (Cmd.SPEED, a, v)
+            for a, v in todo
+        ]
 
         def model(eff: list[float]) -> None:
             with self.cv:
-                for (_, a, v), t in zip(cmds, eff, strict=True):
+                for (a, v), t in zip(todo, eff, strict=True):
                     self.motion.velocity_sent(a, t, v, self.info[a].accel)
 
         t0 = time.monotonic()

@@ -64,7 +64,9 @@ class Axes:
         tilt_range: tuple[int, int],
         arcsec_per_step: float,
         factory: Factory,
+        ramps: bool = True,
     ):
+        self.ramps = ramps  # False: velocity-mode speed changes and halts are instant
         self._by_axis = {
             Axis.PAN: EmuAxis(Axis.PAN, *pan_range, arcsec_per_step, factory),
             Axis.TILT: EmuAxis(Axis.TILT, *tilt_range, arcsec_per_step, factory),
@@ -95,11 +97,16 @@ class Axes:
 
     def halt(self, ax: EmuAxis, t: float, velocity_mode: bool) -> None:
         """Decelerate ``ax`` to rest from ``t``; its slaved target (and, in velocity mode,
-        its commanded velocity) dropped."""
-        ax.motion.halt(t, ax.accel)
+        its commanded velocity) dropped; at once on a unit without ramps in velocity mode."""
+        ax.motion.halt(t, ax.accel if self.ramps or not velocity_mode else 0)
         ax.slaved_target = None
         if velocity_mode:
             ax.vel_cmd = 0
+
+    def velocity(self, ax: EmuAxis, t: float, v: int) -> None:
+        """Velocity mode: ``ax`` ramps to ``v`` from ``t`` at its acceleration (at once on a
+        unit without ramps)."""
+        ax.motion.command_velocity(t, float(v), ax.accel if self.ramps else 0)
 
     def move(self, ax: EmuAxis, target: int, t: float, velocity_mode: bool) -> None:
         """A position move of ``ax`` to ``target`` from ``t``: at its move speed, or at its

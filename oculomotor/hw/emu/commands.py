@@ -16,23 +16,13 @@ from dataclasses import dataclass
 
 from oculomotor.hw.d46 import AXIS_COMMANDS, UNIT_COMMANDS, Axis, Cmd, parse_number
 from oculomotor.hw.emu.axes import Axes, EmuAxis, Factory
+from oculomotor.hw.emu.profile import MANUAL, VERBOSE_TEXTS, LimitBehaviour, Profile, ResetReply
 
 VERSION = "Pan-Tilt Controller v2.14.0(C3/E), (C)1988-2024 Directed Perception (emulated)"
 HARDWARE_MAX_SPEED = 10_000  # steps/s: the largest upper speed bound PU accepts
 
-# The verbose form of each axis query ({name}: "Pan" / "Tilt"; {value}: the terse answer).
-VERBOSE_QUERIES = {
-    Cmd.POSITION: "Current {name} position is {value}",
-    Cmd.SPEED: "Target {name} speed is {value} positions/sec",
-    Cmd.ACCEL: "{name} acceleration is {value} positions/sec^2",
-    Cmd.BASE_SPEED: "{name} base speed is {value} positions/sec",
-    Cmd.UPPER_SPEED: "Maximum {name} speed is {value} positions/sec",
-    Cmd.LOWER_SPEED: "Minimum {name} speed is {value} positions/sec",
-    Cmd.MIN_POSITION: "Minimum {name} position is {value}",
-    Cmd.MAX_POSITION: "Maximum {name} position is {value}",
-    Cmd.RESOLUTION: "{name} resolution is {value} seconds arc per position",
-    Cmd.CURRENT_SPEED: "Current {name} speed is {value} positions/sec",
-}
+# The verbose form of each axis query of the manual's firmware (a profile may pick another's).
+VERBOSE_QUERIES = {Cmd[k]: v for k, v in VERBOSE_TEXTS["v2"].items()}
 
 
 @dataclass
@@ -56,8 +46,11 @@ class CommandSet:
         axes: Axes,
         reply: Callable[[str, float], None],
         hold: Callable[[float], None],
+        profile: Profile = MANUAL,
     ):
         self.axes = axes
+        self.profile = profile
+        self._texts = {Cmd[k]: v for k, v in VERBOSE_TEXTS[profile.verbose].items()}
         self._reply = reply
         self._hold = hold
         self.modes = Modes()
@@ -96,7 +89,10 @@ class CommandSet:
             else:
                 n = parse_number(rest)
                 if not isinstance(n, int):
-                    self._reply("! Illegal argument", t)
+                    bad_position = cmd in (Cmd.POSITION, Cmd.OFFSET)
+                    self._reply(
+                        self.profile.position_error if bad_position else "! Illegal argument", t
+                    )
                     return
                 value = n
             self._reply(self._axis_command(ax, cmd, value, t), t)
@@ -141,6 +137,8 @@ class CommandSet:
             target = value
         else:
             target = (ax.slaved_target if ax.slaved_target is not None else ax.target()) + value
+        if self.modes.limits and self.profile.limits is LimitBehaviour.CLAMP:
+            target = max(ax.lo, min(ax.hi, target))  # silently, as an older firmware does
         if self.modes.limits and target > ax.hi:
             return f"! Maximum allowable {name} position is {ax.hi}"
         if self.modes.limits and target < ax.lo:
@@ -172,6 +170,8 @@ class CommandSet:
             ax.upper = value
             return "*"
         if cmd is Cmd.LOWER_SPEED:
+            if value < self.profile.lower_floor:
+                return self._too_slow(self.profile.lower_floor)
             if value > ax.upper:
                 return "! Illegal argument"
             ax.lower = value
@@ -185,8 +185,10 @@ class CommandSet:
         if self.modes.velocity:
             if abs(value) > ax.upper:
                 return f"! Maximum allowable {name} speed is {ax.upper}"
+            if 0 < abs(value) < ax.lower:
+                return self._too_slow(ax.lower)
             ax.vel_cmd = value
-            m.command_velocity(t, float(value), ax.accel)
+            self.axes.velocity(ax, t, value)
             return "*"
         if value < 0:
             return "! Illegal argument"
@@ -200,8 +202,13 @@ class CommandSet:
             self._move(ax, round(m.end_position), t)
         return "*"
 
+    @staticmethod
+    def _too_slow(bound: int) -> str:
+        """The manual's refusal of a speed (or a lower bound) under the unit's floor."""
+        return f"! Motor speed cannot be less than {bound} pos/sec"
+
     def _axis_query(self, ax: EmuAxis, cmd: Cmd, t: float) -> str:
-        """An axis query's reply, terse or verbose (:data:`VERBOSE_QUERIES`)."""
+        """An axis query's reply, terse or verbose (the profile's texts)."""
         p, v = ax.motion.at(t)
         values: dict[Cmd, object] = {
             Cmd.POSITION: round(p),
@@ -218,7 +225,7 @@ class CommandSet:
         if cmd not in values:
             return "! Illegal argument"  # OFFSET has no query form
         value = values[cmd]
-        return self._value(value, VERBOSE_QUERIES[cmd].format(name=ax.axis.label, value=value))
+        return self._value(value, self._texts[cmd].format(name=ax.axis.label, value=value))
 
     # ------------------------------------------------------------ unit commands
     def _limits(self, cmd: Cmd, t: float) -> str:
@@ -258,10 +265,14 @@ class CommandSet:
         return "*"
 
     def _reset(self, cmd: Cmd, t: float) -> None:
-        """``R``: the homing cycle; the reply when it ends (the unit reads nothing before)."""
+        """``R``: the homing cycle; the reply when it ends, or (an older firmware) the limits
+        it will touch and ``*`` at once (the unit reads nothing before it ends, either way)."""
         end = self.axes.start_homing(t)
         self._hold(end)
-        self._reply("*", end)
+        if self.profile.reset_reply is ResetReply.NOTICES:
+            self._reply("!T!T!P!P*", t)
+        else:
+            self._reply("*", end)
 
     def _control(self, cmd: Cmd, t: float) -> str:
         """``CI``/``CV``: position or velocity control; a change halts both axes."""
