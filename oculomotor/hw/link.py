@@ -37,6 +37,7 @@ from oculomotor.hw.d46 import (
 )
 
 Command = tuple[Cmd, Axis | None, int | None]  # a command, its axis and its value
+_LONGEST_LINE = 80  # characters: the longest error or verbose sentence a reply may be
 
 
 @dataclass
@@ -242,8 +243,14 @@ class PtuLink:
         """``count`` replies to ``data`` (written at ``t_w``) by ``deadline``, in order."""
         port = self.port
         replies: list[Reply] = []
+        extended = False
         while len(replies) < count:
             now = time.monotonic()
+            if now >= deadline and not extended and self._splitter.pending:
+                # a line under way (an error's sentence is longer than the reply expected):
+                # the time of one more long line to finish it
+                extended = True
+                deadline = now + wire_time_s(_LONGEST_LINE, self.baudrate) + 0.005
             if now >= deadline:
                 partial = self._splitter.pending
                 with self._cv:

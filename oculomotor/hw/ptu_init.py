@@ -51,7 +51,7 @@ class Change:
     after: int
 
     def __str__(self) -> str:
-        note = "" if self.after == self.asked else f" (refused: the unit kept {self.after})"
+        note = "" if self.after == self.asked else f" (refused: the unit took {self.after})"
         return f"{self.setting} {self.before} -> {self.asked}{note}"
 
 
@@ -111,7 +111,7 @@ def init_unit(
     before = read_axes(link)
     asked: list[Setting] = [(Cmd.LOWER_SPEED, a, 0) for a in AXES if before[a].lower_speed > 0]
     for _, axis, _ in asked:
-        _try_lower_bound(link, axis)
+        _try_lower_bound(link, axis, before[axis].lower_speed)
     lowered = read_axes(link) if asked else before
     for cmd, axis, value in settings:
         _check_setting(link.name, cmd, axis, value, lowered[axis])
@@ -148,15 +148,23 @@ def _change(cmd: Cmd, axis: Axis, value: int, before: AxisInfo, after: AxisInfo)
     return Change(cmd.spelled(axis), getattr(before, field), value, getattr(after, field))
 
 
-def _try_lower_bound(link: PtuLink, axis: Axis) -> None:
-    """``PL0`` / ``TL0``; a refusal (``! Motor speed cannot be less than 31 pos/sec``: the
-    bound is the unit's floor) is logged and kept, anything else is raised."""
-    try:
-        link.exchange_retry([(Cmd.LOWER_SPEED, axis, 0)])
-    except PtuProtocolError as e:
-        if e.reply is None or isinstance(e, PtuLimitError):
-            raise
-        log.info("%s: the unit keeps its lower speed bound: %s", link.name, e)
+def _try_lower_bound(link: PtuLink, axis: Axis, lower: int) -> None:
+    """``PL0`` / ``TL0``; refused with the unit's floor (``! Motor speed cannot be less than
+    10 pos/sec``), the floor itself when it is under the bound ``lower`` in force. A refusal
+    is logged and the bound kept; anything else is raised."""
+    value = 0
+    for _ in range(2):
+        try:
+            link.exchange_retry([(Cmd.LOWER_SPEED, axis, value)])
+            return
+        except PtuProtocolError as e:
+            if e.reply is None or isinstance(e, PtuLimitError):
+                raise
+            log.info("%s: the unit refused %sL%d: %s", link.name, axis.value, value, e)
+            floor = e.reply.value
+            if not (isinstance(floor, int) and value < floor < lower):
+                return
+            value = floor
 
 
 def _check_setting(name: str, cmd: Cmd, axis: Axis, value: int, info: AxisInfo) -> None:
