@@ -31,11 +31,13 @@ from oculomotor.hw.d46 import (
     Reply,
     ReplyError,
     encode,
+    is_limit_error,
     parse_reply,
     wire_time_s,
 )
 
 Command = tuple[Cmd, Axis | None, int | None]  # a command, its axis and its value
+_LONGEST_LINE = 80  # characters: the longest error or verbose sentence a reply may be
 
 
 @dataclass
@@ -241,8 +243,14 @@ class PtuLink:
         """``count`` replies to ``data`` (written at ``t_w``) by ``deadline``, in order."""
         port = self.port
         replies: list[Reply] = []
+        extended = False
         while len(replies) < count:
             now = time.monotonic()
+            if now >= deadline and not extended and self._splitter.pending:
+                # a line under way (an error's sentence is longer than the reply expected):
+                # the time of one more long line to finish it
+                extended = True
+                deadline = now + wire_time_s(_LONGEST_LINE, self.baudrate) + 0.005
             if now >= deadline:
                 partial = self._splitter.pending
                 with self._cv:
@@ -275,7 +283,7 @@ class PtuLink:
         if r.kind is Kind.ERROR:
             with self._cv:
                 self._stats.protocol_errors += 1
-            err = PtuLimitError if "position" in r.message.lower() else PtuProtocolError
+            err = PtuLimitError if is_limit_error(r.message) else PtuProtocolError
             raise err(f"{self.name}: the unit refused {what!r}: '! {r.message}'", r)
         wants_value = value is None and cmd.queryable
         if wants_value != (r.value is not None):
