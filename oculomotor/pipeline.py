@@ -55,6 +55,23 @@ class Outputs:
     spawn: bool = False
     figure: Path | None = None
 
+    def check(self, scenario: Scenario | None = None) -> None:
+        """The files checked by the one output rule (:mod:`oculomotor.outputs`), against
+        each other and against ``scenario``'s own files, before any work."""
+        from oculomotor.outputs import FIGURE_SUFFIXES, Output, check_outputs
+
+        inputs: tuple[str, ...] = ()
+        if scenario is not None:
+            inputs = (scenario.source, scenario.plant.source, scenario.behavior.source)
+        check_outputs(
+            (
+                Output("--trace", self.trace, (".parquet",)),
+                Output("--rrd", self.recording, (".rrd",)),
+                Output("--png", self.figure, FIGURE_SUFFIXES, siblings=()),
+            ),
+            inputs,
+        )
+
 
 @dataclass(frozen=True)
 class RunReport:
@@ -191,6 +208,7 @@ class RunPlan:
         """The run in simulated time, checked, summarised, its files written."""
         from oculomotor.sim.parts import SimClock
 
+        self.outputs.check(self.scenario)
         self.laws()
         with self.writing() as sinks:
             wall0 = time.perf_counter()
@@ -221,6 +239,7 @@ class RunPlan:
         """The sinks that write the run's files (and its progress bar, with ``notes``): each
         file is renamed from its ``.partial`` when the block completes, removed when it
         raises."""
+        self.outputs.check(self.scenario)
         sinks: list[Sink] = []
         notes = resolve(self.notes)
         if notes is not None:
@@ -231,12 +250,6 @@ class RunPlan:
         if self.outputs.trace is not None:
             from oculomotor.sim.sinks import ParquetTraceSink
 
-            folder = Path(self.outputs.trace).parent
-            if not folder.is_dir():
-                raise ConfigError(
-                    f"expected an existing folder for the trace, got {str(folder)!r}",
-                    key="--trace",
-                )
             trace = ParquetTraceSink(self.outputs.trace)
             sinks.append(trace)
         with _recorder(self.outputs, self.scenario) as recorder:
@@ -296,11 +309,6 @@ def _recorder(outputs: Outputs, scenario: Scenario) -> Iterator[Any]:
 
     final = Path(outputs.recording) if outputs.recording is not None else None
     partial = final.with_name(final.name + ".partial") if final is not None else None
-    if final is not None and not final.parent.is_dir():
-        raise ConfigError(
-            f"expected an existing folder for the recording, got {str(final.parent)!r}",
-            key="--rrd",
-        )
     eyes = tuple(e.name for e in scenario.eyes)
     try:
         rec = recording(

@@ -1,10 +1,11 @@
 """The ``oculomotor`` command.
 
 Exit codes, one meaning each: 0 passed; 1 an expectation failed (or, for ``compile``, a build
-stopped incomplete); 2 bad input (a file, an argument, a cache folder, controllers that cannot
-be built from the given tuning); 3 the simulation could not go on (e.g. a Zeno loop); 4 an
-internal error (a bug: one line, the traceback with ``--debug``); 130 interrupted (Ctrl-C:
-one line, nothing half-written is presented as complete).
+stopped incomplete); 2 bad input (a file, an argument, an output path or a stdout that cannot
+be written, a cache folder, controllers that cannot be built from the given tuning); 3 the
+simulation could not go on (e.g. a Zeno loop); 4 an internal error (a bug: one line, the
+traceback with ``--debug``); 130 interrupted (Ctrl-C: one line, nothing half-written is
+presented as complete).
 
 One module per command (its arguments, its handler, its :class:`~.common.Command` record);
 what they share is in :mod:`.common`. Every command imports its heavy libraries (CasADi,
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -40,6 +42,8 @@ from oculomotor.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_SIMULATION,
     Command,
+    GuardedStream,
+    StdoutError,
     add_global_options,
 )
 from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
@@ -93,8 +97,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.DEBUG if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    stdout = sys.stdout
+    sys.stdout = GuardedStream(stdout)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()
+        return code
+    except StdoutError as exc:
+        _drop_stdout(stdout)
+        if exc.pipe:  # stdout closed early (e.g. piped into head): not an error of ours
+            return 0
+        print(f"error: cannot print the output: {exc.reason}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -107,8 +121,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted; nothing was written as complete", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error of ours
-        return 0
     except Exception as exc:
         if args.debug:
             traceback.print_exc()
@@ -118,3 +130,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+    finally:
+        sys.stdout = stdout
+
+
+def _drop_stdout(stdout: object) -> None:
+    """After stdout failed: point its descriptor at /dev/null, so the interpreter's own flush
+    at exit does not fail again with a traceback."""
+    try:
+        fd = stdout.fileno()  # type: ignore[attr-defined]
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, fd)
+        os.close(null)
+    except (AttributeError, OSError, ValueError):
+        pass

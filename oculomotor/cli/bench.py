@@ -6,16 +6,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, integer, path_arg
 
 
 def add_arguments(b: argparse.ArgumentParser) -> None:
-    b.add_argument("scenario", type=Path, nargs="?", default=None)
+    b.add_argument("scenario", type=path_arg, nargs="?", default=None)
     b.add_argument("--json", action="store_true", help="print one JSON object")
-    b.add_argument("--calls", type=int, default=400, help="recorded law calls replayed")
-    b.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    b.add_argument(
+        "--calls", type=integer(1, 1_000_000), default=400, help="recorded law calls replayed"
+    )
+    b.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

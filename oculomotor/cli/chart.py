@@ -7,8 +7,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, path_arg
 from oculomotor.errors import ConfigError
+
+# what an --out file of each format is called
+SUFFIXES = {"mermaid": (".mmd", ".mermaid", ".md"), "dot": (".dot", ".gv"), "svg": (".svg",)}
 
 
 def add_arguments(ch: argparse.ArgumentParser) -> None:
@@ -16,7 +19,7 @@ def add_arguments(ch: argparse.ArgumentParser) -> None:
     ch.add_argument(
         "--head", action="store_true", help="the head chart: two eyes and the coordination"
     )
-    ch.add_argument("--out", type=Path, default=None, help="write to FILE (default: stdout)")
+    ch.add_argument("--out", type=path_arg, default=None, help="write to FILE (default: stdout)")
 
 
 def cmd_chart(args: argparse.Namespace) -> int:
@@ -24,6 +27,9 @@ def cmd_chart(args: argparse.Namespace) -> int:
     the coordination region), drawn from the chart class itself (python-statemachine's
     diagram renderers): Mermaid text, Graphviz dot text, or SVG (which needs Graphviz's
     ``dot``)."""
+    from oculomotor.outputs import Output, check_outputs
+
+    check_outputs([Output("--out", args.out, SUFFIXES[args.format])])
     from oculomotor.automaton.chart import EyeChart, head_chart
 
     chart: type = head_chart(("left", "right")) if args.head else EyeChart
@@ -53,8 +59,6 @@ def cmd_chart(args: argparse.Namespace) -> int:
         sys.stdout.flush()
         return 0
     out = Path(args.out)
-    if not out.parent.is_dir():
-        raise ConfigError(f"expected an existing folder for {str(out)!r}", key="--out")
     partial = out.with_name(out.name + ".partial")
     partial.write_bytes(data)
     partial.replace(out)

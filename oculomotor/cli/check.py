@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, path_arg
 from oculomotor.errors import ConfigError
 
 
 def add_arguments(c: argparse.ArgumentParser) -> None:
-    c.add_argument("files", nargs="+", type=Path)
+    c.add_argument("files", nargs="+", type=path_arg)
 
 
 def cmd_check(args: argparse.Namespace) -> int:

@@ -1,6 +1,13 @@
 """What the ``oculomotor`` commands share: the exit codes, the global options, a command's
-record and the executor options of sweeps (a run's summary table, its JSON and its outputs are
-the run pipeline's, :mod:`oculomotor.pipeline`).
+record, the executor options of sweeps, the typed argument helpers and the guard on stdout (a
+run's summary table, its JSON and its outputs are the run pipeline's,
+:mod:`oculomotor.pipeline`; the rule for output paths is :mod:`oculomotor.outputs`).
+
+Every number on the command line is parsed by one of the typed helpers below
+(:func:`integer`, :func:`positive_float`, :func:`scheduler_address`), each with its bounds, so
+``--workers 0``, ``--baud nan`` or a 400-digit count is refused by argparse (exit 2, naming the
+option: "argument --workers: expected an integer from 1 to 1024, got '0'") before any work,
+never accepted or carried into an ``OverflowError`` deep inside.
 
 Nothing here imports more than the standard library at import time: ``oculomotor --help``
 loads this module and every command's, and must stay fast.
@@ -9,8 +16,11 @@ loads this module and every command's, and must stay fast.
 from __future__ import annotations
 
 import argparse
+import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 EXIT_BAD_INPUT = 2
@@ -50,8 +60,137 @@ def add_global_options(p: argparse.ArgumentParser, *, in_subcommand: bool) -> No
 
 def add_executor_options(p: argparse.ArgumentParser) -> None:
     """Where the runs of a sweep go: a process pool, or Dask (one of the three)."""
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, help="run on the Dask scheduler at ADDRESS")
+    p.add_argument("--workers", type=WORKERS, default=None, help="processes (default: all cores)")
     p.add_argument(
-        "--dask-local", type=int, default=None, metavar="N", help="run on a Dask LocalCluster of N"
+        "--scheduler",
+        type=scheduler_address,
+        default=None,
+        metavar="ADDRESS",
+        help="run on the Dask scheduler at ADDRESS (tcp://HOST:PORT or HOST:PORT)",
     )
+    p.add_argument(
+        "--dask-local",
+        type=WORKERS,
+        default=None,
+        metavar="N",
+        help="run on a Dask LocalCluster of N",
+    )
+
+
+# --- typed arguments ---------------------------------------------------------------------------
+
+_MAX_DIGITS = 30  # more digits than any bound below: refused unread (no 4300-digit int parsing)
+
+
+def integer(minimum: int, maximum: int) -> Callable[[str], int]:
+    """An argparse type: a whole number from ``minimum`` to ``maximum``."""
+
+    def parse(text: str) -> int:
+        expected = f"expected an integer from {minimum} to {maximum}"
+        t = text.strip()
+        if len(t) > _MAX_DIGITS:
+            raise argparse.ArgumentTypeError(f"{expected}, got a number of {len(t)} characters")
+        try:
+            n = int(t)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{expected}, got {text!r}") from None
+        if not minimum <= n <= maximum:
+            raise argparse.ArgumentTypeError(f"{expected}, got {text!r}")
+        return n
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def positive_float(maximum: float, *, zero: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number > 0 (``zero``: >= 0) and at most ``maximum``."""
+
+    def parse(text: str) -> float:
+        expected = f"expected a number {'>= 0' if zero else '> 0'} and at most {maximum:g}"
+        t = text.strip()
+        try:
+            x = float(t) if len(t) <= _MAX_DIGITS else math.inf
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{expected}, got {text!r}") from None
+        if not (math.isfinite(x) and (x >= 0 if zero else x > 0) and x <= maximum):
+            raise argparse.ArgumentTypeError(f"{expected}, got {text[:40]!r}")
+        return x
+
+    parse.__name__ = "number"
+    return parse
+
+
+WORKERS = integer(1, 1024)  # processes: --workers, --dask-local
+
+_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
+_HOST_PORT = re.compile(r"^\[?[A-Za-z0-9.:_-]+\]?:(\d{1,5})$")
+
+
+def scheduler_address(text: str) -> str:
+    """An argparse type: a Dask scheduler's address, ``SCHEME://HOST:PORT`` (tcp, tls, ws, wss,
+    inproc, ucx) or ``HOST:PORT``; checked here, so a typo is not a ten-second connect
+    timeout."""
+    expected = "expected a scheduler address such as tcp://HOST:PORT or HOST:PORT"
+    scheme, sep, rest = text.partition("://")
+    if sep and scheme not in _SCHEMES:
+        raise argparse.ArgumentTypeError(
+            f"{expected}, got the scheme {scheme!r} (known: {', '.join(_SCHEMES)})"
+        )
+    address = rest if sep else text
+    if scheme == "inproc" and sep and address and not any(c.isspace() for c in address):
+        return text
+    m = _HOST_PORT.match(address)
+    if m is None or not 1 <= int(m.group(1)) <= 65535:
+        raise argparse.ArgumentTypeError(f"{expected}, got {text!r}")
+    return text
+
+
+def path_arg(text: str) -> Path:
+    """An argparse type: a path, not empty (``Path('')`` would be the current folder)."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a path, got ''")
+    return Path(text)
+
+
+class StdoutError(Exception):
+    """Printing to stdout failed (a full device, a closed stream): the command's output is
+    lost, which is the user's setup, not a bug; ``reason`` says why."""
+
+    def __init__(self, reason: str, *, pipe: bool = False):
+        super().__init__(reason)
+        self.reason = reason
+        self.pipe = pipe  # the reader went away (``| head``): nothing to say
+
+
+class GuardedStream:
+    """``sys.stdout`` (or its ``buffer``) while a command runs: a write or flush that fails
+    raises :class:`StdoutError` instead of an ``OSError`` that cannot be told from a file's;
+    ``None`` (Python's stdout when the process started with it closed, where ``print`` would
+    drop the text silently) fails at the first write."""
+
+    def __init__(self, stream: Any):
+        self._stream = stream
+
+    def _call(self, name: str, *args: Any) -> Any:
+        if self._stream is None:
+            raise StdoutError("stdout is closed")
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError as exc:
+            raise StdoutError(exc.strerror or str(exc), pipe=True) from None
+        except (OSError, ValueError) as exc:  # ValueError: "I/O operation on closed file"
+            raise StdoutError(getattr(exc, "strerror", None) or str(exc)) from None
+
+    def write(self, data: Any) -> Any:
+        return self._call("write", data)
+
+    def flush(self) -> None:
+        if self._stream is not None:
+            self._call("flush")
+
+    @property
+    def buffer(self) -> GuardedStream:
+        return GuardedStream(getattr(self._stream, "buffer", None))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)

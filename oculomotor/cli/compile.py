@@ -6,17 +6,18 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import WORKERS, Command, integer, path_arg
 from oculomotor.errors import ConfigError
 
 
 def add_arguments(k: argparse.ArgumentParser) -> None:
-    k.add_argument("file", type=Path, help="a scenario, or a behavior (with --plant)")
+    k.add_argument("file", type=path_arg, help="a scenario, or a behavior (with --plant)")
     k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
-    k.add_argument("--max-n", type=int, default=None, help="saccade horizons 1..N (default n_max)")
-    k.add_argument("--cache", type=Path, default=None, help="cache folder")
+    k.add_argument(
+        "--max-n", type=integer(0, 1000), default=None, help="saccade horizons 1..N (default n_max)"
+    )
+    k.add_argument("--cache", type=path_arg, default=None, help="cache folder")
     k.add_argument(
         "--laws",
         choices=("all", "pursuit", "saccade", "fallback"),
@@ -26,13 +27,13 @@ def add_arguments(k: argparse.ArgumentParser) -> None:
     )
     k.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         default=None,
         help="processes building missing laws at once (default: one per core)",
     )
     k.add_argument(
         "--max-regions",
-        type=int,
+        type=integer(1, 10**9),
         default=None,
         help="stop a build at this many regions (it is then reported incomplete)",
     )
@@ -57,10 +58,6 @@ def cmd_compile(args: argparse.Namespace) -> int:
             file=args.file,
         )
     max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
-    if max_n < 0:
-        raise ConfigError(f"expected --max-n >= 0, got {max_n}", key="--max-n")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"expected --workers >= 1, got {args.workers}", key="--workers")
     cache = DiskCache(args.cache)
     kinds = EYE_KINDS if args.laws == "all" else (LawKind(args.laws),)
     print(

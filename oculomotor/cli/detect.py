@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, integer
 from oculomotor.errors import ConfigError
 
 
@@ -17,7 +17,9 @@ def add_arguments(dt: argparse.ArgumentParser) -> None:
     dt.add_argument("source", help="a video file, a device index (0, 1, ...) or /dev/videoN")
     dt.add_argument("--camera", default="ptu-d46-17.5", help="plant file whose camera model to use")
     dt.add_argument("--json", action="store_true", help="one JSON object per frame")
-    dt.add_argument("--max-frames", type=int, default=None, help="stop after N frames")
+    dt.add_argument(
+        "--max-frames", type=integer(1, 10**9), default=None, help="stop after N frames"
+    )
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
@@ -28,10 +30,6 @@ def cmd_detect(args: argparse.Namespace) -> int:
     from oculomotor.scenario import load_plant, resolve_reference
     from oculomotor.vision import Detector, open_source
 
-    if args.max_frames is not None and args.max_frames < 1:
-        raise ConfigError(
-            f"expected a positive number of frames, got {args.max_frames}", key="--max-frames"
-        )
     plant = load_plant(resolve_reference("plants", args.camera, Path.cwd() / "detect"))
     cam = plant.camera
     detector = None

@@ -12,9 +12,10 @@ import threading
 from types import FrameType
 from typing import Any
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, positive_float
 
 FAULTS = ("no-reply", "partial", "garbage", "late", "unplug")
+_FAULT_VALUE = positive_float(3600.0, zero=True)  # late=SECONDS
 
 
 def _fault(text: str) -> tuple[str, float]:
@@ -24,19 +25,25 @@ def _fault(text: str) -> tuple[str, float]:
             f"expected one of {', '.join(FAULTS)} (late=SECONDS), got {text!r}"
         )
     try:
-        v = float(value) if value else 0.5
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{name}: expected a number after '=', got {value!r}"
-        ) from None
+        v = _FAULT_VALUE(value) if value else 0.5
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{name}: {exc}") from None
     return name, v
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--baud", type=float, default=9600, help="wire rate emulated (default 9600)")
+    p.add_argument(
+        "--baud",
+        type=positive_float(10_000_000),
+        default=9600,
+        help="wire rate emulated (default 9600)",
+    )
     p.add_argument("--banner", action="store_true", help="print the start-up banner")
     p.add_argument(
-        "--time-scale", type=float, default=1.0, help="emulated seconds per real second (default 1)"
+        "--time-scale",
+        type=positive_float(1e6),
+        default=1.0,
+        help="emulated seconds per real second (default 1)",
     )
     p.add_argument(
         "--fault",

@@ -5,13 +5,12 @@ and the hardware's (frames, late ticks, link times, faults)."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, integer, path_arg, positive_float
 
 
 def add_arguments(hw: argparse.ArgumentParser) -> None:
-    hw.add_argument("scenario", type=Path)
+    hw.add_argument("scenario", type=path_arg)
     hw.add_argument(
         "--ptu",
         required=True,
@@ -26,13 +25,18 @@ def add_arguments(hw: argparse.ArgumentParser) -> None:
         help="an eye's camera: device index, /dev/videoN or a video file (default: the "
         "scenario's simulated target, measured ideally: hardware in the loop)",
     )
-    hw.add_argument("--baud", type=int, default=9600, help="serial rate (default 9600)")
     hw.add_argument(
-        "--duration", type=float, default=None, help="seconds (default: the scenario's)"
+        "--baud", type=integer(1, 10_000_000), default=9600, help="serial rate (default 9600)"
     )
-    hw.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    hw.add_argument(
+        "--duration",
+        type=positive_float(1e6),
+        default=None,
+        help="seconds (default: the scenario's)",
+    )
+    hw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
     hw.add_argument("--json", action="store_true", help="print one JSON object")
-    hw.add_argument("--rrd", type=Path, default=None, help="write a rerun recording (.rrd)")
+    hw.add_argument("--rrd", type=path_arg, default=None, help="write a rerun recording (.rrd)")
     hw.add_argument("--spawn", action="store_true", help="show the run in a rerun viewer")
 
 
@@ -43,6 +47,8 @@ def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    outputs = Outputs(recording=args.rrd, spawn=args.spawn)
+    outputs.check(scenario)  # before a port is opened or a law built
     eyes = [e.name for e in scenario.eyes]
     run = run_hw(
         scenario,
@@ -51,7 +57,7 @@ def cmd_hw(args: argparse.Namespace) -> int:
         baud=args.baud,
         cache=DiskCache(args.cache),
         duration_s=args.duration,
-        outputs=Outputs(recording=args.rrd, spawn=args.spawn),
+        outputs=outputs,
     )
     print(run.report.json() if args.json else run.table())
     return run.report.exit_code

@@ -6,17 +6,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
-from oculomotor.cli.common import EXIT_BAD_INPUT, Command
+from oculomotor.cli.common import EXIT_BAD_INPUT, WORKERS, Command, path_arg
 
 
 def add_arguments(rp: argparse.ArgumentParser) -> None:
-    rp.add_argument("target", type=Path, help="a scenario file or a folder of them")
-    rp.add_argument("--out", type=Path, required=True, help="folder for the report")
-    rp.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    rp.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    rp.add_argument("target", type=path_arg, help="a scenario file or a folder of them")
+    rp.add_argument("--out", type=path_arg, required=True, help="folder for the report")
+    rp.add_argument("--workers", type=WORKERS, default=None, help="processes (default: all cores)")
+    rp.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
 
 
 def cmd_report(args: argparse.Namespace) -> int:

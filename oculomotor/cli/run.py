@@ -5,29 +5,31 @@ trace."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from oculomotor.cli.common import Command
+from oculomotor.cli.common import Command, path_arg
 
 
 def add_arguments(r: argparse.ArgumentParser) -> None:
-    r.add_argument("scenario", type=Path)
+    r.add_argument("scenario", type=path_arg)
     r.add_argument("--json", action="store_true", help="print one JSON object")
-    r.add_argument("--png", type=Path, default=None, help="write a paper-style figure (PNG)")
+    r.add_argument("--png", type=path_arg, default=None, help="write a paper-style figure (PNG)")
     r.add_argument(
         "--online",
         action="store_true",
         help="solve the LPs online (HiGHS) instead of the explicit laws (the default)",
     )
-    r.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    r.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
     r.add_argument(
-        "--rrd", type=Path, default=None, help="write a rerun recording (.rrd) of the run"
+        "--rrd", type=path_arg, default=None, help="write a rerun recording (.rrd) of the run"
     )
     r.add_argument(
         "--spawn", action="store_true", help="show the run in a rerun viewer (needs a display)"
     )
     r.add_argument(
-        "--trace", type=Path, default=None, help="write a per-tick trace (Parquet), a row per eye"
+        "--trace",
+        type=path_arg,
+        default=None,
+        help="write a per-tick trace (Parquet), a row per eye",
     )
 
 

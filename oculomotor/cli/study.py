@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from oculomotor.cli.common import Command, add_executor_options
+from oculomotor.cli.common import Command, add_executor_options, integer, path_arg
 
 
 def add_arguments(st: argparse.ArgumentParser) -> None:
@@ -17,12 +16,17 @@ def add_arguments(st: argparse.ArgumentParser) -> None:
         help="search: chameleon vs human vs owl scanning; acceleration: the largest "
         "acceleration tracked vs v_max and the unit's acceleration bound",
     )
-    st.add_argument("--out", type=Path, required=True, help="folder for the table, PNG, rows")
-    st.add_argument("--directions", type=int, default=12, help="search: random target directions")
+    st.add_argument("--out", type=path_arg, required=True, help="folder for the table, PNG, rows")
+    st.add_argument(
+        "--directions", type=integer(1, 10_000), default=12, help="search: random target directions"
+    )
     add_executor_options(st)
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    from oculomotor.outputs import Output, check_outputs
+
+    check_outputs([Output("--out", args.out, folder=True)])
     from oculomotor.research import studies
 
     kw = {"workers": args.workers, "dask_local": args.dask_local, "scheduler": args.scheduler}

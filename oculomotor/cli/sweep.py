@@ -9,11 +9,11 @@ import json
 import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command, add_executor_options
+from oculomotor.cli.common import Command, add_executor_options, integer, path_arg
 
 
 def add_arguments(sw: argparse.ArgumentParser) -> None:
-    sw.add_argument("scenario", type=Path)
+    sw.add_argument("scenario", type=path_arg)
     sw.add_argument(
         "--param",
         action="append",
@@ -22,14 +22,16 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         help="a dotted key of the scenario file (targets[0].azimuth.frequency_hz), or of its "
         "behavior./plant. file (behavior.pursuit.v_max_deg_s2), and its values; repeatable",
     )
-    sw.add_argument("--repeat", type=int, default=1, help="runs per combination (seeds derived)")
+    sw.add_argument(
+        "--repeat", type=integer(1, 100_000), default=1, help="runs per combination (seeds derived)"
+    )
     sw.add_argument(
         "--unique-seeds",
         action="store_true",
         help="a different seed for every run (default: the same seeds across combinations)",
     )
     sw.add_argument(
-        "--out", type=Path, default=None, help="Parquet file (default: NAME-sweep.parquet)"
+        "--out", type=path_arg, default=None, help="Parquet file (default: NAME-sweep.parquet)"
     )
     add_executor_options(sw)
     sw.add_argument(
@@ -39,13 +41,16 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         help="laws: explicit (built once per tuning), online, or auto (online for a tuning "
         "with few ticks to run, where building would cost more than it saves)",
     )
-    sw.add_argument("--cache", type=Path, default=None, help="explicit-law cache folder")
+    sw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
     sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from oculomotor.research.sweep import parse_param, plan_sweep, run_sweep
+    from oculomotor.outputs import check_outputs
+    from oculomotor.research.sweep import parse_param, plan_sweep, run_sweep, sweep_output
 
+    out = args.out or Path(f"{Path(args.scenario).stem}-sweep.parquet")
+    check_outputs([sweep_output(out)], [args.scenario])
     plan = plan_sweep(
         args.scenario,
         [parse_param(text) for text in args.param],
@@ -55,7 +60,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         unique_seeds=args.unique_seeds,
     )
     print(plan.describe(), file=sys.stderr)
-    out = args.out or Path(f"{Path(args.scenario).stem}-sweep.parquet")
     report = run_sweep(
         plan, out, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local
     )

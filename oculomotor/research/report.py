@@ -36,6 +36,22 @@ class ReportRow:
     extra_figures: tuple[str, ...] = ()
 
 
+def _is_scenario(path: Path) -> bool:
+    """Whether ``path`` is a regular file with a ``[scenario]`` table in its first MB (a FIFO
+    or a device named ``*.toml`` is skipped, never opened: opening a FIFO waits for a
+    writer)."""
+    from oculomotor.scenario.loader import MAX_FILE_BYTES
+
+    if not path.is_file():
+        return False
+    try:
+        with path.open("rb") as f:
+            head = f.read(MAX_FILE_BYTES)
+    except OSError:
+        return False
+    return b"[scenario]" in head
+
+
 def scenario_files(target: str | Path) -> list[Path]:
     """A scenario file, or every ``*.toml`` with a ``[scenario]`` table under a folder."""
     p = Path(target)
@@ -43,9 +59,7 @@ def scenario_files(target: str | Path) -> list[Path]:
         return [p]
     if not p.is_dir():
         raise ConfigError(f"expected a scenario file or folder, got {str(p)!r}", key="target")
-    files = sorted(
-        f for f in p.rglob("*.toml") if f.read_text(errors="replace").find("[scenario]") >= 0
-    )
+    files = sorted(f for f in p.rglob("*.toml") if _is_scenario(f))
     if not files:
         raise ConfigError(f"expected scenario files under {str(p)!r}, found none", key="target")
     return files
@@ -105,10 +119,13 @@ def run_report(
 ) -> tuple[list[ReportRow], Path]:
     """Run every scenario of ``target`` into ``out`` (created) on ``workers`` processes
     (default: every core); returns the rows and the summary's path (``out/README.md``)."""
+    from oculomotor.outputs import Output, check_outputs
+
     files = scenario_files(target)
+    check_outputs([Output("--out", out, folder=True)], files)
     out = Path(out)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(exist_ok=True)  # in an existing folder: the one output rule
     except OSError as exc:
         raise ConfigError(f"cannot create the report folder: {exc}", key="--out") from exc
     workers = workers or os.cpu_count() or 1

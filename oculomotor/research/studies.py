@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from oculomotor.errors import ConfigError
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.research.sweep import Param, SweepReport, plan_sweep, run_sweep
 from oculomotor.scenario.paths import shipped_dir
@@ -90,10 +89,13 @@ def _markdown(rows: Sequence[dict[str, Any]], cols: Sequence[tuple[str, str]]) -
 
 
 def _out_dir(out: str | os.PathLike[str]) -> Path:
+    """``--out``, checked by the one output rule (:mod:`oculomotor.outputs`), created if
+    missing (its parent must exist)."""
+    from oculomotor.outputs import Output, check_outputs
+
+    check_outputs([Output("--out", out, folder=True)])
     path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"expected a folder, got the file {str(path)!r}", key="--out")
-    path.mkdir(parents=True, exist_ok=True)
+    path.mkdir(exist_ok=True)
     return path
 
 

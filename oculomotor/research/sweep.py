@@ -601,15 +601,22 @@ def _prebuild(plan: SweepPlan, todo: Sequence[RunSpec], stream: Stream) -> dict[
     return status
 
 
+def sweep_output(out: str | os.PathLike[str]) -> Any:
+    """``--out`` of a sweep, as the one output rule (:mod:`oculomotor.outputs`) sees it: a
+    Parquet file, its partial rows and its temporary table written beside it."""
+    from oculomotor.outputs import Output
+
+    return Output("--out", out, (".parquet",), siblings=(".partial.jsonl", ".tmp"))
+
+
 def _check_run(
     out: str | os.PathLike[str], workers: int | None, scheduler: str | None, dask_local: int | None
 ) -> Path:
     """:func:`run_sweep`'s options checked (ConfigError naming the option); ``out`` as a path."""
+    from oculomotor.outputs import check_outputs
+
+    check_outputs([sweep_output(out)])
     out = Path(out)
-    if out.suffix != ".parquet":
-        raise ConfigError(f"expected a .parquet file, got {str(out)!r}", key="--out")
-    if not out.parent.is_dir():
-        raise ConfigError(f"expected an existing folder, got {str(out.parent)!r}", key="--out")
     if scheduler is not None and dask_local is not None:
         raise ConfigError("expected --scheduler or --dask-local, got both", key="--scheduler")
     for name, n in (("--workers", workers), ("--dask-local", dask_local)):

@@ -184,6 +184,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 import tomllib
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
@@ -213,6 +214,7 @@ from oculomotor.models.trajectory import (
     Still,
     Target,
 )
+from oculomotor.outputs import kind_of
 from oculomotor.scenario.model import (
     ActuatorSpec,
     CameraKind,
@@ -341,18 +343,29 @@ def check_file(path: PathLike) -> object:
 # --- reading and locating errors -------------------------------------------------------------
 
 
+def _read_bytes(path: Path) -> bytes:
+    """A file's bytes, if it is a regular file of at most :data:`MAX_FILE_BYTES`. What it is
+    is asked of ``os.stat`` before it is opened (opening a FIFO waits for a writer, for ever
+    if none comes; ``/dev/zero`` never ends), and at most one byte over the limit is read
+    (the file may grow between the two)."""
+    mode = os.stat(path).st_mode
+    if not stat.S_ISREG(mode):
+        raise ConfigError(f"expected a regular TOML file, got {kind_of(mode)}", file=str(path))
+    with open(path, "rb") as f:
+        raw = f.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(
+            f"expected a TOML file of at most {MAX_FILE_BYTES} bytes, got more", file=str(path)
+        )
+    return raw
+
+
 def _read(path: PathLike) -> dict[str, Any]:
     if not isinstance(path, str | os.PathLike) or not str(path):
         raise ConfigError(f"expected the path of a TOML file, got {path!r}", key="path")
     try:
-        raw = Path(path).read_bytes()
-        if len(raw) > MAX_FILE_BYTES:
-            raise ConfigError(
-                f"expected a TOML file of at most {MAX_FILE_BYTES} bytes, got {len(raw)}",
-                file=str(path),
-            )
         # a UTF-8 byte-order mark (some editors write one) is not part of the text
-        text = raw.decode("utf-8-sig")
+        text = _read_bytes(Path(path)).decode("utf-8-sig")
     except OSError as exc:
         raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from exc
     except UnicodeDecodeError as exc:
