@@ -175,7 +175,7 @@ def test_compile_refuses_no_workers(tmp_path, capsys):
     assert main(["compile", str(PAPER / "accel-60.toml"), "--workers", "0",
                  "--cache", str(tmp_path / "c")]) == 2  # fmt: skip
     err = capsys.readouterr().err
-    assert "--workers" in err and "expected --workers >= 1, got 0" in err and "Traceback" not in err
+    assert "--workers" in err and "argument --workers: expected an integer from 1" in err and "Traceback" not in err
 
 
 def test_durations_too_short_or_too_long_are_exit_2(tmp_path, capsys):
