@@ -43,6 +43,12 @@ CASES = [
 ]
 
 
+@pytest.fixture(autouse=True)
+def in_tmp(tmp_path, monkeypatch):
+    """A value wrongly accepted must not leave its run's folders in the checkout."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.mark.parametrize(
     "prefix,option,value",
     [(p, o, v) for p, o, vs in CASES for v in vs],
