@@ -141,6 +141,7 @@ def test_summary_matches_result():
 
 def test_cli_png_figure(tmp_path, capsys):
     out = tmp_path / "fig" / "run.png"
+    out.parent.mkdir()  # an output's folder must exist (one rule for every output, issue 27)
     path = ROOT / "scenarios" / "paper" / "accel-140.toml"
     assert main(["run", str(path), "--json", "--png", str(out)]) == 0
     summary_ = json.loads(capsys.readouterr().out)
