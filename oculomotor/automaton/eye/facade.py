@@ -152,8 +152,7 @@ class Eye:
 
     def step(self, tick: int, time_s: float, state: EyeState, obs: FrameSource) -> Command:
         """:meth:`advance`'s command alone."""
-        self._engine.begin(tick, time_s, state, obs, None)
-        return self._engine.finish(state).command
+        return self.advance(tick, time_s, state, obs).command
 
     def update(
         self, tick: int, time_s: float, state: EyeState, obs: FrameSource,
@@ -169,7 +168,7 @@ class Eye:
 
     def act(self, state: EyeState) -> Command:
         """:meth:`finish`'s command alone."""
-        return self._engine.finish(state).command
+        return self.finish(state).command
 
     # ------------------------------------------------------------------ a coordinator's
     def send(self, event: Event, **numbers: object) -> None:
