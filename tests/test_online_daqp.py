@@ -123,3 +123,82 @@ def test_online_backend_is_daqp_and_highs_stays_reachable():
     assert online_solver("online-highs") is OnlineLP
     laws = oculomotor.sim.run.scenario_laws(SCENARIO, "online")
     assert isinstance(laws.pan.pursuit._solver, DaqpLP)
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    """The pursuit and saccade parameters of the pan axis, in the order a run of the paper
+    scenario asks them (the explicit laws' run, both eyes interleaved)."""
+    from oculomotor.bench import Recording
+    from oculomotor.sim.run import scenario_laws, simulate
+
+    laws = scenario_laws(SCENARIO, "explicit")
+    rec = laws.replace_laws(lambda axis, kind, law: Recording(law))
+    simulate(SCENARIO, laws=rec)
+    pan = rec.axes[0]
+    return pan.pursuit.calls, pan.saccade.calls
+
+
+def test_warm_started_daqp_agrees_with_highs_on_recorded_inputs(recorded, pan_problems):
+    """On a run's own inputs, in their order (each solve starts from the last one's active
+    set), the DAQP laws answer as the HiGHS laws; and they do start warm (fewer iterations)."""
+    pursuit, saccades = pan_problems
+    pursuit_calls, saccade_calls = recorded
+    assert len(pursuit_calls) > 100 and len(saccade_calls) > 20
+    laws = (
+        (OnlinePursuitLaw(pursuit, solver=DaqpLP), OnlinePursuitLaw(pursuit), pursuit_calls),
+        (
+            OnlineMinTimeSaccadeLaw(saccades, fallback=False, solver=DaqpLP),
+            OnlineMinTimeSaccadeLaw(saccades, fallback=False),
+            saccade_calls,
+        ),
+    )
+    for fast, ref, calls in laws:
+        for p in calls:
+            info, info_ref = fast(p)[1], ref(p)[1]
+            assert info.status is info_ref.status and info.horizon == info_ref.horizon, p
+            if info.feasible:
+                assert _same_cost(info.cost, info_ref.cost), (p, info, info_ref)
+    solver = OnlinePursuitLaw(pursuit, solver=DaqpLP)._solver
+    model = solver._model
+    iterations: dict[bool, list[int]] = {True: [], False: []}
+
+    class Counting:  # DAQP's model, its iterations kept
+        update = model.update
+
+        def solve(self):
+            out = model.solve()
+            iterations[solver.warm].append(out[3]["iterations"])
+            return out
+
+    solver._model = Counting()
+    for warm in (False, True):
+        solver.warm = warm
+        solver.reset()
+        for p in pursuit_calls:
+            solver.solve(p)
+    assert np.median(iterations[True]) * 5 < np.median(iterations[False]), iterations
+
+
+def test_reset_replays_a_warm_started_law_bit_identically(recorded, pan_problems):
+    """After reset() a warm-started law answers a sequence as a fresh one does, bit for bit,
+    whatever it solved before (each run starts with reset_laws)."""
+    from oculomotor.control.law import reset_laws
+    from oculomotor.sim.run import scenario_laws
+
+    pursuit, _ = pan_problems
+    calls = recorded[0]
+    fresh = OnlinePursuitLaw(pursuit, solver=DaqpLP)
+    used = OnlinePursuitLaw(pursuit, solver=DaqpLP)
+    for p in calls[::-3]:  # another history first
+        used(p)
+    used.reset()
+    for p in calls:
+        (u, info), (v, info_v) = fresh(p), used(p)
+        assert u == v and info == info_v, p
+    # a run's laws: every online law and its solvers are reset by reset_laws
+    laws = scenario_laws(SCENARIO, "online")
+    assert reset_laws([laws]) == 4
+    for axis in laws.axes:
+        assert axis.pursuit._solver._cold
+        assert all(s._cold for s in axis.saccade.near._solvers)

@@ -302,7 +302,10 @@ def _explicit(
             "region are solved online",
             job.label,
         )
-        backstop = online_solver()(job.lp)  # the fastest online solver that agrees
+        # the fastest online solver that agrees, cold each call: the explicit law keeps no
+        # state a run could reset, so a hole's answer must be a function of p alone
+        solver = online_solver()
+        backstop = DaqpLP(job.lp, warm=False) if solver is DaqpLP else solver(job.lp)
     with build_bar(out, f"{job.label} tree") as tree_bar:
         law = ExplicitLaw(
             compiled,

@@ -490,9 +490,13 @@ class PlannedSaccadeLaw(StatefulLaw):
         return state
 
     def reset(self) -> None:
-        """Forget the kept plans and the planner's solver history (a run starts afresh)."""
+        """Forget the kept plans, the planner's solver history and the near laws' (warm
+        starts of an online law; a run starts afresh)."""
         self._plans.clear()
         self.planner.reset()
+        near_reset = getattr(self.near, "reset", None)
+        if near_reset is not None:
+            near_reset()
 
     @property
     def last_plan_time_s(self) -> float:

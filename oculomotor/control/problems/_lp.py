@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 import hashlib
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -152,6 +152,15 @@ class LPSolver(Protocol):
     lp: ParametricLP
 
     def solve(self, p: np.ndarray) -> LPSolution: ...
+
+
+def reset_solvers(solvers: Iterable[Any]) -> None:
+    """Call ``reset()`` on each solver that has one (a warm-started solver forgets its last
+    answer; :class:`OnlineLP` keeps none)."""
+    for s in solvers:
+        reset = getattr(s, "reset", None)
+        if reset is not None:
+            reset()
 
 
 # How a law makes the solver of each of its LPs (a class such as OnlineLP or DaqpLP).

@@ -22,7 +22,13 @@ from oculomotor.control.problems._invariant import (
     pursuit_constraints,
     robust_invariant_set,
 )
-from oculomotor.control.problems._lp import LPSolverFactory, OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._lp import (
+    LPSolverFactory,
+    OnlineLP,
+    ParametricLP,
+    SolveStatus,
+    reset_solvers,
+)
 from oculomotor.control.tuning import PursuitTuning
 from oculomotor.models.plant import TrackingModel
 
@@ -103,6 +109,10 @@ class OnlinePursuitLaw:
         self.problem = problem
         self._solver = solver(problem.lp)
         self._iu = problem.u_index
+
+    def reset(self) -> None:
+        """Forget the solver's warm start, if it keeps one (a run starts afresh)."""
+        reset_solvers([self._solver])
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         sol = self._solver.solve(p)

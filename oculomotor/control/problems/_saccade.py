@@ -20,7 +20,13 @@ import numpy as np
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.polytope import Polytope
 from oculomotor.control.problems._builder import LPBuilder
-from oculomotor.control.problems._lp import LPSolverFactory, OnlineLP, ParametricLP, SolveStatus
+from oculomotor.control.problems._lp import (
+    LPSolverFactory,
+    OnlineLP,
+    ParametricLP,
+    SolveStatus,
+    reset_solvers,
+)
 from oculomotor.control.problems._pursuit import OnlinePursuitLaw, PursuitProblem
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.errors import ControllerBuildError
@@ -184,6 +190,10 @@ class OnlineMinTimeSaccadeLaw:
         self._iu = [lp.labels["u"].start for lp in problems.horizons]
         self._iu_fb = problems.fallback.labels["u"].start
         self.domain = saccade_domain(problems.model.axis)
+
+    def reset(self) -> None:
+        """Forget the solvers' warm starts, if they keep one (a run starts afresh)."""
+        reset_solvers([*self._solvers, self._fallback])
 
     def feasible_horizons(self, p: np.ndarray) -> list[bool]:
         """Feasibility of every horizon's LP at ``p`` (for tests and diagnostics)."""
