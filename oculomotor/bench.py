@@ -136,6 +136,85 @@ def _law_rows(
     return rows
 
 
+class _TimedModel:
+    """DAQP's model inside a :class:`~oculomotor.control.problems.DaqpLP`, its calls timed:
+    ``update`` + ``solve`` through DAQP's own Python interface (``api_s``) and the solve
+    inside DAQP as it reports it (``solve_s``)."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+        self.api_s = 0.0
+        self.solve_s = 0.0
+        self._t0 = 0.0
+
+    def update(self, **kw: Any) -> Any:
+        self._t0 = time.perf_counter()
+        return self.model.update(**kw)
+
+    def solve(self) -> Any:
+        out = self.model.solve()
+        self.api_s += time.perf_counter() - self._t0
+        self.solve_s += out[3]["solve_time"]
+        return out
+
+
+def _time_daqp_law(law: Any, daqps: list[Any], calls: list[np.ndarray]) -> dict[str, float]:
+    """p50 (us) of ``law``'s calls on ``calls`` in order (after a reset, as in a run), of
+    DAQP's ``update`` + ``solve`` within them, and of DAQP's solve as it reports it."""
+    timed = [_TimedModel(s._model) for s in daqps]
+    for s, t in zip(daqps, timed, strict=True):
+        s._model = t
+    law.reset()
+    whole, api, own = [], [], []
+    try:
+        for p in calls:
+            a0, s0 = sum(t.api_s for t in timed), sum(t.solve_s for t in timed)
+            t0 = time.perf_counter()
+            law(p)
+            whole.append(time.perf_counter() - t0)
+            api.append(sum(t.api_s for t in timed) - a0)
+            own.append(sum(t.solve_s for t in timed) - s0)
+    finally:
+        for s, t in zip(daqps, timed, strict=True):
+            s._model = t.model
+        law.reset()
+    return {
+        k: float(np.percentile(np.asarray(x) * 1e6, 50))
+        for k, x in (("call", whole), ("api", api), ("solve", own))
+    }
+
+
+def _daqp_overhead(recorded: UnitLaws, online: UnitLaws, max_calls: int) -> list[dict[str, Any]]:
+    """For each online DAQP law, on the recorded inputs: the law's call against DAQP's own
+    share of it, p50 (us): ``call_p50_us`` the whole call, ``api_p50_us`` DAQP's ``update`` +
+    ``solve`` calls within it, ``solve_p50_us`` DAQP's solve as it reports it. The glue is
+    the rest."""
+    from oculomotor.control.problems import DaqpLP
+
+    rows = []
+    for i, axis in enumerate(("pan", "tilt")):
+        for kind in ("pursuit", "saccade"):
+            wrapper = getattr(recorded.axes[i], kind)
+            law = getattr(online.axes[i], kind)
+            law = getattr(law, "near", law)
+            daqps = [s for s in getattr(law, "solvers", ()) if isinstance(s, DaqpLP)]
+            calls = wrapper.calls[:max_calls]
+            if not daqps or not calls:
+                continue
+            t = _time_daqp_law(law, daqps, calls)
+            rows.append(
+                {
+                    "law": f"{kind}-{axis}",
+                    "calls": len(calls),
+                    "call_p50_us": round(t["call"], 1),
+                    "api_p50_us": round(t["api"], 1),
+                    "solve_p50_us": round(t["solve"], 1),
+                    "call_over_api": round(t["call"] / t["api"], 2) if t["api"] > 0 else None,
+                }
+            )
+    return rows
+
+
 def run_bench(
     scenario: Scenario,
     *,
@@ -167,11 +246,13 @@ def run_bench(
     t50, t99 = percentiles_us(ticks)
     f50, f99 = percentiles_us(frame_ticks or ticks)
     ratios = peer_ratios(rows)
+    overhead = _daqp_overhead(recorded, online, max_calls)
     vision = _vision_bench(scenario, cache)
     return {
         "scenario": scenario.name,
         "laws": rows,
         "ratios": ratios,
+        "daqp_overhead": overhead,
         "tick": {
             "p50_us": round(t50, 1),
             "p99_us": round(t99, 1),
@@ -263,31 +344,75 @@ def _saccade_bench(cache: DiskCache | None) -> dict[str, Any]:
     return out
 
 
-def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> dict[str, Any]:
-    """A two-eye head, control only: per-tick p50/p99 of the whole loop, and simulated
-    seconds per wall second of ``simulate`` (set-up included). Each figure is the best of
-    ``runs`` runs in this process with warm laws (timeit's convention: the machine's noise
-    only ever adds time)."""
-    laws = scenario_laws(scenario, "explicit", cache)
+# The head sizes the bench times (eyes): the per-eye cost of a tick should stay about constant.
+HEAD_SIZES = (1, 2, 4, 8)
+
+
+def _point(v: np.ndarray) -> tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def head_with_eyes(scenario: Scenario, n: int) -> Scenario:
+    """``scenario`` with ``n`` forward-facing eyes spread evenly over the first two eyes'
+    span (one eye: at their midpoint), each starting as the first does; no expectations."""
+    import dataclasses
+
+    first, last = scenario.eyes[0], scenario.eyes[-1]
+    a, b = np.asarray(first.position_m), np.asarray(last.position_m)
+    where = [0.5] if n == 1 else list(np.linspace(0.0, 1.0, n))
+    eyes = tuple(
+        dataclasses.replace(first, name=f"eye{i + 1}", position_m=_point(a + w * (b - a)))
+        for i, w in enumerate(where)
+    )
+    return dataclasses.replace(scenario, eyes=eyes, expectations=())
+
+
+def _head_runs(scenario: Scenario, laws: UnitLaws, runs: int) -> dict[str, float]:
+    """Per-tick p50/p99 (all ticks, and without those that planned a saccade) and simulated
+    seconds per wall second, each the best of ``runs`` runs (timeit's convention: the
+    machine's noise only ever adds time)."""
     simulate(scenario, laws=laws)  # warm-up: compiled kernels and caches loaded
-    best_factor, p50, p99, w50, w99 = 0.0, math.inf, math.inf, math.inf, math.inf
+    best = {"factor": 0.0, "p50": math.inf, "p99": math.inf, "w50": math.inf, "w99": math.inf}
     for _ in range(runs):
         timer = TickTimer(tuple(a.saccade for a in laws.axes))
         result = simulate(scenario, laws=laws, sinks=(timer,))
-        best_factor = max(best_factor, result.sim_time_s / result.wall_time_s)
+        best["factor"] = max(best["factor"], result.sim_time_s / result.wall_time_s)
         q50, q99 = percentiles_us(timer.intervals)
         r50, r99 = percentiles_us(timer.frame_intervals() or timer.intervals)
-        p50, p99, w50, w99 = min(p50, q50), min(p99, q99), min(w50, r50), min(w99, r99)
+        for key, value in (("p50", q50), ("p99", q99), ("w50", r50), ("w99", r99)):
+            best[key] = min(best[key], value)
+    return best
+
+
+def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> dict[str, Any]:
+    """The head, control only: per-tick p50/p99 of the whole loop and simulated seconds per
+    wall second of ``simulate`` (set-up included), for the scenario's own eyes
+    (``head_tick``) and for :data:`HEAD_SIZES` eyes (``head_ticks``), warm laws."""
+    laws = scenario_laws(scenario, "explicit", cache)
+    own = _head_runs(scenario, laws, runs)
+    sizes = []
+    for n in HEAD_SIZES:
+        b = own if n == len(scenario.eyes) else _head_runs(head_with_eyes(scenario, n), laws, runs)
+        sizes.append(
+            {
+                "eyes": n,
+                "p50_us": round(b["p50"], 1),
+                "p99_us": round(b["p99"], 1),
+                "without_onset_p99_us": round(b["w99"], 1),
+                "realtime_factor": round(b["factor"], 1),
+            }
+        )
     return {
         "head_scenario": scenario.name,
         "head_tick": {
             "eyes": len(scenario.eyes),
-            "p50_us": round(p50, 1),
-            "p99_us": round(p99, 1),
-            "without_onset_p50_us": round(w50, 1),
-            "without_onset_p99_us": round(w99, 1),
+            "p50_us": round(own["p50"], 1),
+            "p99_us": round(own["p99"], 1),
+            "without_onset_p50_us": round(own["w50"], 1),
+            "without_onset_p99_us": round(own["w99"], 1),
         },
-        "head_realtime_factor": round(best_factor, 1),
+        "head_realtime_factor": round(own["factor"], 1),
+        "head_ticks": sizes,
     }
 
 
@@ -415,6 +540,15 @@ def _format_laws(res: dict[str, Any]) -> list[str]:
 
 def format_bench(res: dict[str, Any]) -> str:
     lines = [f"bench on scenario {res['scenario']}", *_format_laws(res)]
+    for o in res.get("daqp_overhead", ()):
+        if o["call_over_api"] is None:
+            lines.append(f"  online DAQP {o['law']}: no LP solved on these inputs (landed)")
+            continue
+        lines.append(
+            f"  online DAQP {o['law']}: a call p50 {o['call_p50_us']:.1f} us, of it DAQP's "
+            f"update + solve {o['api_p50_us']:.1f} us ({o['call_over_api']}x), its solve "
+            f"{o['solve_p50_us']:.1f} us"
+        )
     t = res["tick"]
     lines.append(
         f"  full control tick of one eye, explicit laws (measure, IK, estimator, guards, laws,"
@@ -432,6 +566,14 @@ def format_bench(res: dict[str, Any]) -> str:
         f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
         f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
     )
+    one = next((h for h in res.get("head_ticks", ()) if h["eyes"] == 1), None)
+    for h in res.get("head_ticks", ()):
+        per_eye = f", {h['p50_us'] / one['p50_us']:.2f}x one eye's p50" if one else ""
+        lines.append(
+            f"    {h['eyes']} eyes: p50 {h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without "
+            f"onsets {h['without_onset_p99_us']:.0f} us), {h['realtime_factor']:.0f}x real time"
+            + per_eye
+        )
     lines += _format_extras(res)
     return "\n".join(lines)
 

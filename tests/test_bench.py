@@ -56,6 +56,19 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
     head = out["head_tick"]
     assert head["eyes"] == 2 and 0 < head["p50_us"] <= head["p99_us"]
     assert out["head_realtime_factor"] > 0 and out["head_scenario"] == "binocular-sinusoid"
+    # heads of 1, 2, 4 and 8 eyes; the two-eye entry is the scenario's own head
+    sizes = out["head_ticks"]
+    assert [h["eyes"] for h in sizes] == [1, 2, 4, 8]
+    for h in sizes:
+        assert {"eyes", "p50_us", "p99_us", "realtime_factor"} <= set(h), h
+        assert 0 < h["p50_us"] <= h["p99_us"] and h["realtime_factor"] > 0, h
+    assert sizes[1]["p50_us"] == head["p50_us"]
+    # the online DAQP laws' calls against DAQP's own share of them
+    over = {o["law"]: o for o in out["daqp_overhead"]}
+    for law in ("pursuit-pan", "pursuit-tilt", "saccade-pan"):
+        o = over[law]
+        assert 0 < o["solve_p50_us"] <= o["api_p50_us"] <= o["call_p50_us"], o
+        assert o["call_over_api"] >= 1.0, o
     assert list(cache.glob("saccade_N1-*.npz"))  # the missing law was built and cached
     # saccades of every size: the per-frame call, and the onset plans on their own
     frame = out["saccade_frame"]
@@ -117,3 +130,20 @@ def test_agreement_check_flags_a_perturbed_solver():
     assert "outside the optimal set" in bad["disagreement"]
     for key in ("p50_us", "p99_us", "max_us", "cold_p50_us", "cold_p99_us", "cold_max_us"):
         assert by["online-daqp"][key] > 0, key
+
+
+def test_head_with_eyes_spreads_the_first_eyes_span():
+    """The bench's heads of n eyes: n distinct names, spread evenly between the scenario's
+    first and last eye (one eye at their midpoint), each starting as the first does."""
+    import numpy as np
+
+    from oculomotor.bench import default_head_scenario, head_with_eyes
+
+    base = default_head_scenario()
+    for n in (1, 2, 4, 8):
+        sc = head_with_eyes(base, n)
+        assert len(sc.eyes) == n and len({e.name for e in sc.eyes}) == n
+        assert all(e.start == base.eyes[0].start for e in sc.eyes) and not sc.expectations
+        ys = [e.position_m[1] for e in sc.eyes]
+        want = [0.0] if n == 1 else np.linspace(0.1, -0.1, n)
+        np.testing.assert_allclose(ys, want, atol=1e-12)

@@ -114,6 +114,11 @@ class OnlinePursuitLaw:
         """Forget the solver's warm start, if it keeps one (a run starts afresh)."""
         reset_solvers([self._solver])
 
+    @property
+    def solvers(self) -> tuple[object, ...]:
+        """The LP solvers this law calls (the bench times their share of a call)."""
+        return (self._solver,)
+
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         sol = self._solver.solve(p)
         N = self.problem.tuning.horizon

@@ -195,6 +195,11 @@ class OnlineMinTimeSaccadeLaw:
         """Forget the solvers' warm starts, if they keep one (a run starts afresh)."""
         reset_solvers([*self._solvers, self._fallback])
 
+    @property
+    def solvers(self) -> tuple[object, ...]:
+        """The LP solvers this law calls (the bench times their share of a call)."""
+        return (*self._solvers, self._fallback)
+
     def feasible_horizons(self, p: np.ndarray) -> list[bool]:
         """Feasibility of every horizon's LP at ``p`` (for tests and diagnostics)."""
         q = np.clip(np.asarray(p, dtype=float), *self.domain)
