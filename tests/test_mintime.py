@@ -256,3 +256,28 @@ def test_an_outrunning_target_is_unreachable_and_a_fast_one_is_caught_up(laws):
     N, states, _ = _closed_loop(law, laws.pan.model, p0, 200)
     assert N is not None and not landing_set(SCENARIO.behavior.saccade).contains(states[-1][:4])
     assert abs(states[-1, 2]) <= d(0.5) + TOL and abs(states[-1, 3]) <= d(1.0) + TOL
+
+
+def test_a_reset_planner_plans_as_a_fresh_one(laws):
+    """reset() keeps the HiGHS instances (a run does not build them again) but clears their
+    solver state: after another history, the plans are a fresh planner's, bit for bit."""
+    model, tuning = laws.pan.model, SCENARIO.behavior.saccade
+    states = _samples(model.axis, np.random.default_rng(11), 40)
+    used = MinTimePlanner(model, tuning)
+    for p in states[::-1]:  # another history first: warm bases, tightened angle bounds
+        used.plan(p)
+    kept = dict(used._lps)
+    assert len(kept) > 5
+    used.reset()
+    assert used._lps == kept  # the instances are kept
+    fresh = MinTimePlanner(model, tuning)
+    planned = 0
+    for p in states:
+        a, b = fresh.plan(p), used.plan(p)
+        assert (a is None) == (b is None), p
+        if a is not None:
+            planned += 1
+            assert a.horizon == b.horizon and a.lp_solves == b.lp_solves, p
+            np.testing.assert_array_equal(a.u, b.u)
+            np.testing.assert_array_equal(a.x, b.x)
+    assert planned > 20

@@ -157,6 +157,16 @@ class _HorizonLP:
         self._psi = ip.astype(np.int32)
         self._tight = False  # angle bounds other than the range's are set on the model
 
+    def reset(self) -> None:
+        """Forget the last solve (its basis and solution): the next solve is a fresh
+        instance's (the per-call bounds and costs are set by every solve; tighter angle
+        bounds left by the last one are put back)."""
+        if self._tight:
+            psi = self._psi
+            self.h.changeColsBounds(self.N, psi, self.lo[psi], self.hi[psi])
+            self._tight = False
+        self.h.clearSolver()
+
     def solve(
         self,
         psi0: float,
@@ -267,8 +277,10 @@ class MinTimePlanner:
 
     def reset(self) -> None:
         """Forget every solver's history (warm starts): the next answers are those of a
-        fresh planner."""
-        self._lps.clear()
+        fresh planner. The HiGHS instances are kept (a run does not build them again, which
+        cost most of a plan's time in a run's first saccades), their solver state cleared."""
+        for lp in self._lps.values():
+            lp.reset()
 
     # ------------------------------------------------------------------ pieces
     def targets(self, p: np.ndarray, n: int) -> np.ndarray:
