@@ -14,7 +14,7 @@ import hashlib
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import casadi as ca
 import numpy as np
@@ -60,8 +60,10 @@ class LPMatrices:
         return h.hexdigest()
 
 
-@dataclass(frozen=True)
-class LPSolution:
+class LPSolution(NamedTuple):
+    """One solve's answer (a named tuple: made at every online call, where a frozen
+    dataclass's construction costs a few times more)."""
+
     status: SolveStatus
     z: np.ndarray
     cost: float

@@ -190,6 +190,9 @@ class OnlineMinTimeSaccadeLaw:
         self._iu = [lp.labels["u"].start for lp in problems.horizons]
         self._iu_fb = problems.fallback.labels["u"].start
         self.domain = saccade_domain(problems.model.axis)
+        # T_set's rows as Polytope.contains tests them (its default tolerance added once)
+        self._t_H = problems.t_set.H
+        self._t_h = problems.t_set.h + 1e-9
 
     def reset(self) -> None:
         """Forget the solvers' warm starts, if they keep one (a run starts afresh)."""
@@ -207,9 +210,10 @@ class OnlineMinTimeSaccadeLaw:
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
         p = np.asarray(p, dtype=float)
-        if self.problems.t_set.contains(p[:4]):
+        if (self._t_H.dot(p[:4]) <= self._t_h).all():  # landed: p in T_set
             return 0.0, LawInfo(LawStatus.LANDED, 0, 0.0)
-        p = np.clip(p, *self.domain)
+        lo, hi = self.domain
+        p = np.minimum(np.maximum(p, lo), hi)  # np.clip's answer, for less of its overhead
         failed = False
         for N, (solver, iu) in enumerate(zip(self._solvers, self._iu, strict=True), start=1):
             sol = solver.solve(p)
