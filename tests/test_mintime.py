@@ -281,3 +281,30 @@ def test_a_reset_planner_plans_as_a_fresh_one(laws):
             np.testing.assert_array_equal(a.u, b.u)
             np.testing.assert_array_equal(a.x, b.x)
     assert planned > 20
+
+
+@pytest.mark.parametrize("axis_name", ["pan", "tilt"])
+def test_condensed_feasibility_answers_as_the_highs_horizon_lps(laws, axis_name):
+    """The search's yes/no answers (DAQP on the LP condensed over the inputs) are the
+    horizon HiGHS LPs' on states over the whole range, at horizons short and long, into
+    T_set and into the catch-up box."""
+    pytest.importorskip("daqp")
+    axis_laws = getattr(laws, axis_name)
+    planner = MinTimePlanner(axis_laws.model, SCENARIO.behavior.saccade)
+    assert planner._condensed is not None
+    rng = np.random.default_rng(23)
+    answers = []
+    for i, p in enumerate(_samples(axis_laws.model.axis, rng, 150)):
+        psi0, r0 = planner._state(p)
+        catch_up = i % 3 == 0
+        n = min(planner.n_cap, 60)
+        boxes = planner.terminal_boxes(planner.targets(p, n), catch_up)
+        for k in rng.integers(1, n + 1, 4):
+            box = planner._box(boxes[k])
+            if box[0] > box[1] or box[2] > box[3]:
+                continue
+            fast = planner._condensed_lp(int(k)).feasible(psi0, r0, box)
+            ref = planner._lp(int(k)).solve(psi0, r0, box, planner) is not None
+            assert fast == ref, (axis_name, int(k), p, catch_up)
+            answers.append(fast)
+    assert 50 < sum(answers) < len(answers) - 50, (sum(answers), len(answers))

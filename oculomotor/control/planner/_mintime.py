@@ -42,6 +42,7 @@ import numpy as np
 import scipy.sparse
 
 from oculomotor.control.law import LawInfo, LawStatus, StatefulLaw
+from oculomotor.control.planner._feasible import CondensedHorizon, daqp_available
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.models.plant import AxisKind, TrackingModel
 
@@ -269,10 +270,14 @@ class MinTimePlanner:
             Te[k] = self.Mt @ Te[k - 1] + self.et
         self._Tp, self._Te = Tp, Te
         self._lps: dict[int, _HorizonLP] = {}
+        # the search's feasibility questions go to DAQP where installed (see _feasible)
+        self._condensed: dict[int, CondensedHorizon] | None = {} if daqp_available() else None
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_lps"] = {}  # HiGHS instances are rebuilt where used
+        if state["_condensed"] is not None:
+            state["_condensed"] = {}  # and DAQP's
         return state
 
     def reset(self) -> None:
@@ -315,6 +320,14 @@ class MinTimePlanner:
         lp = self._lps.get(N)
         if lp is None:
             lp = self._lps[N] = _HorizonLP(self, N)
+        return lp
+
+    def _condensed_lp(self, N: int) -> CondensedHorizon:
+        assert self._condensed is not None
+        lp = self._condensed.get(N)
+        if lp is None:
+            servo = self.axis.kind is AxisKind.VELOCITY_SERVO
+            lp = self._condensed[N] = CondensedHorizon(self.cam, self.axis, self.du, servo, N)
         return lp
 
     def _state(self, p: np.ndarray) -> tuple[float, float]:
@@ -367,6 +380,8 @@ class MinTimePlanner:
         def feas(k: int) -> bool:
             nonlocal solves
             solves += 1
+            if self._condensed is not None:
+                return self._condensed_lp(k).feasible(psi0, r0, self._box(boxes[k]))
             return self._lp(k).solve(psi0, r0, self._box(boxes[k]), self) is not None
 
         # Search each stretch of possible frames in order: a frame at a time for the first
