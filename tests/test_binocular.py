@@ -81,3 +81,24 @@ def test_range_within_five_percent_in_the_papers_geometry(range_m, default_law_c
     assert len(sink.ticks) >= 0.9 * len(res.t)  # both eyes see it nearly all the time
     rmse = sink.rmse_m()
     assert rmse is not None and rmse <= 0.05 * range_m, (range_m, rmse)
+
+
+def test_range_sink_read_every_tick_or_at_the_end_gives_the_same_lists():
+    """The sink triangulates the ticks it kept when its lists are read: read after every
+    tick (each tick triangulated at once) or once at the end, the lists are the same, and
+    equal the run's own."""
+
+    class Eager(RangeSink):
+        def on_tick(self, tick) -> None:
+            super().on_tick(tick)
+            _ = self.ticks
+
+    sc = oculomotor.load_scenario(HEAD)
+    eager, lazy = Eager(), RangeSink()
+    res = oculomotor.simulate(sc, sinks=[eager, lazy], stream=None)
+    assert len(lazy._pending) > 100  # kept, not yet triangulated
+    for name in ("ticks", "estimate_m", "truth_m", "miss_m"):
+        assert getattr(eager, name) == getattr(lazy, name), name
+    assert len(lazy.ticks) > 100
+    np.testing.assert_array_equal(res.range_estimate_m, lazy.estimate_m)
+    np.testing.assert_array_equal(res.range_ticks, lazy.ticks)

@@ -356,3 +356,40 @@ def test_eyes_that_land_a_frame_apart_still_land_together(right_eye_m):
     assert not failed, failed
     # every synchronous saccade still starts and lands on the same tick in both eyes
     assert sync_saccade_lags(res) == (0, 0)
+
+
+def test_binocular_range_read_when_asked_is_the_last_frame_that_triangulates():
+    """The coordinator keeps the two pursuing eyes' estimates and triangulates when its range
+    is read: read at any tick (or once at the end) it is the range of the latest frame on
+    which both pursued, as triangulating every such frame at once gives."""
+    from oculomotor.models.geometry import triangulate
+    from oculomotor.sim.parts import BaseSink
+    from oculomotor.sim.run import SimClock, build_rig, run_rig
+
+    sc = oculomotor.load_scenario(ROOT / "scenarios" / "head" / "binocular-sinusoid.toml")
+    rig = build_rig(sc, stream=None)
+    head = rig.coordinator
+
+    class Eager(BaseSink):
+        """The range as triangulated on every frame both eyes pursue; read every 37 ticks."""
+
+        def __init__(self) -> None:
+            self.range_m = None
+            self.reads = 0
+
+        def on_tick(self, tick) -> None:
+            eyes = head.eyes[:2]
+            if all(e.mode is oculomotor.Mode.SMOOTH_PURSUIT for e in eyes):
+                est = [e.target_estimate() for e in eyes]
+                if None not in est:
+                    tri = triangulate(head._ray_of(0, est[0]), head._ray_of(1, est[1]))
+                    if tri is not None:
+                        self.range_m = tri.range_m
+            if tick.tick % 37 == 0 and self.range_m is not None:
+                assert head.range_m == self.range_m, tick.tick
+                self.reads += 1
+
+    eager = Eager()
+    run_rig(rig, SimClock(rig.period_s, rig.n_ticks), [eager])
+    assert eager.reads > 3 and len(head._range_pending) > 0
+    assert head.range_m == eager.range_m and 1.5 < head.range_m < 2.5

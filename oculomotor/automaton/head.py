@@ -39,6 +39,9 @@ from oculomotor.errors import ConfigError, SimulationError
 from oculomotor.models.geometry import Ray, gaze, point_at_range, triangulate, unit_angles
 from oculomotor.models.head import Mount
 
+# Frames of estimates kept before the range is triangulated anyway (bounds the memory).
+RANGE_PENDING = 256
+
 HEAD = "head"  # the ``eye`` of the coordinator's transition records
 
 
@@ -83,7 +86,10 @@ class HeadCoordinator:
         self._retry_at: dict[str, int] = {}
         self._waiting: set[str] = set()
         self._released: set[str] = set()
-        self.range_m: float | None = None  # the last binocular range (both eyes pursuing)
+        # the last binocular range (both eyes pursuing), triangulated when asked for: the
+        # estimates of each frame since are kept (see range_m)
+        self._range_m: float | None = None
+        self._range_pending: list[tuple[Any, Any]] = []
         self._index = {e.name: i for i, e in enumerate(self.eyes)}
         for eye in self.eyes:
             eye.subscribe(self._on_eye)
@@ -217,20 +223,39 @@ class HeadCoordinator:
     def _ray(self, i: int, state: EyeState) -> Ray | None:
         """Eye ``i``'s line of sight to the target it estimates (head frame)."""
         est = self.eyes[i].target_estimate()
-        if est is None:
-            return None
+        return None if est is None else self._ray_of(i, est)
+
+    def _ray_of(self, i: int, est: Any) -> Ray:
+        """Eye ``i``'s line of sight along its estimate ``est`` (pan, tilt) (head frame)."""
         mount = self.mounts[i]
         return Ray(mount.position_m, gaze(mount, est[0].angle_rad, est[1].angle_rad))
 
     def _update_range(self, states: Sequence[EyeState]) -> None:
+        """Keep the first two eyes' estimates of a frame on which both pursue (their range
+        is triangulated only when :attr:`range_m` is read, which a hand-over alone does)."""
         if not all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes[:2]):
             return
-        a, b = self._ray(0, states[0]), self._ray(1, states[1])
+        a, b = self.eyes[0].target_estimate(), self.eyes[1].target_estimate()
         if a is None or b is None:
             return
-        tri = triangulate(a, b)
-        if tri is not None:
-            self.range_m = tri.range_m
+        pending = self._range_pending
+        pending.append((a, b))
+        if len(pending) >= RANGE_PENDING:
+            _ = self.range_m
+
+    @property
+    def range_m(self) -> float | None:
+        """The binocular range of the last frame on which both eyes pursued and their lines
+        of sight triangulate (None: none yet), as if triangulated on every such frame."""
+        pending = self._range_pending
+        if pending:
+            for a, b in reversed(pending):  # the latest that triangulates
+                tri = triangulate(self._ray_of(0, a), self._ray_of(1, b))
+                if tri is not None:
+                    self._range_m = tri.range_m
+                    break
+            pending.clear()
+        return self._range_m
 
     def _target_for(self, j: int, i: int, states: Sequence[EyeState]) -> tuple[float, float] | None:
         """Where eye ``j`` should look to see the target eye ``i`` tracks (unit frame of

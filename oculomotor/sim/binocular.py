@@ -35,16 +35,21 @@ class RangeSink(BaseSink):
     """Per tick on which the first two eyes both fixate the target (both pursue it and see
     it): the triangulated range and
     the true range of the primary target (from the head's origin). ``ticks``, ``estimate_m``,
-    ``truth_m`` and ``miss_m`` are lists of equal length."""
+    ``truth_m`` and ``miss_m`` are lists of equal length.
+
+    A tick's poses and image errors are kept as it passes and triangulated when the lists are
+    read (the loop's tick pays for a few floats, not for two rays and their meeting point)."""
 
     def __init__(self) -> None:
-        self.ticks: list[int] = []
-        self.estimate_m: list[float] = []
-        self.truth_m: list[float] = []
-        self.miss_m: list[float] = []
+        self._ticks: list[int] = []
+        self._estimate_m: list[float] = []
+        self._truth_m: list[float] = []
+        self._miss_m: list[float] = []
+        self._pending: list[tuple[tuple[Mount, ...], int, tuple[float, ...], float]] = []
         self._mounts: tuple[Mount, ...] = ()
 
     def on_start(self, info: RunInfo) -> None:
+        self._flush()  # what an earlier run left, with its own mounts
         head = info.head
         if head is None:
             self._mounts = ()
@@ -54,21 +59,51 @@ class RangeSink(BaseSink):
     def on_tick(self, tick: Tick) -> None:
         if len(self._mounts) < 2 or len(tick.eyes) < 2 or not tick.scene.points:
             return
-        rays = []
-        for mount, eye in zip(self._mounts[:2], tick.eyes[:2], strict=True):
+        seen: list[float] = []
+        for eye in tick.eyes[:2]:
             obs = eye.observation
             if obs is None or eye.command.mode is not Mode.SMOOTH_PURSUIT:
                 return
-            pan, tilt = eye.state.pan.angle_rad, eye.state.tilt.angle_rad
-            rays.append(sight_ray(mount, pan, tilt, obs.d_psi_rad, obs.d_theta_rad))
-        tri = triangulate(rays[0], rays[1])
-        if tri is None:
-            return
+            state = eye.state
+            seen += (state.pan.angle_rad, state.tilt.angle_rad, obs.d_psi_rad, obs.d_theta_rad)
         x, y, z = tick.scene.points[0]
-        self.ticks.append(tick.tick)
-        self.estimate_m.append(tri.range_m)
-        self.truth_m.append(math.sqrt(x * x + y * y + z * z))
-        self.miss_m.append(tri.miss_m)
+        self._pending.append(
+            (self._mounts, tick.tick, tuple(seen), math.sqrt(x * x + y * y + z * z))
+        )
+
+    def _flush(self) -> None:
+        """Triangulate the ticks kept since the last read."""
+        for mounts, k, seen, truth in self._pending:
+            a = sight_ray(mounts[0], *seen[:4])
+            b = sight_ray(mounts[1], *seen[4:])
+            tri = triangulate(a, b)
+            if tri is None:
+                continue
+            self._ticks.append(k)
+            self._estimate_m.append(tri.range_m)
+            self._truth_m.append(truth)
+            self._miss_m.append(tri.miss_m)
+        self._pending.clear()
+
+    @property
+    def ticks(self) -> list[int]:
+        self._flush()
+        return self._ticks
+
+    @property
+    def estimate_m(self) -> list[float]:
+        self._flush()
+        return self._estimate_m
+
+    @property
+    def truth_m(self) -> list[float]:
+        self._flush()
+        return self._truth_m
+
+    @property
+    def miss_m(self) -> list[float]:
+        self._flush()
+        return self._miss_m
 
     def rmse_m(self) -> float | None:
         """Root-mean-square range error over the ticks with an estimate (None: none)."""
