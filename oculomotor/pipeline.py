@@ -101,17 +101,20 @@ class RunReport:
 
 
 def summary_table(summary: dict[str, Any], checks: Sequence[CheckResult]) -> str:
-    """The text summary of a run: per eye saccades, time in window, lost, time in each mode;
-    every ``[expect]`` check; PASSED or FAILED."""
+    """The text summary of a run: per eye saccades (made, and refused at onset), time in
+    window, lost, time in each mode; every ``[expect]`` check; PASSED or FAILED."""
     lines = [
         f"scenario {summary['scenario']}  ({summary['source']})",
         f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall",
     ]
-    lines.append(f"  {'eye':<8}{'saccades':>9}{'in window':>11}{'lost':>6}  time in mode (s)")
+    lines.append(
+        f"  {'eye':<8}{'saccades':>9}{'refused':>8}{'in window':>11}{'lost':>6}  time in mode (s)"
+    )
     for name, e in summary["eyes"].items():
         modes = ", ".join(f"{k} {v:.2f}" for k, v in e["time_in_mode_s"].items())
         lines.append(
-            f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
+            f"  {name:<8}{e['saccades']:>9}{e['saccades_refused']:>8}"
+            f"{e['in_window_fraction']:>11.3f}"
             f"{'yes' if e['lost'] else 'no':>6}  {modes}"
         )
     if checks:

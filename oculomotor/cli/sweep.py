@@ -42,6 +42,15 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         "with few ticks to run, where building would cost more than it saves)",
     )
     sw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
+    sw.add_argument(
+        "--expect",
+        action="append",
+        default=[],
+        metavar="base|none|VALUES=FILE",
+        help="whose [expect] judges each condition: base (the swept file's, the default), none "
+        "(no checks), or one VALUES=FILE per condition (VALUES its swept values joined by ':', "
+        "FILE a scenario whose [expect] applies); repeatable",
+    )
     sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
@@ -58,6 +67,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         backend=args.backend,
         cache=args.cache,
         unique_seeds=args.unique_seeds,
+        expect=args.expect,
     )
     print(plan.describe(), file=sys.stderr)
     report = run_sweep(
@@ -69,7 +79,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     else:
         for k, v in summary.items():
             print(f"{k:<24}{v}")
-    return 0 if report.errors == 0 else 1
+    return 0 if report.errors == 0 else 1  # an error row anywhere in the table
 
 
 COMMAND = Command(

@@ -37,7 +37,6 @@ from __future__ import annotations
 import functools
 import math
 import re
-import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -57,7 +56,7 @@ from oculomotor.models.geometry import (
 from oculomotor.models.head import Mount
 from oculomotor.models.kinematics import Pinhole
 from oculomotor.scenario.model import Scenario
-from oculomotor.sim.metrics import saccade_table
+from oculomotor.sim.metrics import finished_saccade_table, fit_peak_speed, saccade_table
 from oculomotor.sim.result import SimResult
 
 FloatArray = NDArray[np.float64]
@@ -549,45 +548,10 @@ class MainSequence:
         return asdict(self)
 
 
-def _finished_rows(result: SimResult) -> list[dict[str, Any]]:
-    """:func:`saccade_table` rows less each eye's last one if the run ends in it."""
-    rows = saccade_table(result)
-    out = []
-    for name, tr in result.eyes.items():
-        mine = [r for r in rows if r["eye"] == name]
-        if mine and len(tr.mode) and tr.mode[-1] == Mode.SACCADE.value:
-            mine = mine[:-1]
-        out += mine
-    return out
-
-
-def _vfit(amp: FloatArray, peak: FloatArray) -> tuple[float | None, float | None]:
-    if len(amp) < 3 or np.ptp(amp) <= 0 or np.any(amp <= 0):
-        return None, None
-    from scipy.optimize import curve_fit
-
-    def model(a: FloatArray, v: float, c: float) -> FloatArray:
-        return v * -np.expm1(-a / c)
-
-    p0 = [max(float(np.max(peak)), 1e-6), max(float(np.median(amp)), 1e-6)]
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            popt, _ = curve_fit(
-                model, amp, peak, p0=p0, bounds=([1e-9, 1e-9], [np.inf, np.inf]), maxfev=20000
-            )
-    except (RuntimeError, ValueError, TypeError, FloatingPointError):
-        return None, None
-    v, c = float(popt[0]), float(popt[1])
-    if not (math.isfinite(v) and math.isfinite(c)):
-        return None, None
-    return v, c
-
-
 def main_sequence(scenario: Scenario | None, result: SimResult) -> MainSequence:
     """The :class:`MainSequence` of a run (``scenario`` is not needed; kept for a uniform
     signature)."""
-    rows = _finished_rows(result)
+    rows = finished_saccade_table(result)
     amp = np.array([r["amplitude_deg"] for r in rows], dtype=float)
     dur = np.array([r["duration_s"] for r in rows], dtype=float)
     peak = np.array([r["peak_speed_deg_s"] for r in rows], dtype=float)
@@ -601,7 +565,7 @@ def main_sequence(scenario: Scenario | None, result: SimResult) -> MainSequence:
         ss_tot = float(np.sum((dur - dur.mean()) ** 2))
         if ss_tot > 0:
             r2 = 1.0 - float(np.sum((dur - X @ coef) ** 2)) / ss_tot
-    v, c = _vfit(amp, peak)
+    v, c = fit_peak_speed(amp, peak)
     return MainSequence(amp.tolist(), dur.tolist(), peak.tolist(), len(amp), a, b, r2, v, c)
 
 

@@ -162,19 +162,21 @@ def markdown(rows: list[ReportRow], target: str | Path, main_sequence: Path | No
         "",
         f"{sum(r.status == 'passed' for r in rows)} of {len(rows)} scenarios passed.",
         "",
-        "| scenario | eye | saccades | in window | lost | expectations | figure | recording |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scenario | eye | saccades | refused | in window | lost | expectations | figure | "
+        "recording |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         status = r.status if not r.failed_checks else f"FAILED: {', '.join(r.failed_checks)}"
         fig = " ".join(f"[png]({f})" for f in (r.figure, *r.extra_figures) if f)
         rrd = f"[rrd]({r.recording})" if r.recording else ""
         if not r.eyes:
-            lines.append(f"| {r.scenario} | | | | | {status} | {fig} | {rrd} |")
+            lines.append(f"| {r.scenario} | | | | | | {status} | {fig} | {rrd} |")
         for i, (eye, e) in enumerate(r.eyes.items()):
             first = i == 0
             lines.append(
                 f"| {r.scenario if first else ''} | {eye} | {e['saccades']} | "
+                f"{e['saccades_refused']} | "
                 f"{e['in_window_fraction']:.3f} | {'yes' if e['lost'] else 'no'} | "
                 f"{status if first else ''} | {fig if first else ''} | {rrd if first else ''} |"
             )

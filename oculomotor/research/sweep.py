@@ -26,7 +26,9 @@ How a sweep runs (``oculomotor sweep``, :func:`run_sweep`):
    ``head.time_to_first_detection_s``, ``expect.<check>.<eye>.passed``), the research metrics
    (``research.*``, :func:`oculomotor.research.metrics.research_metrics`), ``wall_time_s``,
    ``status`` (``"ok"``, ``"failed"``: ran but missed its ``[expect]``, ``"error"``: did not
-   run) and ``error``. A run that raises is an error row, not a crashed sweep.
+   run) and ``error``, ``expect`` (whose ``[expect]`` judged it: ``base``, ``none`` or the
+   condition's own file, ``--expect``: :func:`parse_expect`). A run that raises is an error
+   row, not a crashed sweep.
 5. **Resumable.** Each finished row is appended to ``OUT.partial.jsonl`` as it comes (an
    interrupted sweep keeps what it did); at the end the rows already in ``OUT`` plus the new
    ones are written to ``OUT`` (a temporary file, then renamed) and the partial file is
@@ -42,7 +44,6 @@ import hashlib
 import itertools
 import json
 import logging
-import math
 import os
 import time
 import tomllib
@@ -181,6 +182,9 @@ class RunSpec:
     cache: str | None  # the explicit laws' cache folder
     tuning: str  # the law key, shared by the runs that share laws
     build_error: str | None = None  # the laws of this tuning could not be built
+    # whose [expect] judges the run: "base" (the swept file's), "none" (no checks: a run that
+    # completes is "ok"), or the path of the scenario file holding this condition's [expect]
+    expect: str = "base"
 
 
 @dataclass(frozen=True)
@@ -190,6 +194,7 @@ class SweepPlan:
     repeat: int
     runs: tuple[RunSpec, ...]
     tunings: dict[str, int]  # law key -> runs sharing it
+    expect: str = "base"  # "base", "none" or "per-condition" (see :func:`parse_expect`)
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -201,8 +206,75 @@ class SweepPlan:
         return (
             f"sweep of {Path(self.scenario).name}: {combos} combination(s) x {self.repeat} "
             f"repeat(s) = {len(self.runs)} runs, {len(self.tunings)} distinct tuning(s) of the "
-            "laws"
+            f"laws, judged by {EXPECT_WORDS[self.expect]}"
         )
+
+
+EXPECT_WORDS = {
+    "base": "the swept file's [expect]",
+    "none": "no [expect] (a run that completes is ok)",
+    "per-condition": "each condition's own file's [expect]",
+}
+
+
+def parse_expect(items: Sequence[str]) -> tuple[str, dict[str, str]]:
+    """``--expect`` of a sweep: ``["base"]`` (the default: every condition judged by the swept
+    file's ``[expect]``), ``["none"]`` (no checks), or one ``VALUES=FILE`` per condition, where
+    ``VALUES`` are the condition's swept values in ``--param`` order joined by ``:``, as
+    linked values are (``--expect 0.3=sinusoid-0.30hz.toml``): that file's ``[expect]`` judges
+    the condition. Returns the kind and the ``VALUES`` -> file map (ConfigError naming
+    ``--expect`` for anything else)."""
+    items = list(items) or ["base"]
+    if items in (["base"], ["none"]):
+        return items[0], {}
+    files: dict[str, str] = {}
+    for text in items:
+        values, sep, file = text.partition("=")
+        if not sep or not values.strip() or not file.strip():
+            raise ConfigError(
+                f"expected base, none, or VALUES=FILE per condition, got {text!r}",
+                key="--expect",
+            )
+        key = ":".join(str(_value(v.strip())) for v in values.split(":"))
+        if key in files:
+            raise ConfigError(f"expected each condition once, got {values!r} twice", key="--expect")
+        files[key] = file.strip()
+    return "per-condition", files
+
+
+def _condition_key(params: Sequence[Param], combo: Sequence[Any]) -> str:
+    """A condition's swept values as ``--expect VALUES=FILE`` names them."""
+    parts = []
+    for p, v in zip(params, combo, strict=True):
+        parts += [str(x) for x in v] if len(p.keys) > 1 else [str(v)]
+    return ":".join(parts)
+
+
+def _expect_files(
+    params: Sequence[Param], combos: Sequence[Sequence[Any]], files: dict[str, str]
+) -> list[str]:
+    """Each combination's ``[expect]`` file (resolved and loaded, so checked), every
+    combination named once and no name left over."""
+    from oculomotor.scenario import load_scenario
+
+    keys = [_condition_key(params, c) for c in combos]
+    missing = [k for k in keys if k not in files]
+    unknown = sorted(set(files) - set(keys))
+    if missing or unknown:
+        raise ConfigError(
+            f"expected one VALUES=FILE per condition {keys}, got none for {missing} and "
+            f"{unknown} matching no condition",
+            key="--expect",
+        )
+    out = []
+    for k in keys:
+        path = Path(files[k])
+        try:
+            load_scenario(path)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (the [expect] of condition {k})", key="--expect") from None
+        out.append(str(path.resolve()))
+    return out
 
 
 def _seed(base: int, repeat: int, combo: int, unique: bool) -> int:
@@ -217,8 +289,15 @@ def _law_key(scenario: Any) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _run_id(scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed: int) -> str:
-    text = json.dumps([scenario, [list(v) for v in values], repeat, seed], default=str)
+def _run_id(
+    scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed: int, expect: str = "base"
+) -> str:
+    """A run's identity; its ``[expect]`` is part of it unless it is the base file's (so the
+    ids of sweeps written before ``--expect`` existed still match)."""
+    key: list[Any] = [scenario, [list(v) for v in values], repeat, seed]
+    if expect != "base":
+        key.append(expect)
+    text = json.dumps(key, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -260,15 +339,19 @@ def plan_sweep(
     backend: str = "explicit",
     cache: str | os.PathLike[str] | None = None,
     unique_seeds: bool = False,
+    expect: Sequence[str] = ("base",),
 ) -> SweepPlan:
-    """Every run of a sweep, each combination loaded (so checked) once; nothing runs."""
+    """Every run of a sweep, each combination loaded (so checked) once; nothing runs.
+    ``expect``: the ``--expect`` items (:func:`parse_expect`)."""
     from oculomotor.scenario import load_scenario
 
     _check_plan(params, repeat, backend)
+    kind, files = parse_expect(expect)
     path = Path(scenario_path)
     base = load_scenario(path)  # the file itself must be good before its values are varied
     scenario = str(path.resolve())
     combos = list(itertools.product(*(p.values for p in params))) if params else [()]
+    judges = _expect_files(params, combos, files) if kind == "per-condition" else None
     runs: list[RunSpec] = []
     tunings: dict[str, int] = {}
     ticks: dict[str, int] = {}
@@ -292,12 +375,13 @@ def plan_sweep(
         loaded.append((ci, values, law, sc))
     chosen = _backends(backend, ticks)
     for ci, values, law, _sc in loaded:
+        judge = kind if judges is None else judges[ci]
         for r in range(repeat):
             seed = _seed(base.seed, r, ci, unique_seeds)
             runs.append(
                 RunSpec(
                     index=len(runs),
-                    run_id=_run_id(scenario, values, r, seed),
+                    run_id=_run_id(scenario, values, r, seed, judge),
                     scenario=scenario,
                     values=values,
                     repeat=r,
@@ -305,9 +389,10 @@ def plan_sweep(
                     backend=chosen[law],
                     cache=None if cache is None else str(Path(cache).resolve()),
                     tuning=law,
+                    expect=judge,
                 )
             )
-    return SweepPlan(scenario, tuple(params), repeat, tuple(runs), tunings)
+    return SweepPlan(scenario, tuple(params), repeat, tuple(runs), tunings, kind)
 
 
 def _culprit(path: Path, values: Sequence[tuple[str, Any]], exc: ConfigError) -> ConfigError:
@@ -355,6 +440,17 @@ def _flat(prefix: str, obj: Any, out: dict[str, Any]) -> None:
         out[prefix] = obj
 
 
+def _judged_by(scenario: Any, expect: str) -> Any:
+    """``scenario`` with the ``[expect]`` of ``expect`` (:attr:`RunSpec.expect`)."""
+    if expect == "base":
+        return scenario
+    if expect == "none":
+        return dataclasses.replace(scenario, expectations=())
+    from oculomotor.scenario import load_scenario
+
+    return dataclasses.replace(scenario, expectations=load_scenario(expect).expectations)
+
+
 def run_spec(spec: RunSpec) -> dict[str, Any]:
     """Run one planned run and return its row (never raises for a failing run: the error is
     in the row)."""
@@ -379,6 +475,8 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
         from oculomotor.scenario import load_scenario
 
         scenario = load_scenario(spec.scenario, (*spec.values, ("scenario.seed", spec.seed)))
+        scenario = _judged_by(scenario, spec.expect)
+        row["expect"] = spec.expect if spec.expect in ("base", "none") else Path(spec.expect).name
         report = RunPlan(scenario, laws=_laws_for(spec, scenario), stream=None).run()
         summ = report.summary
         flat: dict[str, Any] = {}
@@ -551,6 +649,10 @@ def _dask(
 # ---------------------------------------------------------------- the sweep
 @dataclass
 class SweepReport:
+    """A sweep's outcome. ``rows``, ``ok``, ``failed`` and ``errors`` count the whole table
+    the sweep leaves in ``out`` (the rows of earlier invocations too: a resumed sweep's
+    summary says what the file holds); ``ran`` and ``skipped`` are this invocation's."""
+
     out: Path
     planned: int
     skipped: int
@@ -559,22 +661,30 @@ class SweepReport:
     failed: int
     wall_time_s: float
     built: dict[str, str]  # tuning -> "built" / "cached" / "online" / error text
+    rows: int = 0
+    ok: int = 0
+    expect: str = "base"
 
     @property
     def runs_per_s(self) -> float:
-        return self.ran / self.wall_time_s if self.wall_time_s > 0 else math.inf
+        """Runs of this invocation per wall second (0 when none ran)."""
+        return self.ran / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
     def summary(self) -> dict[str, Any]:
-        """What ``oculomotor sweep`` prints (``--json``: this object)."""
+        """What ``oculomotor sweep`` prints (``--json``: this object; snake_case keys, units
+        in their names)."""
         return {
             "out": str(self.out),
             "planned": self.planned,
-            "skipped (already done)": self.skipped,
-            "ran": self.ran,
-            "failed [expect]": self.failed,
+            "rows": self.rows,
+            "ok": self.ok,
+            "failed_expect": self.failed,
             "errors": self.errors,
-            "wall time (s)": round(self.wall_time_s, 2),
-            "runs/s": round(self.runs_per_s, 3) if self.ran else None,
+            "expect": self.expect,
+            "ran": self.ran,
+            "skipped_already_done": self.skipped,
+            "wall_time_s": round(self.wall_time_s, 2),
+            "runs_per_s": round(self.runs_per_s, 3),
         }
 
 
@@ -705,8 +815,11 @@ def run_sweep(
         planned=len(plan.runs),
         skipped=len(plan.runs) - len(todo),
         ran=len(new),
-        errors=sum(r["status"] == "error" for r in new),
-        failed=sum(r["status"] == "failed" for r in new),
+        errors=sum(r["status"] == "error" for r in rows_all),
+        failed=sum(r["status"] == "failed" for r in rows_all),
         wall_time_s=time.perf_counter() - wall0,
         built=built,
+        rows=len(rows_all),
+        ok=sum(r["status"] == "ok" for r in rows_all),
+        expect=plan.expect,
     )

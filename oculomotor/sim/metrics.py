@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -81,6 +82,55 @@ def saccade_table(result: SimResult) -> list[dict[str, Any]]:
                 }
             )
     return rows
+
+
+def finished_saccade_table(result: SimResult) -> list[dict[str, Any]]:
+    """:func:`saccade_table` rows less each eye's last one if the run ends in it (a saccade
+    cut by the end of the run has no true amplitude or duration: the main sequence leaves it
+    out). Saccades refused at onset have no row in either: no tick is spent in them."""
+    rows = saccade_table(result)
+    out = []
+    for name, tr in result.eyes.items():
+        mine = [r for r in rows if r["eye"] == name]
+        if mine and len(tr.mode) and tr.mode[-1] == Mode.SACCADE.value:
+            mine = mine[:-1]
+        out += mine
+    return out
+
+
+def peak_speed_model(amplitude: np.ndarray, v: float, c: float) -> np.ndarray:
+    """The main sequence's saturating curve ``V (1 - exp(-A / C))`` (deg/s from deg)."""
+    return v * -np.expm1(-amplitude / c)
+
+
+def fit_peak_speed(amp: np.ndarray, peak: np.ndarray) -> tuple[float | None, float | None]:
+    """``V`` (deg/s) and ``C`` (deg) of :func:`peak_speed_model` fitted to peak speeds against
+    amplitudes (scipy ``curve_fit``, V, C > 0); None, None with fewer than 3 saccades, no spread
+    of amplitudes, or a fit that fails."""
+    amp = np.asarray(amp, dtype=float)
+    peak = np.asarray(peak, dtype=float)
+    if len(amp) < 3 or np.ptp(amp) <= 0 or np.any(amp <= 0):
+        return None, None
+    from scipy.optimize import curve_fit
+
+    p0 = [max(float(np.max(peak)), 1e-6), max(float(np.median(amp)), 1e-6)]
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            popt, _ = curve_fit(
+                peak_speed_model,
+                amp,
+                peak,
+                p0=p0,
+                bounds=([1e-9, 1e-9], [np.inf, np.inf]),
+                maxfev=20000,
+            )
+    except (RuntimeError, ValueError, TypeError, FloatingPointError):
+        return None, None
+    v, c = float(popt[0]), float(popt[1])
+    if not (math.isfinite(v) and math.isfinite(c)):
+        return None, None
+    return v, c
 
 
 def direction_change_times(scenario: Scenario, result: SimResult, eye: str) -> np.ndarray:
@@ -367,6 +417,7 @@ def summary(scenario: Scenario, result: SimResult, checks: list[CheckResult]) ->
     for eye in result.eyes:
         eyes[eye] = {
             "saccades": len(result.saccades(eye)),
+            "saccades_refused": len(result.refused_saccades(eye)),
             "in_window_fraction": round(result.in_window_fraction(eye), 4),
             "lost": result.lost(eye),
             "time_in_mode_s": {k: round(v, 4) for k, v in result.time_in_mode_s(eye).items()},
@@ -403,7 +454,10 @@ __all__ = [
     "CheckResult",
     "Expectation",
     "check_expectations",
+    "finished_saccade_table",
+    "fit_peak_speed",
     "head_metrics",
+    "peak_speed_model",
     "saccade_table",
     "summary",
 ]

@@ -25,6 +25,8 @@ FLOAT_FIELDS = (
 
 # The transition causes that mean the target is lost (the eye goes back to scanning).
 LOST_CAUSES = frozenset(("not_found", "unreachable"))
+# The cause of a saccade refused at onset (saccade -> scan on its first tick).
+REFUSED_CAUSE = "unreachable"
 
 
 @dataclass
@@ -94,8 +96,30 @@ class SimResult:
         return [tr for tr in self.transitions if tr.eye == eye]
 
     def saccades(self, eye: str) -> list[Transition]:
-        """Transitions into the saccade mode (tracking saccades; scan moves are not counted)."""
-        return [tr for tr in self.transitions_of(eye) if tr.target == Mode.SACCADE.label]
+        """Transitions into the saccade mode that the eye made (tracking saccades; scan moves
+        are not counted, nor saccades refused at onset: :meth:`refused_saccades`)."""
+        made, _ = self._saccades(eye)
+        return made
+
+    def refused_saccades(self, eye: str) -> list[Transition]:
+        """Transitions into the saccade mode left on the same tick as ``unreachable`` (no
+        landing possible, known at onset): the eye never moved ballistically, 0 s spent, so
+        they are counted apart from :meth:`saccades`."""
+        _, refused = self._saccades(eye)
+        return refused
+
+    def _saccades(self, eye: str) -> tuple[list[Transition], list[Transition]]:
+        trs = self.transitions_of(eye)
+        made, refused = [], []
+        for i, tr in enumerate(trs):
+            if tr.target != Mode.SACCADE.label:
+                continue
+            nxt = trs[i + 1] if i + 1 < len(trs) else None
+            if nxt is not None and nxt.cause == REFUSED_CAUSE and nxt.tick == tr.tick:
+                refused.append(tr)
+            else:
+                made.append(tr)
+        return made, refused
 
     def lost(self, eye: str) -> bool:
         """Whether ``eye`` lost its target: not found after a saccade, or a saccade refused
