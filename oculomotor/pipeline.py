@@ -48,12 +48,14 @@ __all__ = ["Outputs", "RunPlan", "RunReport", "summary_table", "to_json"]
 class Outputs:
     """The files a run writes (None: not written): ``trace`` a per-tick Parquet table,
     ``recording`` a rerun recording (``spawn``: shown in a viewer, with or without a file),
-    ``figure`` a paper-style PNG. The keys name the command-line options in errors."""
+    ``figure`` a paper-style figure (PNG, PDF or SVG by its suffix) at ``dpi``. The keys name
+    the command-line options in errors."""
 
     trace: Path | None = None
     recording: Path | None = None
     spawn: bool = False
     figure: Path | None = None
+    dpi: float = 150.0
 
     def check(self, scenario: Scenario | None = None) -> None:
         """The files checked by the one output rule (:mod:`oculomotor.outputs`), against
@@ -67,7 +69,7 @@ class Outputs:
             (
                 Output("--trace", self.trace, (".parquet",)),
                 Output("--rrd", self.recording, (".rrd",)),
-                Output("--png", self.figure, FIGURE_SUFFIXES, siblings=()),
+                Output("--figure/--png", self.figure, FIGURE_SUFFIXES, siblings=()),
             ),
             inputs,
         )
@@ -290,7 +292,9 @@ class RunPlan:
         if out.figure is not None:
             from oculomotor.viz.figures import plot_run
 
-            summ["figure"] = str(plot_run(ran.result, out.figure))
+            summ["figure"] = str(
+                plot_run(ran.result, out.figure, scenario=self.scenario, dpi=out.dpi)
+            )
             self._note(f"figure written to {out.figure}")
         return RunReport(ran.result, checks, summ, ran.ended)
 

@@ -84,7 +84,7 @@ def test_forward_components_and_main_sequence(tmp_path):
         (plot_forward_backward(res, {e.name: e.mount for e in sc.eyes}, tmp_path / "f.png"), None),
         (plot_main_sequence(rows, tmp_path / "m.png"), None),
     ):
-        assert png_size(png)[0] == 990, size
+        assert png_size(png)[0] == figure_size_px(1, False)[0], size
 
 
 def test_the_main_sequence_of_the_saccade_scenarios(tmp_path, capsys, default_law_cache):

@@ -77,6 +77,100 @@ def add_executor_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_run_outputs(p: argparse.ArgumentParser) -> None:
+    """The files a run writes, by one name wherever a run is made (``run``, ``hw``): the
+    figure (``--figure``, ``--png`` its older name, ``--dpi``), the per-tick trace, the rerun
+    recording and viewer."""
+    p.add_argument(
+        "--figure",
+        "--png",
+        dest="figure",
+        type=path_arg,
+        default=None,
+        metavar="FILE",
+        help="write a paper-style figure: PNG, PDF or SVG by the suffix (--png: the same)",
+    )
+    p.add_argument(
+        "--dpi",
+        type=positive_float(2400),
+        default=150.0,
+        help="the figure's dots per inch (default 150; its size is 7 in wide)",
+    )
+    p.add_argument(
+        "--trace",
+        type=path_arg,
+        default=None,
+        metavar="FILE",
+        help="write a per-tick trace (Parquet), a row per eye and tick",
+    )
+    p.add_argument(
+        "--rrd", type=path_arg, default=None, metavar="FILE", help="write a rerun recording"
+    )
+    p.add_argument(
+        "--spawn", action="store_true", help="show the run in a rerun viewer (needs a display)"
+    )
+
+
+def run_outputs(args: argparse.Namespace) -> Any:
+    """:func:`add_run_outputs`' options as the pipeline's
+    :class:`~oculomotor.pipeline.Outputs`."""
+    from oculomotor.pipeline import Outputs
+
+    return Outputs(args.trace, args.rrd, args.spawn, args.figure, args.dpi)
+
+
+def add_cache_option(p: argparse.ArgumentParser) -> None:
+    """``--cache``: where explicit laws are kept (one help text everywhere)."""
+    p.add_argument(
+        "--cache",
+        type=path_arg,
+        default=None,
+        metavar="DIR",
+        help="explicit-law cache folder (default: $OCULOMOTOR_CACHE or the user cache)",
+    )
+
+
+BACKEND_HELP = {
+    "explicit": "explicit laws (built once, kept in --cache)",
+    "online": "the LPs solved online each tick",
+    "auto": "explicit for a tuning with many ticks to run, online for few",
+}
+
+
+def add_backend_option(p: argparse.ArgumentParser, choices: tuple[str, ...], default: str) -> None:
+    """``--backend``: how the laws are solved (``--online``: ``--backend online``, its older
+    spelling)."""
+    p.add_argument(
+        "--backend",
+        choices=choices,
+        default=default,
+        help="the laws: "
+        + "; ".join(f"{c}: {BACKEND_HELP[c]}" for c in choices)
+        + f" (default {default})",
+    )
+    p.add_argument(
+        "--online",
+        dest="backend",
+        action="store_const",
+        const="online",
+        help="the same as --backend online",
+    )
+
+
+def add_repeat_option(p: argparse.ArgumentParser) -> None:
+    """``--repeat``: runs per condition, each with its own derived seed."""
+    p.add_argument(
+        "--repeat",
+        type=integer(1, 100_000),
+        default=1,
+        help="runs per condition (seeds derived from the scenario's; default 1)",
+    )
+
+
+def add_json_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 # --- typed arguments ---------------------------------------------------------------------------
 
 _MAX_DIGITS = 30  # more digits than any bound below: refused unread (no 4300-digit int parsing)

@@ -9,7 +9,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from oculomotor.cli.common import EXIT_SIMULATION, Command, integer, path_arg, positive_float
+from oculomotor.cli.common import (
+    EXIT_SIMULATION,
+    Command,
+    add_cache_option,
+    add_json_option,
+    add_run_outputs,
+    integer,
+    path_arg,
+    positive_float,
+    run_outputs,
+)
 
 
 def add_arguments(hw: argparse.ArgumentParser) -> None:
@@ -38,21 +48,19 @@ def add_arguments(hw: argparse.ArgumentParser) -> None:
         default=None,
         help="seconds (default: the scenario's)",
     )
-    hw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
-    hw.add_argument("--json", action="store_true", help="print one JSON object")
-    hw.add_argument("--rrd", type=path_arg, default=None, help="write a rerun recording (.rrd)")
-    hw.add_argument("--spawn", action="store_true", help="show the run in a rerun viewer")
+    add_cache_option(hw)
+    add_json_option(hw)
+    add_run_outputs(hw)
 
 
 def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.control.cache import DiskCache
     from oculomotor.errors import HardwareError, PtuError
     from oculomotor.hw.realtime import parse_assignments, run_hw
-    from oculomotor.pipeline import Outputs
     from oculomotor.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    outputs = Outputs(recording=args.rrd, spawn=args.spawn)
+    outputs = run_outputs(args)
     outputs.check(scenario)  # before a port is opened or a law built
     eyes = [e.name for e in scenario.eyes]
     try:

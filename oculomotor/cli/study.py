@@ -4,9 +4,19 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from oculomotor.cli.common import Command, add_executor_options, integer, path_arg
+from oculomotor.cli.common import (
+    Command,
+    add_backend_option,
+    add_cache_option,
+    add_executor_options,
+    add_json_option,
+    add_repeat_option,
+    integer,
+    path_arg,
+)
 
 
 def add_arguments(st: argparse.ArgumentParser) -> None:
@@ -20,7 +30,11 @@ def add_arguments(st: argparse.ArgumentParser) -> None:
     st.add_argument(
         "--directions", type=integer(1, 10_000), default=12, help="search: random target directions"
     )
+    add_repeat_option(st)
+    add_backend_option(st, ("explicit", "online", "auto"), "auto")
+    add_cache_option(st)
     add_executor_options(st)
+    add_json_option(st)
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -29,12 +43,23 @@ def cmd_study(args: argparse.Namespace) -> int:
     check_outputs([Output("--out", args.out, folder=True)])
     from oculomotor.research import studies
 
-    kw = {"workers": args.workers, "dask_local": args.dask_local, "scheduler": args.scheduler}
+    kw = {
+        "workers": args.workers,
+        "dask_local": args.dask_local,
+        "scheduler": args.scheduler,
+        "repeat": args.repeat,
+        "backend": args.backend,
+        "cache": args.cache,
+    }
     if args.study == "search":
         res = studies.search_study(args.out, directions=args.directions, **kw)
     else:
         res = studies.acceleration_study(args.out, **kw)
-    print(res.markdown)
+    if args.json:
+        print(json.dumps({"study": args.study, "rows": res.table, "figure": str(res.figure),
+                          "parquet": str(res.parquet), "sweep": res.report.summary()}))  # fmt: skip
+    else:
+        print(res.markdown)
     print(
         f"\nfigure {res.figure}, rows {res.parquet} ({res.report.ran} runs in "
         f"{res.report.wall_time_s:.1f} s, {res.report.skipped} already done)",

@@ -9,7 +9,15 @@ import json
 import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command, add_executor_options, integer, path_arg
+from oculomotor.cli.common import (
+    Command,
+    add_backend_option,
+    add_cache_option,
+    add_executor_options,
+    add_json_option,
+    add_repeat_option,
+    path_arg,
+)
 
 
 def add_arguments(sw: argparse.ArgumentParser) -> None:
@@ -22,9 +30,7 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         help="a dotted key of the scenario file (targets[0].azimuth.frequency_hz), or of its "
         "behavior./plant. file (behavior.pursuit.v_max_deg_s2), and its values; repeatable",
     )
-    sw.add_argument(
-        "--repeat", type=integer(1, 100_000), default=1, help="runs per combination (seeds derived)"
-    )
+    add_repeat_option(sw)
     sw.add_argument(
         "--unique-seeds",
         action="store_true",
@@ -34,14 +40,8 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         "--out", type=path_arg, default=None, help="Parquet file (default: NAME-sweep.parquet)"
     )
     add_executor_options(sw)
-    sw.add_argument(
-        "--backend",
-        choices=("explicit", "online", "auto"),
-        default="auto",
-        help="laws: explicit (built once per tuning), online, or auto (online for a tuning "
-        "with few ticks to run, where building would cost more than it saves)",
-    )
-    sw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
+    add_backend_option(sw, ("explicit", "online", "auto"), "auto")
+    add_cache_option(sw)
     sw.add_argument(
         "--expect",
         action="append",
@@ -51,7 +51,7 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         "(no checks), or one VALUES=FILE per condition (VALUES its swept values joined by ':', "
         "FILE a scenario whose [expect] applies); repeatable",
     )
-    sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_json_option(sw)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

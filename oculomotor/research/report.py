@@ -69,7 +69,6 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
     """Run one scenario in a worker: its recording, its figures, its row."""
     import oculomotor
     from oculomotor.control.cache import DiskCache
-    from oculomotor.models.trajectory import Accelerate, Piecewise
     from oculomotor.pipeline import Outputs, RunPlan
     from oculomotor.viz.figures import plot_forward_backward, plot_run, saccade_metrics
 
@@ -86,8 +85,7 @@ def _run_one(path: str, out: str, cache: str | None) -> ReportRow:
         )
         report = plan.run()
         result = report.result
-        accel = any(isinstance(t.azimuth, Accelerate | Piecewise) for t in sc.targets)
-        png = plot_run(result, Path(out) / f"{stem}.png", target_accel=accel)
+        png = plot_run(result, Path(out) / f"{stem}.png", scenario=sc)
         extra = []
         if len(sc.eyes) >= 2:
             mounts = {e.name: e.mount for e in sc.eyes}
@@ -116,9 +114,13 @@ def run_report(
     workers: int | None = None,
     cache: str | Path | None = None,
     progress: Any = None,
+    scheduler: str | None = None,
+    dask_local: int | None = None,
 ) -> tuple[list[ReportRow], Path]:
     """Run every scenario of ``target`` into ``out`` (created) on ``workers`` processes
-    (default: every core); returns the rows and the summary's path (``out/README.md``)."""
+    (default: every core), or on Dask (``scheduler``: its address; ``dask_local``: a local
+    cluster of that many workers; the workers must see ``out``); returns the rows and the
+    summary's path (``out/README.md``)."""
     from oculomotor.outputs import Output, check_outputs
 
     files = scenario_files(target)
@@ -128,18 +130,14 @@ def run_report(
         out.mkdir(exist_ok=True)  # in an existing folder: the one output rule
     except OSError as exc:
         raise ConfigError(f"cannot create the report folder: {exc}", key="--out") from exc
-    workers = workers or os.cpu_count() or 1
-    ctx = multiprocessing.get_context("spawn")
+    if scheduler is not None and dask_local is not None:
+        raise ConfigError("expected --scheduler or --dask-local, got both", key="--scheduler")
+    args = [(str(f), str(out), None if cache is None else str(cache)) for f in files]
     rows: list[ReportRow] = []
-    with cf.ProcessPoolExecutor(max_workers=min(workers, len(files)), mp_context=ctx) as pool:
-        futures = {
-            pool.submit(_run_one, str(f), str(out), None if cache is None else str(cache)): f
-            for f in files
-        }
-        for fut in cf.as_completed(futures):
-            rows.append(fut.result())
-            if progress is not None:
-                progress(len(rows), len(files), rows[-1])
+    for row in _rows(args, workers, scheduler, dask_local):
+        rows.append(row)
+        if progress is not None:
+            progress(len(rows), len(files), row)
     rows.sort(key=lambda r: r.source)
     from oculomotor.viz.figures import plot_main_sequence
 
@@ -153,6 +151,42 @@ def run_report(
     summary = out / "README.md"
     summary.write_text(markdown(rows, target, main_sequence))
     return rows, summary
+
+
+def fit_text(rows: list[ReportRow]) -> str:
+    """The main sequence's fit over every row's saccades, in words."""
+    from oculomotor.viz.figures import main_sequence_fit
+
+    saccades = [m for r in rows for m in r.saccades]
+    v, c = main_sequence_fit(saccades)
+    if v is None or c is None:
+        return f"peak speed = V (1 - exp(-A / C)) cannot be fitted to {len(saccades)} saccades"
+    return f"peak speed = V (1 - exp(-A / C)) with V = {v:.1f} deg/s, C = {c:.2f} deg"
+
+
+def _rows(
+    args: list[tuple[str, str, str | None]],
+    workers: int | None,
+    scheduler: str | None,
+    dask_local: int | None,
+) -> Any:
+    """Each scenario's row as it finishes, from a process pool or from Dask."""
+    if scheduler is not None or dask_local is not None:
+        from oculomotor.research.sweep import dask_client
+
+        with dask_client(scheduler, dask_local) as client:
+            from dask.distributed import as_completed as dask_completed
+
+            futures = [client.submit(_run_one, *a, pure=False) for a in args]
+            for f in dask_completed(futures):
+                yield f.result()
+        return
+    n = min(workers or os.cpu_count() or 1, len(args))
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+        futures = [pool.submit(_run_one, *a) for a in args]
+        for fut in cf.as_completed(futures):
+            yield fut.result()
 
 
 def markdown(rows: list[ReportRow], target: str | Path, main_sequence: Path | None = None) -> str:
@@ -182,8 +216,9 @@ def markdown(rows: list[ReportRow], target: str | Path, main_sequence: Path | No
             )
     if main_sequence is not None:
         n = sum(len(r.saccades) for r in rows)
-        lines += ["", f"Saccade main sequence over the {n} saccades: ![main sequence]"
-                  f"({main_sequence.name})"]  # fmt: skip
+        lines += ["", f"Saccade main sequence over the {n} saccades (those refused at onset "
+                  f"or cut by the end of a run left out): {fit_text(rows)}. "
+                  f"![main sequence]({main_sequence.name})"]  # fmt: skip
     lines += ["", "Figures: target dashed, camera solid, saccades thick with their onsets marked, "
               "a strip of each eye's modes; acceleration scenarios add the target's acceleration "
               "above. Recordings open in the rerun viewer (`rerun FILE.rrd`).", ""]  # fmt: skip

@@ -27,6 +27,7 @@ import numpy as np
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.research.sweep import Param, SweepReport, plan_sweep, run_sweep
 from oculomotor.scenario.paths import shipped_dir
+from oculomotor.viz.study_figures import plot_acceleration, plot_search
 
 __all__ = [
     "ACCELERATIONS_DEG_S2",
@@ -70,9 +71,13 @@ def _scenario(name: str) -> Path:
 
 
 def random_directions(n: int, seed: int = 2026, lo: float = -150.0, hi: float = 150.0) -> list:
-    """``n`` azimuths (deg, 0.1 deg apart at most) drawn uniformly in ``[lo, hi]``."""
+    """``n`` azimuths (deg, rounded to 0.1 deg) in ``[lo, hi]``, stratified: one drawn in the
+    middle half of each of ``n`` equal bins, so no two are closer than half a bin (12.5 deg for
+    12 over 300 deg; plain uniform draws gave near-duplicates such as -96.8 and -96.3)."""
     rng = np.random.default_rng(seed)
-    return [round(float(a), 1) for a in rng.uniform(lo, hi, n)]
+    width = (hi - lo) / n
+    centres = lo + width * (np.arange(n) + 0.5)
+    return [round(float(a), 1) for a in centres + rng.uniform(-width / 4, width / 4, n)]
 
 
 def _markdown(rows: Sequence[dict[str, Any]], cols: Sequence[tuple[str, str]]) -> str:
@@ -134,6 +139,10 @@ def _search_row(policy: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             [r.get("head.scan_forward_backward_correlation") for r in mine], np.mean
         ),
         "_latencies": [v for v in lat if v is not None],
+        "_coverage": [v for r in mine if (v := r.get("research.coverage_per_s_union")) is not None],
+        "_overlap": [
+            v for r in mine if (v := r.get("research.binocular_overlap_scan_mean")) is not None
+        ],
     }
 
 
@@ -142,6 +151,8 @@ def search_study(
     *,
     directions: int = 12,
     repeat: int = 1,
+    backend: str = "explicit",
+    cache: str | os.PathLike[str] | None = None,
     workers: int | None = None,
     dask_local: int | None = None,
     scheduler: str | None = None,
@@ -154,7 +165,7 @@ def search_study(
         Param("head.behavior", POLICIES),
         Param("targets[0].azimuth.center_deg", tuple(random_directions(directions))),
     ]
-    plan = plan_sweep(_scenario("search-random.toml"), params, repeat, backend="explicit")
+    plan = plan_sweep(_scenario("search-random.toml"), params, repeat, backend=backend, cache=cache)
     parquet = folder / "search.parquet"
     report = run_sweep(
         plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
@@ -177,7 +188,7 @@ def search_study(
         ],
     )
     figure = folder / "search.png"
-    _plot_search(table, figure)
+    plot_search(table, figure)
     _write(folder / "search.md", md, stream)
     return StudyResult(
         [{k: v for k, v in r.items() if not k.startswith("_")} for r in table],
@@ -186,39 +197,6 @@ def search_study(
         parquet,
         report,
     )
-
-
-def _plot_search(table: Sequence[dict[str, Any]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))
-    names = [r["policy"] for r in table]
-    x = np.arange(len(names))
-    ax = axes[0]
-    for i, r in enumerate(table):
-        lat = r["_latencies"]
-        ax.scatter(np.full(len(lat), i) + np.linspace(-0.15, 0.15, len(lat)), lat, s=14, alpha=0.7)
-        if r["latency_median_s"] is not None:
-            ax.plot([i - 0.25, i + 0.25], [r["latency_median_s"]] * 2, color="k", lw=2)
-    ax.set_xticks(x, names)
-    ax.set_ylabel("time to detection (s)")
-    ax.set_title("detection (median: bar)")
-    for ax, key, title in (
-        (axes[1], "coverage_per_s", "field of regard covered per second"),
-        (axes[2], "overlap_scan", "binocular overlap while scanning"),
-    ):
-        vals = [r[key] if r[key] is not None else 0.0 for r in table]
-        ax.bar(x, vals, color=["tab:green", "tab:blue", "tab:orange"][: len(vals)])
-        ax.set_xticks(x, names)
-        ax.set_ylim(0, 1 if key == "overlap_scan" else max([*vals, 0.01]) * 1.25)
-        ax.set_title(title)
-    fig.suptitle("Scanning models on one search task (random target directions)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 # ---------------------------------------------------------------- (b) acceleration
@@ -236,12 +214,16 @@ def _acceleration_row(vm: float, ua: int, rows: Sequence[dict[str, Any]]) -> dic
         (r for r in mine if r["status"] != "error"),
         key=lambda r: r["targets[0].azimuth.acceleration_deg_s2"],
     )
-    pursuit = [
-        r["targets[0].azimuth.acceleration_deg_s2"]
+    key = "targets[0].azimuth.acceleration_deg_s2"
+    # an acceleration is tracked when every repeat of it is
+    not_pursued = {
+        r[key]
         for r in ok
-        if r["eyes.left.saccades"] == 0 and r["eyes.left.in_window_fraction"] >= 1.0
-    ]
-    kept = [r["targets[0].azimuth.acceleration_deg_s2"] for r in ok if not r["eyes.left.lost"]]
+        if r["eyes.left.saccades"] != 0 or r["eyes.left.in_window_fraction"] < 1.0
+    }
+    lost = {r[key] for r in ok if r["eyes.left.lost"]}
+    pursuit = [r[key] for r in ok if r[key] not in not_pursued]
+    kept = [r[key] for r in ok if r[key] not in lost]
     return {
         "v_max_deg_s2": vm,
         "unit_accel_deg_s2": round(ua * step_deg, 1),
@@ -257,12 +239,16 @@ def acceleration_study(
     accelerations: Sequence[float] = ACCELERATIONS_DEG_S2,
     v_max: Sequence[float] = V_MAX_DEG_S2,
     unit_accel_steps_s2: Sequence[int] = UNIT_ACCEL_STEPS_S2,
+    repeat: int = 1,
+    backend: str = "auto",
+    cache: str | os.PathLike[str] | None = None,
     workers: int | None = None,
     dask_local: int | None = None,
     scheduler: str | None = None,
     stream: Stream = STDERR,
 ) -> StudyResult:
-    """Study (b) (see the module)."""
+    """Study (b) (see the module); ``repeat`` noise seeds per condition (a row counts a
+    condition tracked when every repeat of it is)."""
     folder = _out_dir(out)
     linked = tuple((float(a), run_duration_s(float(a))) for a in accelerations)
     params = [
@@ -270,7 +256,7 @@ def acceleration_study(
         Param("plant.axes.pan.max_accel_steps_s2", tuple(int(u) for u in unit_accel_steps_s2)),
         Param("targets[0].azimuth.acceleration_deg_s2+scenario.duration_s", linked),
     ]
-    plan = plan_sweep(_scenario("accel-track.toml"), params, 1, backend="auto")
+    plan = plan_sweep(_scenario("accel-track.toml"), params, repeat, backend=backend, cache=cache)
     parquet = folder / "acceleration.parquet"
     report = run_sweep(
         plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
@@ -290,7 +276,7 @@ def acceleration_study(
         ],
     )
     figure = folder / "acceleration.png"
-    _plot_acceleration(table, figure)
+    plot_acceleration(table, figure)
     _write(folder / "acceleration.md", md, stream)
     return StudyResult(table, md, figure, parquet, report)
 
@@ -306,35 +292,6 @@ def _largest_prefix(ok: Sequence[dict[str, Any]], passed: Sequence[float]) -> fl
             break
         best = a
     return best
-
-
-def _plot_acceleration(table: Sequence[dict[str, Any]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
-    units = sorted({r["unit_accel_deg_s2"] for r in table})
-    for ax, key, title in (
-        (axes[0], "pursuit_alone_max_deg_s2", "by pursuit alone"),
-        (axes[1], "not_lost_max_deg_s2", "without losing it (saccades allowed)"),
-    ):
-        for u in units:
-            mine = [r for r in table if r["unit_accel_deg_s2"] == u]
-            xs = [r["v_max_deg_s2"] for r in mine]
-            ys = [np.nan if r[key] is None else r[key] for r in mine]
-            ax.plot(xs, ys, marker="o", label=f"unit {u:g} deg/s²")
-        ax.set_xlabel("pursuit law's v_max (deg/s²)")
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("largest constant acceleration tracked (deg/s²)")
-    axes[0].legend(fontsize=8)
-    axes[1].legend(fontsize=8)
-    fig.suptitle("Largest constant target acceleration tracked (no point: laws cannot be built)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _write(path: Path, text: str, stream: Stream) -> None:

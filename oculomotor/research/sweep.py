@@ -603,12 +603,13 @@ def _one_thread_each() -> Iterator[None]:
                 os.environ[k] = v
 
 
-def _dask(
-    specs: Sequence[RunSpec], scheduler: str | None, local_workers: int | None
-) -> Iterator[dict[str, Any]]:
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, local_workers: int | None) -> Iterator[Any]:
+    """A Dask client on the scheduler at ``scheduler``, or on a LocalCluster of
+    ``local_workers`` processes (closed with the block); ConfigError naming the option when
+    Dask is not installed or the scheduler cannot be reached. Shared by sweeps and reports."""
     try:
         from dask.distributed import Client, LocalCluster
-        from dask.distributed import as_completed as dask_completed
     except ImportError as exc:
         raise ConfigError(
             "expected Dask distributed to be installed for --scheduler / --dask-local "
@@ -637,13 +638,22 @@ def _dask(
                 f"expected a reachable Dask scheduler, got {exc}", key="--scheduler"
             ) from exc
     try:
-        futures = [client.submit(run_spec, s, pure=False, key=f"run-{s.run_id}") for s in specs]
-        for f in dask_completed(futures):
-            yield f.result()
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _dask(
+    specs: Sequence[RunSpec], scheduler: str | None, local_workers: int | None
+) -> Iterator[dict[str, Any]]:
+    with dask_client(scheduler, local_workers) as client:
+        from dask.distributed import as_completed as dask_completed
+
+        futures = [client.submit(run_spec, s, pure=False, key=f"run-{s.run_id}") for s in specs]
+        for f in dask_completed(futures):
+            yield f.result()
 
 
 # ---------------------------------------------------------------- the sweep
