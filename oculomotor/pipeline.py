@@ -65,6 +65,8 @@ class Outputs:
         inputs: tuple[str, ...] = ()
         if scenario is not None:
             inputs = (scenario.source, scenario.plant.source, scenario.behavior.source)
+        if self.spawn:
+            check_display()
         check_outputs(
             (
                 Output("--trace", self.trace, (".parquet",)),
@@ -72,6 +74,26 @@ class Outputs:
                 Output("--figure/--png", self.figure, FIGURE_SUFFIXES, siblings=()),
             ),
             inputs,
+        )
+
+
+def check_display(environ: Mapping[str, str] | None = None, platform: str | None = None) -> None:
+    """``--spawn`` needs a display to show its viewer: on Linux and the BSDs, ``$DISPLAY`` or
+    ``$WAYLAND_DISPLAY``. Without one the viewer cannot start and the run used to end after
+    its whole length in a gRPC timeout reported as a bug (exit 4); now it is refused before any
+    work, as the environment it is (ConfigError, exit 2, one line)."""
+    import sys
+
+    env = os.environ if environ is None else environ
+    plat = sys.platform if platform is None else platform
+    if not plat.startswith(("linux", "freebsd", "openbsd", "netbsd")):
+        return  # macOS and Windows always have their window server
+    if not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")):
+        raise ConfigError(
+            "expected a display to show the viewer in ($DISPLAY or $WAYLAND_DISPLAY), got "
+            "none; write the recording with --rrd FILE and open it with `rerun FILE` where "
+            "there is one",
+            key="--spawn",
         )
 
 

@@ -56,6 +56,7 @@ __all__ = [
     "EXIT_SIMULATION",
     "build_parser",
     "main",
+    "options_table",
 ]
 
 # the order ``oculomotor --help`` lists them in
@@ -74,17 +75,57 @@ COMMANDS: tuple[Command, ...] = (
 )
 
 
+# ``oculomotor --help`` is read in a terminal: plain text, never the module's reStructuredText
+DESCRIPTION = (
+    "Simulate, check and run a robotic chameleon head: two pan-tilt cameras, MPC pursuit and "
+    "minimum-time saccades, in simulation or on PTU-D46 units. Global options (-v, --debug) "
+    "go before or after the command."
+)
+EPILOG = (
+    "exit codes: 0 passed; 1 an expectation failed (compile: a build stopped incomplete); "
+    "2 bad input (a file, an argument, an output path, a display, a cache folder); 3 the "
+    "simulation or the hardware run could not go on; 4 an internal error (a bug: run with "
+    "--debug for the traceback); 130 interrupted."
+)
+
+
 def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="oculomotor", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="oculomotor", description=DESCRIPTION, epilog=EPILOG)
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     add_global_options(p, in_subcommand=False)
     sub = p.add_subparsers(dest="command", required=True)
     for command in commands:
-        c = sub.add_parser(command.name, help=command.help, description=command.description)
+        c = sub.add_parser(
+            command.name, help=command.help, description=command.description or command.help
+        )
         command.add_arguments(c)
         add_global_options(c, in_subcommand=True)
         c.set_defaults(func=command.handler)
     return p
+
+
+def options_table(commands: Sequence[Command] = COMMANDS) -> str:
+    """Every option of every command as a Markdown table (the README's, kept equal to this by
+    ``tests/test_cli_grammar.py``): command, option (with its other names), value, help."""
+    parser = build_parser(commands)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    lines = ["| command | option | value | what it does |", "|---|---|---|---|"]
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            if isinstance(action, argparse._HelpAction) or action.dest in ("verbose", "debug"):
+                continue
+            if not action.option_strings:
+                continue
+            value = "" if action.nargs == 0 else (action.metavar or action.dest.upper())
+            if action.choices is not None:
+                value = "|".join(str(c) for c in action.choices)
+            names = ", ".join(f"`{o}`" for o in action.option_strings)
+            text = (action.help or "").replace("|", "/")
+            lines.append(f"| {name} | {names} | {str(value).replace('|', ' / ')} | {text} |")
+    lines.append("| (any) | `-v`, `--verbose`; `--debug` | | log debug messages; show the "
+                 "traceback of an internal error (before or after the command) |")  # fmt: skip
+    lines.append("| (none) | `--version` | | print the package version |")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

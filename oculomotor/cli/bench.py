@@ -7,7 +7,7 @@ import argparse
 import json
 import sys
 
-from oculomotor.cli.common import Command, integer, path_arg
+from oculomotor.cli.common import Command, add_cache_option, integer, path_arg
 
 
 def add_arguments(b: argparse.ArgumentParser) -> None:
@@ -16,7 +16,7 @@ def add_arguments(b: argparse.ArgumentParser) -> None:
     b.add_argument(
         "--calls", type=integer(1, 1_000_000), default=400, help="recorded law calls replayed"
     )
-    b.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
+    add_cache_option(b)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

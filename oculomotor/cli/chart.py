@@ -4,10 +4,11 @@ dot or SVG."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command, path_arg
+from oculomotor.cli.common import Command, add_json_option, path_arg
 from oculomotor.errors import ConfigError
 
 # what an --out file of each format is called
@@ -20,6 +21,7 @@ def add_arguments(ch: argparse.ArgumentParser) -> None:
         "--head", action="store_true", help="the head chart: two eyes and the coordination"
     )
     ch.add_argument("--out", type=path_arg, default=None, help="write to FILE (default: stdout)")
+    add_json_option(ch, "print one JSON object: the format, the chart's text (SVG as text)")
 
 
 def cmd_chart(args: argparse.Namespace) -> int:
@@ -54,7 +56,13 @@ def cmd_chart(args: argparse.Namespace) -> int:
                     key="--format",
                 ) from None
     data = text if isinstance(text, bytes) else text.encode()
+    if args.json:
+        chart_text = None if args.out is not None else data.decode()
+        print(json.dumps({"format": args.format, "head": args.head, "chart": chart_text,
+                          "out": None if args.out is None else str(args.out)}))  # fmt: skip
     if args.out is None:
+        if args.json:
+            return 0
         sys.stdout.buffer.write(data)
         sys.stdout.flush()
         return 0

@@ -4,28 +4,38 @@ if any is bad, after checking them all)."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from oculomotor.cli.common import Command, path_arg
+from oculomotor.cli.common import Command, add_json_option, path_arg
 from oculomotor.errors import ConfigError
 
 
 def add_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("files", nargs="+", type=path_arg)
+    add_json_option(c)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     from oculomotor.scenario import check_file
 
     bad = 0
+    files = []
     for f in args.files:
         try:
             obj = check_file(f)
         except ConfigError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            if not args.json:
+                print(f"error: {exc}", file=sys.stderr)
+            files.append({"file": str(f), "ok": False, "kind": None, "error": str(exc)})
             bad += 1
             continue
-        print(f"ok: {f} ({type(obj).__name__.lower()})")
+        kind = type(obj).__name__.lower()
+        files.append({"file": str(f), "ok": True, "kind": kind, "error": None})
+        if not args.json:
+            print(f"ok: {f} ({kind})")
+    if args.json:
+        print(json.dumps({"passed": not bad, "files": files}))
     return 2 if bad else 0
 
 

@@ -167,8 +167,9 @@ def add_repeat_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_json_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+def add_json_option(p: argparse.ArgumentParser, help: str = "print one JSON object") -> None:
+    """``--json``: what the command prints, as JSON (snake_case keys, units in their names)."""
+    p.add_argument("--json", action="store_true", help=help)
 
 
 # --- typed arguments ---------------------------------------------------------------------------

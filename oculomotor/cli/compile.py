@@ -5,9 +5,17 @@ incomplete)."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from oculomotor.cli.common import WORKERS, Command, integer, path_arg
+from oculomotor.cli.common import (
+    WORKERS,
+    Command,
+    add_cache_option,
+    add_json_option,
+    integer,
+    path_arg,
+)
 from oculomotor.errors import ConfigError
 
 
@@ -17,7 +25,8 @@ def add_arguments(k: argparse.ArgumentParser) -> None:
     k.add_argument(
         "--max-n", type=integer(0, 1000), default=None, help="saccade horizons 1..N (default n_max)"
     )
-    k.add_argument("--cache", type=path_arg, default=None, help="cache folder")
+    add_cache_option(k)
+    add_json_option(k)
     k.add_argument(
         "--laws",
         choices=("all", "pursuit", "saccade", "fallback"),
@@ -74,7 +83,14 @@ def cmd_compile(args: argparse.Namespace) -> int:
         max_regions=args.max_regions,
         workers=args.workers,
     )
-    print(format_reports(reports))
+    if args.json:
+        print(json.dumps({"complete": all(r.complete for r in reports), "laws": [
+            {"law": r.label, "regions": r.regions, "build_time_s": round(r.build_time_s, 3),
+             "tree_time_s": None if r.tree_time_s is None else round(r.tree_time_s, 3),
+             "from_cache": r.from_cache, "complete": r.complete,
+             "path": None if r.path is None else str(r.path)} for r in reports]}))  # fmt: skip
+    else:
+        print(format_reports(reports))
     return 0 if all(r.complete for r in reports) else 1
 
 

@@ -15,7 +15,13 @@ from oculomotor.errors import ConfigError
 
 def add_arguments(dt: argparse.ArgumentParser) -> None:
     dt.add_argument("source", help="a video file, a device index (0, 1, ...) or /dev/videoN")
-    dt.add_argument("--camera", default="ptu-d46-17.5", help="plant file whose camera model to use")
+    dt.add_argument(
+        "--plant",
+        "--camera",
+        dest="plant",
+        default="ptu-d46-17.5",
+        help="plant file whose camera model to use (--camera: its older name)",
+    )
     dt.add_argument("--json", action="store_true", help="one JSON object per frame")
     dt.add_argument(
         "--max-frames", type=integer(1, 10**9), default=None, help="stop after N frames"
@@ -30,7 +36,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
     from oculomotor.scenario import load_plant, resolve_reference
     from oculomotor.vision import Detector, open_source
 
-    plant = load_plant(resolve_reference("plants", args.camera, Path.cwd() / "detect"))
+    plant = load_plant(resolve_reference("plants", args.plant, Path.cwd() / "detect"))
     cam = plant.camera
     detector = None
     n = 0
@@ -77,5 +83,11 @@ def cmd_detect(args: argparse.Namespace) -> int:
 
 
 COMMAND = Command(
-    "detect", "run the target detector on a video file or a camera", add_arguments, cmd_detect
+    "detect",
+    "run the target detector on a video file or a camera",
+    add_arguments,
+    cmd_detect,
+    description="Run the target detector on a video file or a camera: one line (or JSON object) "
+    "per frame. u_px and v_px put pixel centres at +0.5 (the top-left pixel's centre is "
+    "(0.5, 0.5)); OpenCV puts it at (0, 0): subtract 0.5 to compare with OpenCV.",
 )

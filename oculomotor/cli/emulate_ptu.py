@@ -12,7 +12,7 @@ import threading
 from types import FrameType
 from typing import Any
 
-from oculomotor.cli.common import Command, positive_float
+from oculomotor.cli.common import Command, add_json_option, positive_float
 
 FAULTS = ("no-reply", "partial", "garbage", "late", "unplug")
 _FAULT_VALUE = positive_float(3600.0, zero=True)  # late=SECONDS
@@ -53,6 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="wire rate emulated (default 9600)",
     )
     p.add_argument("--banner", action="store_true", help="print the start-up banner")
+    add_json_option(p, 'print the device path as one JSON object ({"device_path": ...}), not bare')
     p.add_argument(
         "--time-scale",
         type=positive_float(1e6),
@@ -98,7 +99,10 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
     old = None
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, on_signal)
-    print(server.device_path, flush=True)
+    if getattr(args, "json", False):
+        print(json.dumps({"device_path": server.device_path}), flush=True)
+    else:
+        print(server.device_path, flush=True)
     try:
         while not stop.wait(0.2):
             pass

@@ -1,0 +1,108 @@
+"""One grammar for the ``oculomotor`` command: options meaning one thing have one name and
+exist wherever they apply, every command has ``--json``, global options go anywhere, the help
+is plain text, ``--version`` prints the version, the README's table of options is the
+parser's, and a missing display for ``--spawn`` is bad input (exit 2, one line)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import pytest
+
+import oculomotor
+from oculomotor.cli import COMMANDS, build_parser, main, options_table
+from oculomotor.errors import ConfigError
+from oculomotor.pipeline import check_display
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# a concept -> its one name, and the commands it applies to
+CONCEPTS = {
+    "cache": ("--cache", {"run", "hw", "sweep", "study", "report", "compile", "bench"}),
+    "backend": ("--backend", {"run", "sweep", "study"}),
+    "workers": ("--workers", {"sweep", "study", "report", "compile"}),
+    "scheduler": ("--scheduler", {"sweep", "study", "report"}),
+    "dask_local": ("--dask-local", {"sweep", "study", "report"}),
+    "repeat": ("--repeat", {"sweep", "study"}),
+    "figure": ("--figure", {"run", "hw"}),
+    "dpi": ("--dpi", {"run", "hw"}),
+    "trace": ("--trace", {"run", "hw"}),
+    "rrd": ("--rrd", {"run", "hw"}),
+    "spawn": ("--spawn", {"run", "hw"}),
+    "json": ("--json", {c.name for c in COMMANDS}),
+}
+
+
+def _options() -> dict[str, dict[str, tuple[str, ...]]]:
+    """command -> dest -> its option strings."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    out: dict[str, dict[str, tuple[str, ...]]] = {}
+    for name, p in sub.choices.items():
+        out[name] = {}
+        for a in p._actions:
+            if a.option_strings:
+                out[name].setdefault(a.dest, ())
+                out[name][a.dest] += tuple(a.option_strings)
+    return out
+
+
+def test_options_meaning_one_thing_share_a_name_wherever_they_apply():
+    options = _options()
+    for dest, (name, commands) in CONCEPTS.items():
+        for command in commands:
+            assert dest in options[command], f"{command} has no {name}"
+            assert options[command][dest][0] == name, (command, options[command][dest])
+    # and one name never means two things: a dest's first name is the same in every command
+    first: dict[str, set[str]] = {}
+    for per in options.values():
+        for dest, names in per.items():
+            first.setdefault(dest, set()).add(names[0])
+    assert {d: n for d, n in first.items() if len(n) > 1} == {}
+
+
+def test_every_command_has_json():
+    assert all("json" in per for per in _options().values())
+
+
+def test_help_is_plain_text_and_version_prints_the_version(capsys):
+    assert main(["--help"]) == 0
+    text = capsys.readouterr().out
+    assert "``" not in text and ":class:" not in text and ":mod:" not in text
+    assert "exit codes" in text
+    for command in COMMANDS:
+        assert main([command.name, "--help"]) == 0
+        assert "``" not in capsys.readouterr().out, command.name
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"oculomotor {oculomotor.__version__}"
+
+
+def test_global_options_go_before_or_after_the_command():
+    p = build_parser()
+    for argv in (["--debug", "check", "x.toml"], ["check", "x.toml", "--debug"],
+                 ["check", "--debug", "x.toml"]):  # fmt: skip
+        assert p.parse_args(argv).debug is True, argv
+    assert p.parse_args(["check", "x.toml"]).debug is False
+
+
+def test_the_readme_lists_every_option_of_every_command():
+    readme = (ROOT / "README.md").read_text()
+    m = re.search(r"<!-- options -->\n(.*?)\n<!-- /options -->", readme, re.S)
+    assert m is not None and m.group(1) == options_table()
+
+
+def test_a_missing_display_is_bad_input(capsys):
+    with pytest.raises(ConfigError, match="--spawn"):
+        check_display({}, "linux")
+    check_display({"DISPLAY": ":0"}, "linux")
+    check_display({}, "darwin")
+    import os
+
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        pytest.skip("this machine has a display")
+    scenario = ROOT / "scenarios" / "paper" / "accel-60.toml"
+    assert main(["run", str(scenario), "--spawn"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "display" in err
