@@ -275,9 +275,10 @@ class RunPlan:
             sinks.append(ProgressSink(notes))
         trace = None
         if self.outputs.trace is not None:
+            from oculomotor.sim.frames import metadata_of
             from oculomotor.sim.sinks import ParquetTraceSink
 
-            trace = ParquetTraceSink(self.outputs.trace)
+            trace = ParquetTraceSink(self.outputs.trace, metadata=metadata_of(self.scenario))
             sinks.append(trace)
         with _recorder(self.outputs, self.scenario) as recorder:
             if recorder is not None:

@@ -140,7 +140,7 @@ def test_study_figures_share_colours_show_spread_and_undetected_runs():
         colours = [p.get_facecolor()[:3] for p in ax.patches]
         assert colours == [p.get_facecolor()[:3] for p in fig.axes[0].patches]
     never = [t.get_text() for t in fig.axes[0].texts]
-    assert never == ["2"]  # the human's two undetected runs, counted
+    assert never == ["2 never"]  # the human's two undetected runs, counted
     acc = [{"v_max_deg_s2": v, "unit_accel_deg_s2": u, "pursuit_alone_max_deg_s2": v * 2,
             "not_lost_max_deg_s2": None if v > 30 else v * 3}
            for v in (10.0, 30.0, 45.0) for u in (103.0, 200.0)]  # fmt: skip

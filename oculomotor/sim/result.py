@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -137,3 +138,31 @@ class SimResult:
 
     def final_mode(self, eye: str) -> str:
         return Mode(int(self.eyes[eye].mode[-1])).label
+
+    # ------------------------------------------------------------ as a table
+    def to_arrow(self, metadata: dict[str, Any] | None = None) -> Any:
+        """The run as a pyarrow Table, one row per eye and tick, the columns (and units) of
+        ``oculomotor run --trace`` (:mod:`oculomotor.sim.frames`); ``metadata``
+        (:func:`oculomotor.sim.frames.metadata_of` of the scenario) in its schema."""
+        from oculomotor.sim.frames import result_table
+
+        return result_table(self, metadata)
+
+    def to_pandas(self, metadata: dict[str, Any] | None = None) -> Any:
+        """:meth:`to_arrow` as a pandas DataFrame (``attrs``: the metadata); needs pandas
+        (the ``[test]`` extra has it)."""
+        try:
+            import pandas  # noqa: F401
+        except ImportError as exc:
+            raise ImportError("to_pandas needs pandas: pip install pandas") from exc
+        frame = self.to_arrow(metadata).to_pandas()
+        frame.attrs = dict(metadata or {})
+        return frame
+
+    def to_polars(self, metadata: dict[str, Any] | None = None) -> Any:
+        """:meth:`to_arrow` as a polars DataFrame; needs polars."""
+        try:
+            import polars
+        except ImportError as exc:
+            raise ImportError("to_polars needs polars: pip install polars") from exc
+        return polars.from_arrow(self.to_arrow(metadata))

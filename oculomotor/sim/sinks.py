@@ -15,8 +15,10 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from oculomotor.automaton.chart import Region, Transition
+from oculomotor.automaton.chart import Transition
 from oculomotor.models.kinematics import wrap_angle
+from oculomotor.sim.frames import COLUMNS as TRACE_COLUMNS
+from oculomotor.sim.frames import degrees, region_label
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
 from oculomotor.sim.result import FLOAT_FIELDS, EyeTrace
 
@@ -165,32 +167,18 @@ class ParquetTraceSink(BaseSink):
     ``err_pan_deg``, ``err_tilt_deg``, ``u_pan``, ``u_tilt`` (the applied inputs: rad/s for a
     velocity servo, rad/s^2 for a double integrator), ``visible``, ``horizon_pan``,
     ``horizon_tilt`` (the saccade's frames left to landing, 0 landed, -1 outside saccades),
-    ``coordination`` (the head coordinator's region, ``independent`` / ``synchronous``; empty
-    without a coordinator).
+    ``coordination`` (the head coordinator's region, ``independent`` / ``synchronous``; null
+    without a coordinator). The columns, their units and the file's ``metadata`` (the
+    scenario, its file's hash, the seed, the version: :func:`oculomotor.sim.frames.metadata_of`)
+    are :mod:`oculomotor.sim.frames`', the table ``SimResult.to_arrow()`` builds too.
     """
 
-    COLUMNS = (
-        "tick",
-        "t_s",
-        "eye",
-        "mode",
-        "pan_deg",
-        "tilt_deg",
-        "pan_rate_deg_s",
-        "tilt_rate_deg_s",
-        "target_pan_deg",
-        "target_tilt_deg",
-        "err_pan_deg",
-        "err_tilt_deg",
-        "u_pan",
-        "u_tilt",
-        "visible",
-        "horizon_pan",
-        "horizon_tilt",
-        "coordination",
-    )
+    COLUMNS = tuple(name for name, _, _ in TRACE_COLUMNS)
 
-    def __init__(self, path: str | Path, rows_per_group: int = 4096) -> None:
+    def __init__(
+        self, path: str | Path, rows_per_group: int = 4096, metadata: dict[str, Any] | None = None
+    ) -> None:
+        self.metadata = metadata
         self.path = Path(path)
         self.partial = self.path.with_name(self.path.name + ".partial")
         self.rows_per_group = rows_per_group
@@ -198,21 +186,18 @@ class ParquetTraceSink(BaseSink):
         self._buf: dict[str, list[Any]] = {}
 
     def on_start(self, info: RunInfo) -> None:
-        import pyarrow as pa
         import pyarrow.parquet as pq
 
-        f64, i32 = pa.float64(), pa.int32()
-        types = {"tick": pa.int64(), "eye": pa.string(), "mode": pa.string(), "visible": pa.bool_()}
-        types["coordination"] = pa.string()
-        types |= {"horizon_pan": i32, "horizon_tilt": i32}
-        self._schema = pa.schema([(c, types.get(c, f64)) for c in self.COLUMNS])
+        from oculomotor.sim.frames import schema
+
+        self._schema = schema(self.metadata)
         self._writer = pq.ParquetWriter(self.partial, self._schema)
         self._buf = {c: [] for c in self.COLUMNS}
 
     def on_tick(self, tick: Tick) -> None:
         b = self._buf
-        deg = math.degrees
-        region = Region(tick.coordination).label if tick.coordination >= 0 else ""
+        deg = degrees
+        region = region_label(tick.coordination)
         for e in tick.eyes:
             (pan, pan_rate), (tilt, tilt_rate) = e.state
             tp, tt = e.truth

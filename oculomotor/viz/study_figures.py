@@ -63,12 +63,12 @@ def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
         missed = int(r.get("runs", 0)) - int(r.get("found", 0))
         if missed:
             ax.plot(i, top * 1.12, "x", color=colours[i], ms=7, mew=1.8)
-            ax.annotate(f"{missed}", (i, top * 1.12), xytext=(5, -3),
+            ax.annotate(f"{missed} never", (i, top * 1.12), xytext=(6, -3),
                         textcoords="offset points", fontsize=7)  # fmt: skip
     ax.axhline(top * 1.06, color="#bbbbbb", lw=0.8)
     ax.set_ylim(0, top * 1.2)
     ax.set_ylabel("time to detection (s)", fontsize=8)
-    ax.set_title("detection (×: never, count)", fontsize=8)
+    ax.set_title("detection (×: runs never detected)", fontsize=8)
     for ax, key, label, title in (
         (axes[1], "_coverage", "field covered per second (fraction/s)", "coverage"),
         (axes[2], "_overlap", "binocular overlap, scanning (fraction)", "overlap"),
