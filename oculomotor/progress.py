@@ -1,7 +1,10 @@
 """Where progress goes (a stream, None for silent, or :data:`STDERR`), and the bars.
 
-Bars are tqdm's (it already handles throttling, terminal width and non-terminals, which
-the hand-written ``\r`` lines did not).
+On a terminal, bars are tqdm's (it handles throttling and the terminal's width). Off a
+terminal (stderr redirected into a file, a CI log, a pipe) a bar is a :class:`LogBar`: plain
+lines, the first at once, then at most one every :data:`LOG_INTERVAL_S` seconds and one at the
+end, never a ``\r`` (tqdm wrote its redraws into the log: a 36-run sweep left one 4 kB line
+of them). :func:`progress_bar` picks which.
 
 :data:`STDERR` means the process's ``sys.stderr`` *when the line is written*. A default of
 ``sys.stderr`` itself would be bound when the module is imported, so a stderr replaced later
@@ -30,6 +33,133 @@ def resolve(stream: Stream) -> TextIO | None:
     return sys.stderr if isinstance(stream, _Stderr) else stream
 
 
+LOG_INTERVAL_S = 5.0
+
+
+def is_terminal(stream: Any) -> bool:
+    """Whether ``stream`` is an interactive terminal (a redraw in place makes sense)."""
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError, OSError):
+        return False
+
+
+class LogBar:
+    """A progress bar as plain log lines (the part of tqdm's interface the package uses:
+    ``update``, ``n``, ``set_postfix_str``, ``write``, ``close``, a context manager)."""
+
+    def __init__(
+        self,
+        stream: TextIO,
+        desc: str = "",
+        total: int | None = None,
+        unit: str = " it",
+        initial: int = 0,
+        interval_s: float = LOG_INTERVAL_S,
+        clock: Any = None,
+    ):
+        import time
+
+        self.stream = stream
+        self.desc = desc.strip()
+        self.total = total
+        self.unit = unit
+        self.n = initial
+        self._initial = initial
+        self._clock = clock or time.monotonic
+        self._t0 = self._clock()
+        self._interval = interval_s
+        self._last = self._t0
+        self._postfix = ""
+        self._closed = False
+        self._line()
+
+    def _line(self) -> None:
+        elapsed = self._clock() - self._t0
+        text = f"  {self.desc}: {self.n}"
+        if self.total:
+            text += f"/{self.total}{self.unit} ({100.0 * self.n / self.total:.0f} %)"
+        else:
+            text += self.unit
+        text += f", {elapsed:.1f} s"
+        done = self.n - self._initial
+        if self.total and done > 0 and self.n < self.total:
+            left = elapsed / done * (self.total - self.n)
+            text += f", about {left:.0f} s left"
+        if self._postfix:
+            text += f", {self._postfix}"
+        try:
+            self.stream.write(text + "\n")
+            self.stream.flush()
+        except (OSError, ValueError):
+            pass
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        now = self._clock()
+        if now - self._last >= self._interval:
+            self._last = now
+            self._line()
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        self._postfix = text
+
+    def write(self, text: str, file: Any = None) -> None:
+        out = file if file is not None else self.stream
+        out.write(text + "\n")
+        out.flush()
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self._line()
+
+    def __enter__(self) -> LogBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class _NoBar:
+    """A disabled bar (``disable=True``)."""
+
+    n = 0
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        pass
+
+    def write(self, text: str, file: Any = None) -> None:
+        if file is not None:
+            file.write(text + "\n")
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        pass
+
+
+def progress_bar(stream: TextIO | None, *, desc: str, disable: bool = False, **kwargs: Any) -> Any:
+    """A bar on ``stream``: tqdm's on a terminal, a :class:`LogBar` elsewhere, a silent one
+    for None or ``disable``. ``kwargs``: tqdm's (``total``, ``unit``, ``initial``, ...; those
+    only a redrawn bar has are dropped for a :class:`LogBar`)."""
+    if stream is None or disable:
+        return _NoBar()
+    if is_terminal(stream):
+        from tqdm import tqdm
+
+        return tqdm(desc=desc, file=stream, dynamic_ncols=True, **kwargs)
+    keep = {k: kwargs[k] for k in ("total", "unit", "initial") if k in kwargs}
+    return LogBar(stream, desc, **keep)
+
+
 class BuildBar:
     """Progress of one explicit-law build: a tqdm bar of regions found (with the facet pieces
     still pending) while the solver runs, then one summary line. Silent on a cache hit or
@@ -45,15 +175,8 @@ class BuildBar:
         if self.stream is None:
             return
         if self._bar is None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                desc=f"  {self.label}",
-                unit=" regions",
-                file=self.stream,
-                mininterval=0.25,
-                leave=False,
-                dynamic_ncols=True,
+            self._bar = progress_bar(
+                self.stream, desc=f"  {self.label}", unit=" regions", mininterval=0.25, leave=False
             )
         self._bar.set_postfix_str(f"{pending} facet pieces pending", refresh=False)
         self._bar.update(n_regions - self._bar.n)

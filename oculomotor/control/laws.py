@@ -400,15 +400,14 @@ def _pool_bar(out: TextIO | None, n_laws: int, n: int) -> Any:
     """A bar counting the laws built on ``n`` processes on ``out`` (None: silent, no bar)."""
     if out is None:
         return None
-    from tqdm import tqdm
+    from oculomotor.progress import progress_bar
 
-    return tqdm(
+    return progress_bar(
+        out,
         total=n_laws,
         desc=f"  building {n_laws} laws on {n} processes",
         unit=" laws",
-        file=out,
         leave=False,
-        dynamic_ncols=True,
     )
 
 

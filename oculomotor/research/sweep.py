@@ -755,18 +755,10 @@ def _collect(
 ) -> list[dict[str, Any]]:
     """The rows of the runs as they come, each appended to ``out``'s partial file at once,
     with a progress bar over the ``planned`` runs on ``term`` (none if None)."""
-    from tqdm import tqdm
+    from oculomotor.progress import progress_bar
 
     new: list[dict[str, Any]] = []
-    bar = tqdm(
-        total=planned,
-        initial=planned - n_todo,
-        desc="  sweep",
-        unit=" runs",
-        file=term,
-        disable=term is None,
-        dynamic_ncols=True,
-    )
+    bar = progress_bar(term, total=planned, initial=planned - n_todo, desc="  sweep", unit=" runs")
     with _partial(out).open("a") as part, bar:
         for row in rows:
             new.append(row)

@@ -117,7 +117,8 @@ class TransitionLog(BaseSink):
 
 
 class ProgressSink(BaseSink):
-    """A tqdm progress bar of simulated ticks on ``stream`` (stderr by default)."""
+    """A progress bar of simulated ticks on ``stream`` (stderr by default): tqdm's on a
+    terminal, plain log lines elsewhere (:func:`oculomotor.progress.progress_bar`)."""
 
     def __init__(self, stream: TextIO | None = None, desc: str = "  simulating") -> None:
         self.stream = stream
@@ -129,15 +130,14 @@ class ProgressSink(BaseSink):
     def on_start(self, info: RunInfo) -> None:
         import sys
 
-        from tqdm import tqdm
+        from oculomotor.progress import progress_bar
 
-        self._bar = tqdm(
+        self._bar = progress_bar(
+            self.stream if self.stream is not None else sys.stderr,
             total=info.n_ticks,
             desc=self.desc,
             unit=" ticks",
-            file=self.stream if self.stream is not None else sys.stderr,
             mininterval=0.2,
-            dynamic_ncols=True,
         )
         # tqdm's update costs ~0.3 us when it does not redraw: batch a few ticks anyway
         self._every = max(1, math.ceil((info.n_ticks or 1000) / 1000))

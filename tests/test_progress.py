@@ -1,0 +1,65 @@
+"""Progress a person believes, off a terminal too: on a terminal tqdm's bar, elsewhere (stderr
+into a file, a CI log) plain lines, the first at once, then at most one every few seconds,
+never a carriage return."""
+
+from __future__ import annotations
+
+import io
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from oculomotor.progress import LOG_INTERVAL_S, LogBar, progress_bar
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_a_log_bar_writes_plain_lines_at_most_every_few_seconds():
+    out, clock = io.StringIO(), Clock()
+    bar = LogBar(out, "  sweep", total=100, unit=" runs", clock=clock)
+    assert out.getvalue() == "  sweep: 0/100 runs (0 %), 0.0 s\n"  # at once
+    for _ in range(100):
+        clock.t += 0.5  # 50 s in all: 10 intervals
+        bar.update(1)
+    bar.close()
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert len(lines) == 1 + 50 / LOG_INTERVAL_S + 1
+    assert lines[1] == "  sweep: 10/100 runs (10 %), 5.0 s, about 45 s left"
+    assert lines[-1].startswith("  sweep: 100/100 runs (100 %), 50.0 s")
+
+
+def test_progress_bar_is_tqdm_on_a_terminal_only():
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    from tqdm import tqdm
+
+    assert isinstance(progress_bar(Tty(), desc="x", total=3), tqdm)
+    assert isinstance(progress_bar(io.StringIO(), desc="x", total=3), LogBar)
+    progress_bar(None, desc="x").update(1)  # silent
+
+
+def test_a_run_with_stderr_in_a_file_logs_lines_not_redraws(tmp_path):
+    log = tmp_path / "err.log"
+    scenario = ROOT / "scenarios" / "paper" / "accel-60.toml"
+    with log.open("w") as err:
+        code = subprocess.call(
+            [sys.executable, "-m", "oculomotor.cli", "run", str(scenario)],
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        )
+    text = log.read_text()
+    assert code == 0, text
+    assert "\r" not in text and "simulating: 0/68 ticks" in text
