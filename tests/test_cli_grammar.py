@@ -106,3 +106,18 @@ def test_a_missing_display_is_bad_input(capsys):
     assert main(["run", str(scenario), "--spawn"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "display" in err
+
+
+def test_hw_writes_the_figure_and_the_trace_a_run_writes(tmp_path, capsys):
+    import json
+
+    import pyarrow.parquet as pq
+
+    scenario = ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml"
+    trace, figure = tmp_path / "hw.parquet", tmp_path / "hw.svg"
+    code = main(["hw", str(scenario), "--ptu", "left=emulate", "--duration", "1", "--json",
+                 "--trace", str(trace), "--figure", str(figure)])  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert code in (0, 1) and out["trace"] == str(trace) and out["figure"] == str(figure)
+    assert pq.read_table(trace).num_rows == 30
+    assert figure.read_bytes()[:5] in (b"<?xml", b"<svg ")

@@ -40,6 +40,12 @@ CASES = [
     (["emulate-ptu"], "--time-scale", ["0", "-1", "nan", "inf", HUGE]),
     (["emulate-ptu"], "--fault", ["late=-1", "late=nan", "late=inf", "late=x"]),
     (["sweep", S], "--scheduler", ["not a url", "http://h:1", "host", "h:0", "h:99999", ""]),
+    # issue 25: the options the grammar gave more commands
+    (["run", S], "--dpi", ["0", "-1", "nan", "inf", "1e400"]),
+    (EMU, "--dpi", ["0", "nan"]),
+    (["report", S, "--out", "r"], "--dask-local", ["0", HUGE]),
+    (["report", S, "--out", "r"], "--scheduler", ["not a url"]),
+    (["study", "search", "--out", "o"], "--repeat", ["0", "-1", HUGE]),
 ]
 
 

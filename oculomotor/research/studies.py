@@ -215,11 +215,14 @@ def _acceleration_row(vm: float, ua: int, rows: Sequence[dict[str, Any]]) -> dic
         key=lambda r: r["targets[0].azimuth.acceleration_deg_s2"],
     )
     key = "targets[0].azimuth.acceleration_deg_s2"
-    # an acceleration is tracked when every repeat of it is
+    # an acceleration is tracked when every repeat of it is; by pursuit alone: no saccade,
+    # made or refused at onset (pursuit failed either way), the target always in the window
     not_pursued = {
         r[key]
         for r in ok
-        if r["eyes.left.saccades"] != 0 or r["eyes.left.in_window_fraction"] < 1.0
+        if r["eyes.left.saccades"] != 0
+        or (r.get("eyes.left.saccades_refused") or 0) != 0
+        or r["eyes.left.in_window_fraction"] < 1.0
     }
     lost = {r[key] for r in ok if r["eyes.left.lost"]}
     pursuit = [r[key] for r in ok if r[key] not in not_pursued]

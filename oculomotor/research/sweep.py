@@ -331,6 +331,18 @@ def _backends(backend: str, ticks: dict[str, int]) -> dict[str, str]:
     }
 
 
+def _combination(params: Sequence[Param], combo: Sequence[Any]) -> tuple[tuple[str, Any], ...]:
+    """One combination's (key, value) pairs, each value of a kind a file can hold."""
+    values = tuple(pair for p, v in zip(params, combo, strict=True) for pair in p.pairs(v))
+    for k, v in values:
+        if not isinstance(v, int | float | str | bool | list):
+            raise ConfigError(
+                f"expected a number, a string, true/false or an array, got {v!r}",
+                key=f"--param {k}",
+            )
+    return values
+
+
 def plan_sweep(
     scenario_path: str | os.PathLike[str],
     params: Sequence[Param],
@@ -357,13 +369,7 @@ def plan_sweep(
     ticks: dict[str, int] = {}
     loaded = []
     for ci, combo in enumerate(combos):
-        values = tuple(pair for p, v in zip(params, combo, strict=True) for pair in p.pairs(v))
-        for k, v in values:
-            if not isinstance(v, int | float | str | bool | list):
-                raise ConfigError(
-                    f"expected a number, a string, true/false or an array, got {v!r}",
-                    key=f"--param {k}",
-                )
+        values = _combination(params, combo)
         try:
             sc = load_scenario(path, values)
         except ConfigError as exc:
