@@ -3,6 +3,7 @@ expected size and a recording each; a broken scenario is a row with its error.""
 
 from __future__ import annotations
 
+import re
 import struct
 from pathlib import Path
 
@@ -101,6 +102,12 @@ def test_the_main_sequence_of_the_saccade_scenarios(tmp_path, capsys, default_la
                  "--cache", str(default_law_cache)]) == 0  # fmt: skip
     summary = (out / "README.md").read_text()
     assert "Saccade main sequence over the 8 saccades" in summary
+    # the fit's parameters, in the summary and printed
+    fit = re.search(r"V = ([0-9.]+) deg/s, C = ([0-9.]+) deg", summary)
+    assert fit is not None and float(fit.group(1)) > 0 and float(fit.group(2)) > 0
+    assert f"main sequence: peak speed = V (1 - exp(-A / C)) with {fit.group(0)}" in (
+        capsys.readouterr().out
+    )
     ms = next(p for p in out.glob("*main-sequence.png") if p.name != "main-sequence.png")
     assert f"]({ms.name})" in summary
     w, h = png_size(ms)

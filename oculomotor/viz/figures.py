@@ -189,8 +189,13 @@ def _legend(fig: Any, result: SimResult, extras: set[str], head: bool) -> None:
     handles: list[Any] = [
         Line2D([], [], color="k", ls="--", lw=1.1, label="target"),
         Line2D([], [], color="#1f77b4", lw=1.2, label="camera"),
-        Line2D([], [], color=SACCADE_COLOUR, lw=2.8, marker="^", ms=6, label="saccade, onset"),
     ]
+    if any(result.saccades(name) for name in result.eyes) or any(
+        np.any(tr.mode == Mode.SACCADE.value) for tr in result.eyes.values()
+    ):
+        handles.append(
+            Line2D([], [], color=SACCADE_COLOUR, lw=2.8, marker="^", ms=6, label="saccade, onset")
+        )
     if "refused" in extras:
         handles.append(
             Line2D([], [], color="k", ls="", marker="x", ms=7, mew=1.6, label="refused saccade")
