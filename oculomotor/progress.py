@@ -57,6 +57,7 @@ class LogBar:
         initial: int = 0,
         interval_s: float = LOG_INTERVAL_S,
         clock: Any = None,
+        eta: bool = True,
     ):
         import time
 
@@ -71,6 +72,7 @@ class LogBar:
         self._interval = interval_s
         self._last = self._t0
         self._postfix = ""
+        self._eta = eta
         self._closed = False
         self._line()
 
@@ -83,7 +85,7 @@ class LogBar:
             text += self.unit
         text += f", {elapsed:.1f} s"
         done = self.n - self._initial
-        if self.total and done > 0 and self.n < self.total:
+        if self._eta and self.total and done > 0 and self.n < self.total:
             left = elapsed / done * (self.total - self.n)
             text += f", about {left:.0f} s left"
         if self._postfix:
@@ -146,18 +148,23 @@ class _NoBar:
         pass
 
 
-def progress_bar(stream: TextIO | None, *, desc: str, disable: bool = False, **kwargs: Any) -> Any:
+def progress_bar(
+    stream: TextIO | None, *, desc: str, disable: bool = False, eta: bool = True, **kwargs: Any
+) -> Any:
     """A bar on ``stream``: tqdm's on a terminal, a :class:`LogBar` elsewhere, a silent one
-    for None or ``disable``. ``kwargs``: tqdm's (``total``, ``unit``, ``initial``, ...; those
-    only a redrawn bar has are dropped for a :class:`LogBar`)."""
+    for None or ``disable``. ``eta``: False where an estimate of the time left from the count
+    would mislead. ``kwargs``: tqdm's (``total``, ``unit``, ``initial``, ...; those only a
+    redrawn bar has are dropped for a :class:`LogBar`)."""
     if stream is None or disable:
         return _NoBar()
     if is_terminal(stream):
         from tqdm import tqdm
 
+        if not eta:
+            kwargs["bar_format"] = "{desc}: {n_fmt}/{total_fmt}{unit} [{elapsed}{postfix}]"
         return tqdm(desc=desc, file=stream, dynamic_ncols=True, **kwargs)
     keep = {k: kwargs[k] for k in ("total", "unit", "initial") if k in kwargs}
-    return LogBar(stream, desc, **keep)
+    return LogBar(stream, desc, eta=eta, **keep)
 
 
 class BuildBar:

@@ -63,3 +63,32 @@ def test_a_run_with_stderr_in_a_file_logs_lines_not_redraws(tmp_path):
     text = log.read_text()
     assert code == 0, text
     assert "\r" not in text and "simulating: 0/68 ticks" in text
+
+
+def test_a_law_built_in_a_worker_reports_its_regions(tmp_path, monkeypatch):
+    """The pool's bar shows regions found (a law count sat at 0/7 for 51 s): each worker
+    puts (law, regions so far) on a queue the bar reads."""
+    import queue
+
+    import oculomotor
+    from oculomotor.control import laws
+
+    monkeypatch.setattr(laws.time, "monotonic", iter(range(0, 10_000, 1)).__next__)
+    sc = oculomotor.load_scenario(ROOT / "scenarios" / "paper" / "accel-60.toml")
+    q: queue.Queue = queue.Queue()
+    b = sc.behavior
+    assert (
+        laws._build_in_worker(sc.plant, b.pursuit, b.saccade, "saccade-N1-pan", str(tmp_path), q)
+        == "saccade-N1-pan"
+    )
+    got = [q.get_nowait() for _ in range(q.qsize())]
+    assert got and all(label == "saccade-N1-pan" for label, _ in got)
+    assert got[-1][1] == 28  # the N1 law's regions
+
+
+def test_the_pool_bar_gives_no_estimate_from_a_law_count():
+    out, clock = io.StringIO(), Clock()
+    bar = LogBar(out, "building", total=7, unit=" laws", clock=clock, eta=False)
+    clock.t = 10.0
+    bar.update(2)
+    assert "left" not in out.getvalue()

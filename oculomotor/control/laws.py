@@ -34,7 +34,7 @@ import enum
 import functools
 import logging
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -275,10 +275,15 @@ _LOADED_MAX = 64
 
 
 def _explicit(
-    job: CompileJob, cache: DiskCache, stream: Stream, max_regions: int | None = None
+    job: CompileJob,
+    cache: DiskCache,
+    stream: Stream,
+    max_regions: int | None = None,
+    on_regions: Callable[[int, int], None] | None = None,
 ) -> tuple[ExplicitLaw, LawReport]:
     """One law ready to evaluate: compiled (or loaded) with a progress bar, with its
-    point-location tree (built, or loaded). An incomplete build gets an online backstop."""
+    point-location tree (built, or loaded). An incomplete build gets an online backstop.
+    ``on_regions(regions, pending)``: the build's progress, for a caller in another process."""
     memo_key = (str(cache.folder), job.digest)
     if max_regions is None and memo_key in _LOADED:
         law, report = _LOADED[memo_key]  # loaded before in this process: a cache hit
@@ -291,7 +296,7 @@ def _explicit(
             job.upper,
             u_index=job.u_index,
             cache=cache,
-            progress=bar.regions,
+            progress=bar.regions if on_regions is None else _both(bar.regions, on_regions),
             max_regions=max_regions,
         )
         bar.done(compiled.n_regions, compiled.build_time_s, compiled.complete, compiled.from_cache)
@@ -341,12 +346,34 @@ def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
     return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index) is not None
 
 
+def _both(a: Callable[[int, int], None], b: Callable[[int, int], None]) -> Any:
+    def call(n: int, pending: int) -> None:
+        a(n, pending)
+        b(n, pending)
+
+    return call
+
+
 def _build_in_worker(
-    plant: EyePlant, pursuit: PursuitTuning, saccade: SaccadeTuning, label: str, folder: str
+    plant: EyePlant,
+    pursuit: PursuitTuning,
+    saccade: SaccadeTuning,
+    label: str,
+    folder: str,
+    regions: Any = None,
 ) -> str:
-    """A worker process: build one law (and its tree) into the cache folder."""
+    """A worker process: build one law (and its tree) into the cache folder; the regions
+    found so far go to the ``regions`` queue (label, count), at most twice a second."""
     jobs = {j.label: j for j in compile_jobs(plant, pursuit, saccade)}
-    _explicit(jobs[label], DiskCache(Path(folder)), None)
+    last = [0.0]
+
+    def report(n: int, pending: int) -> None:
+        now = time.monotonic()
+        if regions is not None and now - last[0] >= 0.5:
+            last[0] = now
+            regions.put((label, n))
+
+    _explicit(jobs[label], DiskCache(Path(folder)), None, on_regions=report)
     return label
 
 
@@ -402,12 +429,15 @@ def _pool_bar(out: TextIO | None, n_laws: int, n: int) -> Any:
         return None
     from oculomotor.progress import progress_bar
 
+    # no estimate of the time left: laws differ 100-fold in cost (1,900 regions against 28),
+    # so one from the laws done was 12x off a quarter of the way (measured: 278 s for 22 s)
     return progress_bar(
         out,
         total=n_laws,
         desc=f"  building {n_laws} laws on {n} processes",
         unit=" laws",
         leave=False,
+        eta=False,
     )
 
 
@@ -445,15 +475,33 @@ def _build_in_pool(
 
     done: list[str] = []
     ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
+    found: dict[str, int] = {}  # label -> regions found so far (the work done, shown)
+    with (
+        ctx.Manager() as manager,
+        concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool,
+    ):
+        queue = manager.Queue()
         futures = [
-            pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
+            pool.submit(
+                _build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder), queue
+            )
             for j in missing
         ]
-        for f in concurrent.futures.as_completed(futures):
-            done.append(f.result())
+        pending = set(futures)
+        while pending:
+            # a second at most between looks: a bar off a terminal then says it is still at
+            # work (a law can take half a minute) at most every few seconds
+            ready, pending = concurrent.futures.wait(
+                pending, timeout=1.0, return_when=concurrent.futures.FIRST_COMPLETED
+            )
+            for f in ready:
+                done.append(f.result())
+            while not queue.empty():
+                label, count = queue.get_nowait()
+                found[label] = max(found.get(label, 0), count)
             if bar is not None:
-                bar.update(1)
+                bar.set_postfix_str(f"{sum(found.values())} regions found", refresh=False)
+                bar.update(len(ready))
     return done
 
 
