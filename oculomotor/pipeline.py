@@ -48,12 +48,14 @@ __all__ = ["Outputs", "RunPlan", "RunReport", "summary_table", "to_json"]
 class Outputs:
     """The files a run writes (None: not written): ``trace`` a per-tick Parquet table,
     ``recording`` a rerun recording (``spawn``: shown in a viewer, with or without a file),
-    ``figure`` a paper-style PNG. The keys name the command-line options in errors."""
+    ``figure`` a paper-style figure (PNG, PDF or SVG by its suffix) at ``dpi``. The keys name
+    the command-line options in errors."""
 
     trace: Path | None = None
     recording: Path | None = None
     spawn: bool = False
     figure: Path | None = None
+    dpi: float = 150.0
 
     def check(self, scenario: Scenario | None = None) -> None:
         """The files checked by the one output rule (:mod:`oculomotor.outputs`), against
@@ -63,13 +65,35 @@ class Outputs:
         inputs: tuple[str, ...] = ()
         if scenario is not None:
             inputs = (scenario.source, scenario.plant.source, scenario.behavior.source)
+        if self.spawn:
+            check_display()
         check_outputs(
             (
                 Output("--trace", self.trace, (".parquet",)),
                 Output("--rrd", self.recording, (".rrd",)),
-                Output("--png", self.figure, FIGURE_SUFFIXES, siblings=()),
+                Output("--figure/--png", self.figure, FIGURE_SUFFIXES, siblings=()),
             ),
             inputs,
+        )
+
+
+def check_display(environ: Mapping[str, str] | None = None, platform: str | None = None) -> None:
+    """``--spawn`` needs a display to show its viewer: on Linux and the BSDs, ``$DISPLAY`` or
+    ``$WAYLAND_DISPLAY``. Without one the viewer cannot start and the run used to end after
+    its whole length in a gRPC timeout reported as a bug (exit 4); now it is refused before any
+    work, as the environment it is (ConfigError, exit 2, one line)."""
+    import sys
+
+    env = os.environ if environ is None else environ
+    plat = sys.platform if platform is None else platform
+    if not plat.startswith(("linux", "freebsd", "openbsd", "netbsd")):
+        return  # macOS and Windows always have their window server
+    if not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")):
+        raise ConfigError(
+            "expected a display to show the viewer in ($DISPLAY or $WAYLAND_DISPLAY), got "
+            "none; write the recording with --rrd FILE and open it with `rerun FILE` where "
+            "there is one",
+            key="--spawn",
         )
 
 
@@ -101,17 +125,20 @@ class RunReport:
 
 
 def summary_table(summary: dict[str, Any], checks: Sequence[CheckResult]) -> str:
-    """The text summary of a run: per eye saccades, time in window, lost, time in each mode;
-    every ``[expect]`` check; PASSED or FAILED."""
+    """The text summary of a run: per eye saccades (made, and refused at onset), time in
+    window, lost, time in each mode; every ``[expect]`` check; PASSED or FAILED."""
     lines = [
         f"scenario {summary['scenario']}  ({summary['source']})",
         f"  simulated {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall",
     ]
-    lines.append(f"  {'eye':<8}{'saccades':>9}{'in window':>11}{'lost':>6}  time in mode (s)")
+    lines.append(
+        f"  {'eye':<8}{'saccades':>9}{'refused':>8}{'in window':>11}{'lost':>6}  time in mode (s)"
+    )
     for name, e in summary["eyes"].items():
         modes = ", ".join(f"{k} {v:.2f}" for k, v in e["time_in_mode_s"].items())
         lines.append(
-            f"  {name:<8}{e['saccades']:>9}{e['in_window_fraction']:>11.3f}"
+            f"  {name:<8}{e['saccades']:>9}{e['saccades_refused']:>8}"
+            f"{e['in_window_fraction']:>11.3f}"
             f"{'yes' if e['lost'] else 'no':>6}  {modes}"
         )
     if checks:
@@ -248,9 +275,10 @@ class RunPlan:
             sinks.append(ProgressSink(notes))
         trace = None
         if self.outputs.trace is not None:
+            from oculomotor.sim.frames import metadata_of
             from oculomotor.sim.sinks import ParquetTraceSink
 
-            trace = ParquetTraceSink(self.outputs.trace)
+            trace = ParquetTraceSink(self.outputs.trace, metadata=metadata_of(self.scenario))
             sinks.append(trace)
         with _recorder(self.outputs, self.scenario) as recorder:
             if recorder is not None:
@@ -287,7 +315,9 @@ class RunPlan:
         if out.figure is not None:
             from oculomotor.viz.figures import plot_run
 
-            summ["figure"] = str(plot_run(ran.result, out.figure))
+            summ["figure"] = str(
+                plot_run(ran.result, out.figure, scenario=self.scenario, dpi=out.dpi)
+            )
             self._note(f"figure written to {out.figure}")
         return RunReport(ran.result, checks, summ, ran.ended)
 

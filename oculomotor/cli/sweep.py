@@ -9,7 +9,15 @@ import json
 import sys
 from pathlib import Path
 
-from oculomotor.cli.common import Command, add_executor_options, integer, path_arg
+from oculomotor.cli.common import (
+    Command,
+    add_backend_option,
+    add_cache_option,
+    add_executor_options,
+    add_json_option,
+    add_repeat_option,
+    path_arg,
+)
 
 
 def add_arguments(sw: argparse.ArgumentParser) -> None:
@@ -22,9 +30,7 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         help="a dotted key of the scenario file (targets[0].azimuth.frequency_hz), or of its "
         "behavior./plant. file (behavior.pursuit.v_max_deg_s2), and its values; repeatable",
     )
-    sw.add_argument(
-        "--repeat", type=integer(1, 100_000), default=1, help="runs per combination (seeds derived)"
-    )
+    add_repeat_option(sw)
     sw.add_argument(
         "--unique-seeds",
         action="store_true",
@@ -34,15 +40,18 @@ def add_arguments(sw: argparse.ArgumentParser) -> None:
         "--out", type=path_arg, default=None, help="Parquet file (default: NAME-sweep.parquet)"
     )
     add_executor_options(sw)
+    add_backend_option(sw, ("explicit", "online", "auto"), "auto")
+    add_cache_option(sw)
     sw.add_argument(
-        "--backend",
-        choices=("explicit", "online", "auto"),
-        default="auto",
-        help="laws: explicit (built once per tuning), online, or auto (online for a tuning "
-        "with few ticks to run, where building would cost more than it saves)",
+        "--expect",
+        action="append",
+        default=[],
+        metavar="base|none|VALUES=FILE",
+        help="whose [expect] judges each condition: base (the swept file's, the default), none "
+        "(no checks), or one VALUES=FILE per condition (VALUES its swept values joined by ':', "
+        "FILE a scenario whose [expect] applies); repeatable",
     )
-    sw.add_argument("--cache", type=path_arg, default=None, help="explicit-law cache folder")
-    sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_json_option(sw)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -58,6 +67,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         backend=args.backend,
         cache=args.cache,
         unique_seeds=args.unique_seeds,
+        expect=args.expect,
     )
     print(plan.describe(), file=sys.stderr)
     report = run_sweep(
@@ -69,7 +79,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     else:
         for k, v in summary.items():
             print(f"{k:<24}{v}")
-    return 0 if report.errors == 0 else 1
+    return 0 if report.errors == 0 else 1  # an error row anywhere in the table
 
 
 COMMAND = Command(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +26,8 @@ FLOAT_FIELDS = (
 
 # The transition causes that mean the target is lost (the eye goes back to scanning).
 LOST_CAUSES = frozenset(("not_found", "unreachable"))
+# The cause of a saccade refused at onset (saccade -> scan on its first tick).
+REFUSED_CAUSE = "unreachable"
 
 
 @dataclass
@@ -94,8 +97,30 @@ class SimResult:
         return [tr for tr in self.transitions if tr.eye == eye]
 
     def saccades(self, eye: str) -> list[Transition]:
-        """Transitions into the saccade mode (tracking saccades; scan moves are not counted)."""
-        return [tr for tr in self.transitions_of(eye) if tr.target == Mode.SACCADE.label]
+        """Transitions into the saccade mode that the eye made (tracking saccades; scan moves
+        are not counted, nor saccades refused at onset: :meth:`refused_saccades`)."""
+        made, _ = self._saccades(eye)
+        return made
+
+    def refused_saccades(self, eye: str) -> list[Transition]:
+        """Transitions into the saccade mode left on the same tick as ``unreachable`` (no
+        landing possible, known at onset): the eye never moved ballistically, 0 s spent, so
+        they are counted apart from :meth:`saccades`."""
+        _, refused = self._saccades(eye)
+        return refused
+
+    def _saccades(self, eye: str) -> tuple[list[Transition], list[Transition]]:
+        trs = self.transitions_of(eye)
+        made, refused = [], []
+        for i, tr in enumerate(trs):
+            if tr.target != Mode.SACCADE.label:
+                continue
+            nxt = trs[i + 1] if i + 1 < len(trs) else None
+            if nxt is not None and nxt.cause == REFUSED_CAUSE and nxt.tick == tr.tick:
+                refused.append(tr)
+            else:
+                made.append(tr)
+        return made, refused
 
     def lost(self, eye: str) -> bool:
         """Whether ``eye`` lost its target: not found after a saccade, or a saccade refused
@@ -113,3 +138,31 @@ class SimResult:
 
     def final_mode(self, eye: str) -> str:
         return Mode(int(self.eyes[eye].mode[-1])).label
+
+    # ------------------------------------------------------------ as a table
+    def to_arrow(self, metadata: dict[str, Any] | None = None) -> Any:
+        """The run as a pyarrow Table, one row per eye and tick, the columns (and units) of
+        ``oculomotor run --trace`` (:mod:`oculomotor.sim.frames`); ``metadata``
+        (:func:`oculomotor.sim.frames.metadata_of` of the scenario) in its schema."""
+        from oculomotor.sim.frames import result_table
+
+        return result_table(self, metadata)
+
+    def to_pandas(self, metadata: dict[str, Any] | None = None) -> Any:
+        """:meth:`to_arrow` as a pandas DataFrame (``attrs``: the metadata); needs pandas
+        (the ``[test]`` extra has it)."""
+        try:
+            import pandas  # noqa: F401
+        except ImportError as exc:
+            raise ImportError("to_pandas needs pandas: pip install pandas") from exc
+        frame = self.to_arrow(metadata).to_pandas()
+        frame.attrs = dict(metadata or {})
+        return frame
+
+    def to_polars(self, metadata: dict[str, Any] | None = None) -> Any:
+        """:meth:`to_arrow` as a polars DataFrame; needs polars."""
+        try:
+            import polars
+        except ImportError as exc:
+            raise ImportError("to_polars needs polars: pip install polars") from exc
+        return polars.from_arrow(self.to_arrow(metadata))
