@@ -1,5 +1,7 @@
 """``oculomotor study``: a behaviour study (a sweep, a Markdown table and a PNG): search
-(chameleon vs human vs owl scanning) or acceleration (the largest acceleration tracked)."""
+(chameleon vs human vs owl scanning), acceleration (the largest acceleration tracked) or
+envelope (where a sinusoid is kept, against the physical limits, and under camera noise and
+latency)."""
 
 from __future__ import annotations
 
@@ -12,9 +14,10 @@ from oculomotor.cli.common import Command, add_executor_options, integer, path_a
 def add_arguments(st: argparse.ArgumentParser) -> None:
     st.add_argument(
         "study",
-        choices=("search", "acceleration"),
+        choices=("search", "acceleration", "envelope"),
         help="search: chameleon vs human vs owl scanning; acceleration: the largest "
-        "acceleration tracked vs v_max and the unit's acceleration bound",
+        "acceleration tracked vs v_max and the unit's acceleration bound; envelope: time in "
+        "window over a sinusoid's frequency x amplitude and the camera's noise x latency",
     )
     st.add_argument("--out", type=path_arg, required=True, help="folder for the table, PNG, rows")
     st.add_argument(
@@ -32,8 +35,22 @@ def cmd_study(args: argparse.Namespace) -> int:
     kw = {"workers": args.workers, "dask_local": args.dask_local, "scheduler": args.scheduler}
     if args.study == "search":
         res = studies.search_study(args.out, directions=args.directions, **kw)
-    else:
+    elif args.study == "acceleration":
         res = studies.acceleration_study(args.out, **kw)
+    else:
+        from oculomotor.research.envelope import envelope_study
+
+        env = envelope_study(args.out, **kw)
+        print(env.markdown)
+        ran = sum(r.ran for r in env.reports)
+        took = sum(r.wall_time_s for r in env.reports)
+        done = sum(r.skipped for r in env.reports)
+        rows = ", ".join(str(p) for p in env.parquets)
+        print(
+            f"\nfigure {env.figure}, rows {rows} ({ran} runs in {took:.1f} s, {done} already done)",
+            file=sys.stderr,
+        )
+        return 0
     print(res.markdown)
     print(
         f"\nfigure {res.figure}, rows {res.parquet} ({res.report.ran} runs in "
