@@ -239,7 +239,7 @@ def plot_envelope(
     fx = np.interp(fine, fs, range(len(fs)))
     la = np.log(amps)
     styles = {
-        "pursuit_accel": ("pursuit cap", "w", "--"),
+        "pursuit_accel": ("pursuit cap", "black", "--"),
         "unit_accel": ("unit acceleration", "orange", "-"),
         "unit_rate": ("unit rate", "red", ":"),
     }
@@ -252,7 +252,7 @@ def plot_envelope(
     ax.set_xlabel("target frequency (Hz)")
     ax.set_ylabel("target amplitude (deg)")
     ax.set_title("ideal camera")
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=8, frameon=False)
     z2, lost2 = _grid(sensor, lats, noises, "latency_frames", "noise_deg")
     ax = axes[1]
     ax.imshow(z2, origin="lower", cmap="viridis", vmin=0, vmax=1, aspect="auto")
