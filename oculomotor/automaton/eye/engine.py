@@ -131,6 +131,11 @@ class EyeEngine:
         poses = self.poses
         poses.append(state)
         f.capture = poses[0] if len(poses) == poses.maxlen else None
+        f.real = state
+        unit = m.unit
+        if unit is not None:  # the state the frame's command will meet
+            state = unit.observe(state)
+            self.parts.tracker.lead = unit.delay
         f.hooks = hooks
         self.parts.laws.clear()
         if m.mode is Mode.SMOOTH_PURSUIT:
@@ -197,17 +202,23 @@ class EyeEngine:
         """The frame into the track (the tracker's update), seen from the pose the unit had
         when the image was taken."""
         m = self.memory
-        capture = m.frame.capture
+        f = m.frame
+        capture = f.real if f.capture is None else f.capture
         self.parts.tracker.update(m.track, state if capture is None else capture, obs)
 
     def finish(self, state: EyeState) -> EyeStep:
         """The second half of a frame: the current mode's law, and the frame's record."""
         m = self.memory
         f = m.frame
+        unit = m.unit
+        if unit is not None:
+            state = f.state if state is f.real and f.state is not None else unit.ahead(state)
         if not f.estimated:
             self.estimate(state, None)
             f.estimated = True
         command = actions.act(self.parts, m, state, f.hooks)
+        if unit is not None:
+            unit.push(command.u_pan, command.u_tilt)
         f.open = False
         f.hooks = None
         return EyeStep(f.tick, f.taken, tuple(f.transitions), command)

@@ -32,6 +32,7 @@ from oculomotor.automaton.eye.records import (
     TargetEstimate,
 )
 from oculomotor.automaton.eye.tracker import Tracker
+from oculomotor.automaton.eye.unit import UnitPredictor
 from oculomotor.automaton.scan import ScanPolicy, bind_policy
 from oculomotor.control.law import UnitLaws
 from oculomotor.errors import SimulationError
@@ -83,7 +84,10 @@ class Eye:
             limits=tuple((a.axis.angle_min_rad, a.axis.angle_max_rad) for a in axes),  # type: ignore[arg-type]
             field_of_view_rad=field_of_view_rad,
         )
-        self.memory = EyeMemory(mode=start)
+        self.memory = EyeMemory(
+            mode=start,
+            unit=UnitPredictor((axes[0].axis, axes[1].axis), axes[0].model.period_s),
+        )
         self.memory.scan.goal = self.parts.scan.fixation(name, 0)
         self._engine = EyeEngine(self.parts, self.memory, engine, guards)
 

@@ -124,9 +124,10 @@ def found(e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None) -
     r = e.behavior.reacquire_radius_rad
     if obs is None or abs(obs.d_psi_rad) > r or abs(obs.d_theta_rad) > r:
         return None
-    capture = m.frame.capture or state  # the image was taken the camera's latency ago
+    # the image was taken the camera's latency ago; pursuit acts when its command does
+    capture = m.frame.capture or m.frame.real or state
     seen = kin.target_angles(obs.d_psi_rad, obs.d_theta_rad, capture[0][0], capture[1][0])
-    ahead = e.tracker.latency * e.period_s
+    ahead = (e.tracker.latency + e.tracker.lead) * e.period_s
     for i in range(2):  # pursuit must hold the target where it was found (now)
         cam = state[i]
         rate = m.saccade.pred[i][1]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from oculomotor.automaton.chart import Mode, Transition
 from oculomotor.automaton.eye.records import EyeHooks, EyeState, Observation
+from oculomotor.automaton.eye.unit import UnitPredictor
 from oculomotor.models.estimator import KalmanState
 
 
@@ -90,6 +91,9 @@ class ScanMemory:
 class FrameMemory:
     """The frame under way, between :meth:`Eye.update` and :meth:`Eye.act`.
 
+    ``real``: the unit's state as it reports it now; ``state``: the state the frame's
+    command will meet (``real`` carried over the unit's measured command delay, see
+    :mod:`~oculomotor.automaton.eye.unit`), which guards and laws see;
     ``capture``: the unit's state when the frame's image was taken (the camera's latency
     ago; None before that much history); ``pending``: a lazy source's observation, taken in
     (called) only if the eye uses the frame; ``taken``: the observation taken in;
@@ -100,6 +104,7 @@ class FrameMemory:
     tick: int = 0
     time_s: float = 0.0
     state: EyeState | None = None
+    real: EyeState | None = None
     capture: EyeState | None = None
     obs: Observation | None = None
     pending: Callable[[], Observation | None] | None = None
@@ -124,4 +129,5 @@ class EyeMemory:
     reacquire: ReacquireMemory = field(default_factory=ReacquireMemory)
     scan: ScanMemory = field(default_factory=ScanMemory)
     frame: FrameMemory = field(default_factory=FrameMemory)
+    unit: UnitPredictor | None = None
     frames_processed: dict[str, int] = field(default_factory=lambda: {m.label: 0 for m in Mode})

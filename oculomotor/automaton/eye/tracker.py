@@ -89,6 +89,10 @@ class Tracker:
         self.kalman = cfg
         self.jump_rad = behavior.estimator.jump_rad
         self.latency = sensor.latency_frames
+        # frames from now to when the eye's next command acts (the unit's measured command
+        # delay, :class:`~oculomotor.automaton.eye.unit.UnitPredictor`): the track now is
+        # predicted that much further
+        self.lead = 0
         self.gated = sensor.outlier_probability > 0.0
         self.gate_sigma = GATE_SIGMA
         # one frame's surprise of a target accelerating at twice the unit's bound
@@ -125,7 +129,7 @@ class Tracker:
     def update(self, track: TrackMemory, capture: EyeState, obs: Observation | None) -> None:
         """One frame: predict, and correct with ``obs`` (image errors taken at the unit's
         ``capture`` state) when there is one the gate lets through."""
-        if self.latency == 0:
+        if self.latency + self.lead == 0:
             track.lagged = track.kf
         lagged = track.lagged
         if obs is None:
@@ -196,14 +200,16 @@ class Tracker:
         return min(self.jump_rad, max(self.gate_sigma * s, self.maneuver_rad[i]))
 
     def _now(self, track: TrackMemory) -> None:
-        """The track now: the filter at the last capture, predicted over the latency."""
-        if self.latency == 0:
+        """The track now: the filter at the last capture, predicted over the latency (and
+        on to when the next command acts)."""
+        ahead = self.latency + self.lead
+        if ahead == 0:
             track.kf = track.lagged
             return
         now: list[KalmanState | None] = []
         for k in track.lagged:
             if k is not None:
-                for _ in range(self.latency):
+                for _ in range(ahead):
                     k = kf_predict(self.kalman, k)
             now.append(k)
         track.kf = now
