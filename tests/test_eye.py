@@ -222,6 +222,36 @@ def test_landed_then_found():
     assert est is not None and est[0].angle_rad == pytest.approx(SEEN.d_psi_rad, abs=1e-3)
 
 
+def test_axes_that_land_on_different_frames_land_the_saccade():
+    # each axis its own saccade law: pan reaches its landing set first and is pushed out of
+    # it again (pursuit on the prediction holds it near, not in), then tilt reaches its own
+    pursuit = StubLaw()
+    sac = {n: StubLaw(status=LawStatus.OPTIMAL, horizon=3, n_params=5) for n in ("pan", "tilt")}
+    axes = [
+        AxisLaws(n, tracking_model(getattr(PLANT, n), TS, 4.0), pursuit, sac[n])
+        for n in ("pan", "tilt")
+    ]
+    fov = PLANT.camera.field_of_view_rad
+    e = Eye("left", BEHAVIOR, UnitLaws(*axes), start=Mode.SMOOTH_PURSUIT, field_of_view_rad=fov)
+    log: list = []
+    e.subscribe(log.append)
+    e.start_on_target((0.01, 0.0), (0.0, 0.0))
+    pursuit.status = LawStatus.INFEASIBLE
+    e.step(0, 0.0, state(), SEEN)
+    pursuit.status = LawStatus.OPTIMAL
+    assert e.mode is Mode.SACCADE
+    sac["pan"].status = LawStatus.LANDED
+    e.step(1, TS, state(), None)
+    assert e.mode is Mode.SACCADE  # tilt has not landed
+    n_pan = len(sac["pan"].calls)
+    sac["pan"].status, sac["tilt"].status = LawStatus.OPTIMAL, LawStatus.LANDED
+    e.step(2, 2 * TS, state(), None)
+    assert [t.cause for t in log] == ["pursuit_failed", "landed"]
+    assert e.mode is Mode.REACQUIRE
+    # once landed, pan is held by pursuit on the prediction: its saccade law is not asked
+    assert len(sac["pan"].calls) == n_pan
+
+
 def test_reacquire_takes_the_target_wherever_it_is_in_the_image():
     e, s, log = tracking_eye()
     into_saccade(e, s)

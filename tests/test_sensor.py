@@ -111,3 +111,19 @@ def test_false_detections_cost_no_saccade(seed):
     overrides = {"camera.outlier_probability": 0.01, "camera.outlier_deg": 3.0}
     in_window, lost, saccades = _run(overrides, seed)
     assert in_window >= 0.99 and not lost and saccades == 0
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_noise_alone_does_not_end_pursuit(seed, monkeypatch):
+    # Fig. 4 at 0.45 Hz (80 deg/s^2, within pursuit's 90): no saccade without noise, and none
+    # with a pixel of it (0.05 deg); these seeds' noise crosses pursuit's set on the estimate
+    path = PAPER / "sinusoid-0.45hz.toml"
+    sc = oculomotor.load_scenario(path, {"camera.noise_deg": 0.05, "scenario.seed": seed})
+    res = oculomotor.simulate(sc, stream=None)
+    assert len(res.saccades("left")) == 0 and res.in_window_fraction("left") >= 0.99
+    # deciding on the estimate alone, the same noise ends pursuit
+    from oculomotor.automaton.eye import tracker
+
+    monkeypatch.setattr(tracker, "DOUBT_SIGMA", 0.0)
+    res = oculomotor.simulate(sc, stream=None)
+    assert len(res.saccades("left")) >= 1

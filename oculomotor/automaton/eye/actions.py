@@ -69,6 +69,7 @@ def enter(e: EyeParts, m: EyeMemory, mode: Mode) -> None:
         s.count += 1
         s.ticks = 0
         s.planned = -1
+        s.landed[0] = s.landed[1] = False
     elif mode is Mode.REACQUIRE:
         r = m.reacquire
         r.ticks = 0
@@ -108,7 +109,7 @@ def act_pursuit(e: EyeParts, m: EyeMemory, state: EyeState) -> Command:
     """The robust pursuit law on both axes (the guard evaluated it at this estimate: its
     results are read back); an axis where it is infeasible holds."""
     laws = e.laws
-    if laws.pursuit_feasible(m.track.kf, state):
+    if laws.pursuit_plausible(m.track.kf, state, e.tracker.doubt_sigma):
         return Command(m.mode, laws.pursuit_input(0), laws.pursuit_input(1), -1, -1)
     us = [0.0, 0.0]
     for i in range(2):
@@ -128,8 +129,12 @@ def act_ballistic(e: EyeParts, m: EyeMemory, state: EyeState) -> Command:
     hz = [-1, -1]
     for i in range(2):
         cam = state[i]
-        u, info = laws.saccade_to(i, cam, s.pred[i], s.vbar[i])
-        if info.status is LawStatus.LANDED:
+        if not s.landed[i]:
+            u, info = laws.saccade_to(i, cam, s.pred[i], s.vbar[i])
+            s.landed[i] = info.status is LawStatus.LANDED
+        if s.landed[i]:
+            # landed: pursuit on the prediction holds the axis (the landing set lies inside
+            # pursuit's robust set) while the other axis lands
             angle, rate = s.pred[i]
             u, pinfo = laws.call(PURSUIT, i, (cam[0], cam[1], angle - cam[0], rate - cam[1]))
             if not pinfo.feasible:

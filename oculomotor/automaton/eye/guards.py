@@ -74,21 +74,26 @@ def detected_far(
 def pursuit_failed(
     e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None
 ) -> dict | None:
-    feasible = e.laws.pursuit_feasible
+    # with a noisy camera: feasible at a state the estimate cannot be told from
+    plausible, doubt = e.laws.pursuit_plausible, e.tracker.doubt_sigma
     if obs is None and m.pursuit.coasted <= e.behavior.estimator.coast_frames:
         # A frame without the target: pursue the prediction while it is still good (a
         # dropped frame or a blink is not a lost target).
         w = e.behavior.pursuit.window_rad / 3.0
-        if feasible(m.track.kf, state) and e.tracker.knows_where(m.track, (w, w)):
+        if plausible(m.track.kf, state, doubt) and e.tracker.knows_where(m.track, (w, w)):
             return None
-    elif obs is not None and feasible(m.track.kf, state):
+    elif obs is not None and plausible(m.track.kf, state, doubt):
         return None
     return {"visible": obs is not None, **track_numbers(e, m, state)}
 
 
 def landed(e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None) -> dict | None:
+    # an axis that has reached its landing set stays landed (held there by pursuit): the two
+    # axes need not be in theirs on the same frame
     s = m.saccade
     for i in range(2):
+        if s.landed[i]:
+            continue
         if e.laws.saccade_to(i, state[i], s.pred[i], s.vbar[i])[1].status is not LawStatus.LANDED:
             return None
     return {"ticks": s.ticks}

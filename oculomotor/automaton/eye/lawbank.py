@@ -7,6 +7,8 @@ axis and is cleared at the start of every frame.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from oculomotor.automaton.eye.records import EyeState
@@ -64,6 +66,42 @@ class LawBank:
                 memo[i] = hit
             if not hit[1][1].feasible:
                 return False
+        return True
+
+    def pursuit_plausible(
+        self,
+        kf: list[KalmanState | None],
+        state: EyeState,
+        k_sigma: float,
+    ) -> bool:
+        """Whether pursuit is feasible on both axes at a target state the track cannot tell
+        from its estimate: the estimate, else on an axis where it is not, the estimate moved
+        toward zero error by up to ``k_sigma`` of its own standard deviations in the error and
+        its rate (:meth:`pursuit_input` is then the law's input there). ``k_sigma = 0`` is
+        :meth:`pursuit_feasible`."""
+        if k_sigma <= 0.0:
+            return self.pursuit_feasible(kf, state)
+        memo = self.memo
+        for i in (0, 1):
+            k = kf[i]
+            if k is None:
+                raise SimulationError(f"eye '{self.name}': no target estimate")
+            cam = state[i]
+            e, ed = k.angle - cam[0], k.rate - cam[1]
+            p = (cam[0], cam[1], e, ed)
+            hit = memo[i]
+            if hit is None or hit[0] != p:
+                hit = (p, self.pursuit[i](np.array(p)))
+                memo[i] = hit
+            if hit[1][1].feasible:
+                continue
+            f = k._flat
+            me, med = k_sigma * math.sqrt(f[3]), k_sigma * math.sqrt(f[7])
+            q = (cam[0], cam[1], e - min(max(e, -me), me), ed - min(max(ed, -med), med))
+            out = self.pursuit[i](np.array(q))
+            if not out[1].feasible:
+                return False
+            memo[i] = (q, out)
         return True
 
     def pursuit_input(self, i: int) -> float:

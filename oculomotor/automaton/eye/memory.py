@@ -43,7 +43,8 @@ class SaccadeMemory:
     input per axis the prediction and the saccade law use; ``accel_ticks``: frames the
     saccade still holds the acceleration estimate; ``ticks``: frames since the onset;
     ``planned``: frames to landing planned at the onset (-1 before the first plan);
-    ``count``: saccades started in the run.
+    ``count``: saccades started in the run; ``landed``: per axis, whether it has reached its
+    landing set in this saccade (pursuit on the prediction holds it there since).
     """
 
     pred: list[tuple[float, float]] = field(default_factory=lambda: [(0.0, 0.0), (0.0, 0.0)])
@@ -52,6 +53,7 @@ class SaccadeMemory:
     ticks: int = 0
     planned: int = 0
     count: int = 0
+    landed: list[bool] = field(default_factory=lambda: [False, False])
 
 
 @dataclass(slots=True)

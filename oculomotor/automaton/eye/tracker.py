@@ -30,6 +30,12 @@ from oculomotor.models.plant import TrackingModel, zoh
 # A measurement more innovation standard deviations than this from the prediction is refused
 # (with false detections declared): 4 sigma refuses 1 in 16,000 true ones per axis.
 GATE_SIGMA = 4.0
+# Pursuit ends on a noisy camera only when no target state within this many of the track's
+# standard deviations (in the error and its rate, per axis) is one it can hold: a target it
+# can hold is then given up only when the estimate strays more than 2 sigma from it, not on
+# every frame the estimate strays past the edge of pursuit's set (at 0.05 deg of noise the
+# error rate's sigma is ~1.5 deg/s, against a band of about +-8 deg/s).
+DOUBT_SIGMA = 2.0
 
 
 class TargetPredictor:
@@ -94,6 +100,10 @@ class Tracker:
         # predicted that much further
         self.lead = 0
         self.gated = sensor.outlier_probability > 0.0
+        # with a noisy camera, pursuit holds while a target state this many of the track's
+        # standard deviations from its estimate is one it can hold (noise alone must not
+        # end it); an ideal camera's estimate is the state
+        self.doubt_sigma = DOUBT_SIGMA if sensor.noise_rad > 0.0 else 0.0
         self.gate_sigma = GATE_SIGMA
         # one frame's surprise of a target accelerating at twice the unit's bound
         self.maneuver_rad = tuple(m.axis.max_accel_rad_s2 * T * T for m in models)
