@@ -30,6 +30,12 @@ from oculomotor.models.plant import TrackingModel, zoh
 # A measurement more innovation standard deviations than this from the prediction is refused
 # (with false detections declared): 4 sigma refuses 1 in 16,000 true ones per axis.
 GATE_SIGMA = 4.0
+# Pursuit ends on a noisy camera only when no target state within this many of the track's
+# standard deviations (in the error and its rate, per axis) is one it can hold: a target it
+# can hold is then given up only when the estimate strays more than 2 sigma from it, not on
+# every frame the estimate strays past the edge of pursuit's set (at 0.05 deg of noise the
+# error rate's sigma is ~1.5 deg/s, against a band of about +-8 deg/s).
+DOUBT_SIGMA = 2.0
 
 
 class TargetPredictor:
@@ -89,7 +95,15 @@ class Tracker:
         self.kalman = cfg
         self.jump_rad = behavior.estimator.jump_rad
         self.latency = sensor.latency_frames
+        # frames from now to when the eye's next command acts (the unit's measured command
+        # delay, :class:`~oculomotor.automaton.eye.unit.UnitPredictor`): the track now is
+        # predicted that much further
+        self.lead = 0
         self.gated = sensor.outlier_probability > 0.0
+        # with a noisy camera, pursuit holds while a target state this many of the track's
+        # standard deviations from its estimate is one it can hold (noise alone must not
+        # end it); an ideal camera's estimate is the state
+        self.doubt_sigma = DOUBT_SIGMA if sensor.noise_rad > 0.0 else 0.0
         self.gate_sigma = GATE_SIGMA
         # one frame's surprise of a target accelerating at twice the unit's bound
         self.maneuver_rad = tuple(m.axis.max_accel_rad_s2 * T * T for m in models)
@@ -125,7 +139,7 @@ class Tracker:
     def update(self, track: TrackMemory, capture: EyeState, obs: Observation | None) -> None:
         """One frame: predict, and correct with ``obs`` (image errors taken at the unit's
         ``capture`` state) when there is one the gate lets through."""
-        if self.latency == 0:
+        if self.latency + self.lead == 0:
             track.lagged = track.kf
         lagged = track.lagged
         if obs is None:
@@ -196,14 +210,16 @@ class Tracker:
         return min(self.jump_rad, max(self.gate_sigma * s, self.maneuver_rad[i]))
 
     def _now(self, track: TrackMemory) -> None:
-        """The track now: the filter at the last capture, predicted over the latency."""
-        if self.latency == 0:
+        """The track now: the filter at the last capture, predicted over the latency (and
+        on to when the next command acts)."""
+        ahead = self.latency + self.lead
+        if ahead == 0:
             track.kf = track.lagged
             return
         now: list[KalmanState | None] = []
         for k in track.lagged:
             if k is not None:
-                for _ in range(self.latency):
+                for _ in range(ahead):
                     k = kf_predict(self.kalman, k)
             now.append(k)
         track.kf = now
