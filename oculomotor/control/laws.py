@@ -41,6 +41,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from oculomotor.arguments import expect_instance, expect_stream
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.explicit import (
     CompiledLP,
@@ -499,6 +500,7 @@ def build_laws(
     progress bar on ``stream`` where missing; ``"online"``: the same LPs solved at every call
     (by DAQP, or HiGHS without it); ``"online-highs"``: by HiGHS.
     """
+    _check_build_arguments(plant, pursuit, saccade, cache, stream)
     backend = Backend.parse(backend)
     if backend is Backend.ONLINE or backend is Backend.ONLINE_HIGHS:
         solver = online_solver(backend)
@@ -509,6 +511,23 @@ def build_laws(
     return UnitLaws(
         *(_explicit_axis(plant, name, pursuit, saccade, cache, stream) for name in AXES)
     )
+
+
+def _check_build_arguments(
+    plant: object, pursuit: object, saccade: object, cache: object, stream: object
+) -> None:
+    """:func:`build_laws`' arguments of their types, each error naming its argument (the two
+    tunings handed in swapped are said to be)."""
+    expect_instance(plant, EyePlant, "plant", "an EyePlant (see oculomotor.load_plant)")
+    if isinstance(pursuit, SaccadeTuning) and isinstance(saccade, PursuitTuning):
+        raise ConfigError(
+            "expected a PursuitTuning then a SaccadeTuning, got them swapped", key="pursuit"
+        )
+    expect_instance(pursuit, PursuitTuning, "pursuit", "a PursuitTuning (Behavior.pursuit)")
+    expect_instance(saccade, SaccadeTuning, "saccade", "a SaccadeTuning (Behavior.saccade)")
+    if cache is not None:
+        expect_instance(cache, DiskCache, "cache", "None or a DiskCache")
+    expect_stream(stream)
 
 
 def online_solver(backend: Backend | str = Backend.ONLINE) -> LPSolverFactory:

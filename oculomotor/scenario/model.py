@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from oculomotor import values as v
+from oculomotor.arguments import described, expect_sequence
 from oculomotor.automaton.chart import Mode, Region
 from oculomotor.automaton.config import Behavior
 from oculomotor.errors import ConfigError
@@ -248,15 +249,28 @@ class Scenario:
         if not isinstance(self.behavior, Behavior):
             raise ConfigError(f"expected a Behavior, got {self.behavior!r}", key="head.behavior")
         v.SEED.check(self.seed)
+        self._check_collections()
         self._check_duration()
         self._check_parts()
         self._check_targets()
-        for i, spec in enumerate(self.eyes):
-            if not isinstance(spec, EyeSpec):
-                raise ConfigError(f"expected an EyeSpec, got {spec!r}", key=f"head.eyes[{i}]")
         self._check_expectations()
         self.build_head()  # one eye at least, unique names, valid mounts
         self._check_start_poses()
+
+    def _check_collections(self) -> None:
+        """``eyes``, ``targets`` and ``expectations`` as tuples (a list is taken) of their
+        records, before anything reads them (``dataclasses.replace(sc, eyes=None)`` is named
+        here, not met as a ``TypeError`` inside the head's geometry)."""
+        for attr, key, record, one in (
+            ("eyes", "head.eyes", EyeSpec, "an EyeSpec"),
+            ("targets", "targets", Target, "a Target"),
+            ("expectations", "expect", Expectation, "an Expectation"),
+        ):
+            items = expect_sequence(getattr(self, attr), key, f"{record.__name__} records")
+            for i, item in enumerate(items):
+                if not isinstance(item, record):
+                    raise ConfigError(f"expected {one}, got {described(item)}", key=f"{key}[{i}]")
+            object.__setattr__(self, attr, items)  # frozen: the tuple of what was given
 
     def _check_duration(self) -> None:
         period = self.plant.camera.period_s

@@ -74,9 +74,21 @@ def parse_overrides(pairs: Mapping[str, Any] | Iterable[tuple[str, Any]] | None)
     """``{key: value}`` (or pairs) -> checked :class:`Override` records, in order."""
     if pairs is None:
         return []
+    if isinstance(pairs, str | bytes) or not isinstance(pairs, Mapping | Iterable):
+        raise ConfigError(
+            f"expected a mapping of dotted keys to values, or (key, value) pairs, got "
+            f"{type(pairs).__name__} {pairs!r:.60}",
+            key="overrides",
+        )
     items = pairs.items() if isinstance(pairs, Mapping) else pairs
     out = []
-    for key, value in items:
+    for i, pair in enumerate(items):
+        if not isinstance(pair, tuple | list) or len(pair) != 2:
+            raise ConfigError(
+                f"expected a (key, value) pair, got {type(pair).__name__} {pair!r:.60}",
+                key=f"overrides[{i}]",
+            )
+        key, value = pair
         file, path = parse_key(key)
         out.append(Override(key, file, path, value))
     return out

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from oculomotor.automaton.chart import Mode, Transition
+from oculomotor.automaton.head import HEAD as COORDINATOR  # the coordinator's transitions
+from oculomotor.errors import ConfigError
 
 # The float arrays of an EyeTrace, in order (the trace sink's columns follow it).
 FLOAT_FIELDS = (
@@ -90,7 +92,19 @@ class SimResult:
     def sim_time_s(self) -> float:
         return float(len(self.t) * self.period_s)
 
+    def _trace(self, eye: str, *, head: bool = False) -> EyeTrace | None:
+        """``eye``'s trace (None for the coordinator's name, ``"head"``, where ``head`` lets
+        it be asked), or a ConfigError naming the argument and the eyes there are."""
+        if isinstance(eye, str) and eye in self.eyes:
+            return self.eyes[eye]
+        if head and eye == COORDINATOR:
+            return None
+        known = [*self.eyes, COORDINATOR] if head else list(self.eyes)
+        raise ConfigError(f"expected one of the run's eyes {known}, got {eye!r}", key="eye")
+
     def transitions_of(self, eye: str) -> list[Transition]:
+        """``eye``'s transitions (``"head"``: the coordinator's)."""
+        self._trace(eye, head=True)
         return [tr for tr in self.transitions if tr.eye == eye]
 
     def saccades(self, eye: str) -> list[Transition]:
@@ -103,13 +117,18 @@ class SimResult:
         return any(tr.cause in LOST_CAUSES for tr in self.transitions_of(eye))
 
     def in_window_fraction(self, eye: str) -> float:
-        tr = self.eyes[eye]
+        tr = self._eye(eye)
         inside = (np.abs(tr.err_pan) <= self.window_rad) & (np.abs(tr.err_tilt) <= self.window_rad)
         return float(np.mean(inside))
 
     def time_in_mode_s(self, eye: str) -> dict[str, float]:
-        modes = self.eyes[eye].mode
+        modes = self._eye(eye).mode
         return {m.label: float(np.sum(modes == m.value) * self.period_s) for m in Mode}
 
     def final_mode(self, eye: str) -> str:
-        return Mode(int(self.eyes[eye].mode[-1])).label
+        return Mode(int(self._eye(eye).mode[-1])).label
+
+    def _eye(self, eye: str) -> EyeTrace:
+        tr = self._trace(eye)
+        assert tr is not None  # only the coordinator's name has no trace
+        return tr

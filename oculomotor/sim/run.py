@@ -9,12 +9,22 @@ result is made of. Any of them can be replaced from Python: ``sources`` (per eye
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from oculomotor.arguments import (
+    CheckedSource,
+    described,
+    expect_instance,
+    expect_mapping,
+    expect_methods,
+    expect_sequence,
+    expect_stream,
+)
 from oculomotor.automaton.chart import Mode
 from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState, SensorModel
 from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
@@ -160,6 +170,62 @@ def _check_eye_names(scenario: Scenario, **given: object) -> None:
                 raise ConfigError(f"expected eye names {names}, got {unknown}", key=what)
 
 
+_SCAN_METHODS = ("fixation", "for_unit", "for_head")  # an eye's, a unit's or a head's policy
+
+
+def _check_arguments(
+    scenario: object,
+    laws: object,
+    cache: object,
+    sources: object,
+    actuators: object,
+    scan: object,
+    engine: object,
+    stream: object,
+) -> tuple[ChartEngine, dict[str, MeasurementSource]]:
+    """Every argument of :func:`build_rig` of the type or protocol it must have, checked
+    before any work, each error naming its argument (:mod:`oculomotor.arguments`). Returns
+    the chart engine and the caller's sources, each wrapped so its answers are checked."""
+    expect_instance(scenario, Scenario, "scenario", "a Scenario (see oculomotor.load_scenario)")
+    if laws is not None and not isinstance(laws, UnitLaws):
+        expect_mapping(laws, "laws", "eye names to UnitLaws")
+    if cache is not None:
+        hint = f" (DiskCache({str(cache)!r}))" if isinstance(cache, str | os.PathLike) else ""
+        expect_instance(cache, DiskCache, "cache", f"None or a DiskCache{hint}")
+    given: dict[str, MeasurementSource] = {}
+    if sources is not None:
+        for name, src in expect_mapping(sources, "sources", "eye names to sources").items():
+            given[name] = CheckedSource(src, f"sources[{name!r}]")
+    if actuators is not None:
+        for name, unit in expect_mapping(actuators, "actuators", "eye names to units").items():
+            expect_methods(unit, ("state", "apply"), f"actuators[{name!r}]", "an actuator")
+    if scan is not None and not any(callable(getattr(scan, m, None)) for m in _SCAN_METHODS):
+        raise ConfigError(
+            f"expected a scan policy (with fixation(), for_unit() or for_head()), got "
+            f"{described(scan)}",
+            key="scan",
+        )
+    try:
+        chart_engine = ChartEngine(engine)
+    except ValueError:
+        raise ConfigError(
+            f"expected one of {[e.value for e in ChartEngine]}, got {described(engine)}",
+            key="engine",
+        ) from None
+    expect_stream(stream)
+    return chart_engine, given
+
+
+def _check_sinks(sinks: object) -> tuple[Sink, ...]:
+    """``sinks``: a list or tuple of objects with the four methods of a sink."""
+    out = expect_sequence(sinks, "sinks", "sinks")
+    for i, sink in enumerate(out):
+        expect_methods(
+            sink, ("on_start", "on_tick", "on_transition", "on_end"), f"sinks[{i}]", "a sink"
+        )
+    return out
+
+
 def _scan_per_eye(scenario: Scenario, head: Head, policy: AnyScanPolicy | None) -> dict:
     """A head scan policy's per-eye policies (:meth:`for_head`); empty for an eye policy."""
     for_head = getattr(policy, "for_head", None)
@@ -234,11 +300,9 @@ def build_rig(
     """The parts :func:`simulate` runs, for any loop: ``actuators`` (per eye name) replace the
     simulated units (a real-time runner passes serial units), ``sources`` the measurement
     sources; the rest as :func:`simulate` says."""
-    if not isinstance(scenario, Scenario):
-        raise ConfigError(
-            f"expected a Scenario (see oculomotor.load_scenario), got {type(scenario).__name__}",
-            key="scenario",
-        )
+    chart_engine, given = _check_arguments(
+        scenario, laws, cache, sources, actuators, scan, engine, stream
+    )
     _check_eye_names(scenario, laws=laws, sources=sources, actuators=actuators)
     if laws is None:
         laws = scenario_laws(scenario, backend, cache, stream)
@@ -251,7 +315,7 @@ def build_rig(
         if scenario.camera.kind is CameraKind.RENDERED
         else ideal_sources(scenario)
     )
-    chosen.update(sources or {})
+    chosen.update(given)
     names = [e.name for e in scenario.eyes]
     # what a real camera does, over whichever source each eye has (oculomotor.sim.camera)
     chosen = with_effects(chosen, names, scenario.camera, scenario.seed, scene.at, Ts)
@@ -261,7 +325,7 @@ def build_rig(
     slots = []
     for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
         start = starts[spec.name]
-        eye = _eye(scenario, spec, laws, per_eye.get(spec.name, scan), ChartEngine(engine), start)
+        eye = _eye(scenario, spec, laws, per_eye.get(spec.name, scan), chart_engine, start)
         unit = (actuators or {}).get(spec.name) or simulated_unit(
             plant, scenario.actuator, Ts, start[0]
         )
@@ -273,7 +337,7 @@ def build_rig(
             [s.mount for s in slots],
             scenario.behavior.coordination or CoordinationTuning(),
             yoked=bool(getattr(policy, "yoked", False)),
-            mirror_chart=ChartEngine(engine) is ChartEngine.LIBRARY,
+            mirror_chart=chart_engine is ChartEngine.LIBRARY,
         )
     n = round(scenario.duration_s / Ts)
     return Rig(scenario, slots, scene, head, coordinator, Ts, n)
@@ -373,6 +437,7 @@ def simulate(
     eyes take their charts' transitions (:class:`~oculomotor.automaton.eye.ChartEngine`).
     """
     wall0 = time.perf_counter()
+    sinks = _check_sinks(sinks)
     rig = build_rig(
         scenario,
         laws,
