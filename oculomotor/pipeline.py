@@ -207,8 +207,10 @@ class RunPlan:
     def run(self) -> RunReport:
         """The run in simulated time, checked, summarised, its files written."""
         from oculomotor.sim.parts import SimClock
+        from oculomotor.sim.run import preflight
 
         self.outputs.check(self.scenario)
+        preflight(self.scenario)  # what check refuses, refused before the laws' build
         self.laws()
         with self.writing() as sinks:
             wall0 = time.perf_counter()

@@ -129,6 +129,24 @@ def _ident(name: str) -> str:
     return out if out and not out[0].isdigit() else f"eye_{out}"
 
 
+RESERVED_NAMES = ("coordination", "head")  # the head chart's own states
+
+
+def check_eye_names(names: Sequence[str]) -> tuple[str, ...]:
+    """The chart state prefixes of eyes named ``names``, or the ConfigError (key
+    ``head.eyes``) of names that do not stay distinct as chart state names (``a-b`` and
+    ``a_b`` are one) or take one of :data:`RESERVED_NAMES`. The scenario checks its eyes
+    with this when it is built, so ``oculomotor check`` refuses what a run would."""
+    prefixes = tuple(_ident(n) for n in names)
+    if len(set(prefixes)) != len(prefixes) or set(RESERVED_NAMES) & set(prefixes):
+        raise ConfigError(
+            f"expected eye names that stay distinct as chart state names (letters, digits and "
+            f"_; not {' or '.join(map(repr, RESERVED_NAMES))}), got {list(names)}",
+            key="head.eyes",
+        )
+    return prefixes
+
+
 @functools.lru_cache(maxsize=32)
 def head_chart(eyes: Sequence[str]) -> type[HeadChartBase]:
     """The head statechart for eyes named ``eyes``: one region per eye (the
@@ -138,13 +156,7 @@ def head_chart(eyes: Sequence[str]) -> type[HeadChartBase]:
     so the two charts cannot disagree; :meth:`HeadChart.eye_table` and
     :meth:`HeadChart.coordination_table` read the topology back."""
     names = tuple(eyes)
-    prefixes = tuple(_ident(n) for n in names)
-    if len(set(prefixes)) != len(prefixes) or {"coordination", "head"} & set(prefixes):
-        raise ConfigError(
-            f"expected eye names that stay distinct as chart state names (letters, digits and "
-            f"_; not 'head' or 'coordination'), got {list(names)}",
-            key="head.eyes",
-        )
+    prefixes = check_eye_names(names)
     table = EyeChart.guard_table()
 
     def eye_region(prefix: str) -> type:

@@ -1,5 +1,9 @@
 """``oculomotor check``: validate plant, behaviour or scenario files, one line per file (exit 2
-if any is bad, after checking them all)."""
+if any is bad, after checking them all).
+
+A scenario is checked as far as a run checks it before building its laws (the same
+:func:`oculomotor.sim.run.preflight`: the head, the scan policies bound to the eyes, the
+starts), so ``check`` refuses exactly what ``run`` refuses and accepts what it runs."""
 
 from __future__ import annotations
 
@@ -16,11 +20,15 @@ def add_arguments(c: argparse.ArgumentParser) -> None:
 
 def cmd_check(args: argparse.Namespace) -> int:
     from oculomotor.scenario import check_file
+    from oculomotor.scenario.model import Scenario
+    from oculomotor.sim.run import preflight
 
     bad = 0
     for f in args.files:
         try:
             obj = check_file(f)
+            if isinstance(obj, Scenario):
+                preflight(obj)  # what a run refuses before its laws are built
         except ConfigError as exc:
             print(f"error: {exc}", file=sys.stderr)
             bad += 1

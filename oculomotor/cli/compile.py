@@ -10,12 +10,14 @@ import sys
 from oculomotor.cli.common import WORKERS, Command, integer, path_arg
 from oculomotor.errors import ConfigError
 
+MAX_N_UNCAPPED = 4  # saccade horizons a build may reach without --max-regions (~15,000 regions)
+
 
 def add_arguments(k: argparse.ArgumentParser) -> None:
     k.add_argument("file", type=path_arg, help="a scenario, or a behavior (with --plant)")
     k.add_argument("--plant", default="ptu-d46-17.5-lab", help="plant for a behavior file")
     k.add_argument(
-        "--max-n", type=integer(0, 1000), default=None, help="saccade horizons 1..N (default n_max)"
+        "--max-n", type=integer(0, 60), default=None, help="saccade horizons 1..N (default n_max)"
     )
     k.add_argument("--cache", type=path_arg, default=None, help="cache folder")
     k.add_argument(
@@ -58,6 +60,13 @@ def cmd_compile(args: argparse.Namespace) -> int:
             file=args.file,
         )
     max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
+    if args.max_n is not None and args.max_n > MAX_N_UNCAPPED and args.max_regions is None:
+        raise ConfigError(
+            f"expected at most {MAX_N_UNCAPPED} horizons without --max-regions (the laws grow "
+            f"about 7x per horizon: 28, 348, 2294 regions for N = 1, 2, 3; N = {args.max_n} "
+            f"would not end), got {args.max_n}; add --max-regions to cap each build",
+            key="--max-n",
+        )
     cache = DiskCache(args.cache)
     kinds = EYE_KINDS if args.laws == "all" else (LawKind(args.laws),)
     print(

@@ -30,8 +30,13 @@ How a sweep runs (``oculomotor sweep``, :func:`run_sweep`):
 5. **Resumable.** Each finished row is appended to ``OUT.partial.jsonl`` as it comes (an
    interrupted sweep keeps what it did); at the end the rows already in ``OUT`` plus the new
    ones are written to ``OUT`` (a temporary file, then renamed) and the partial file is
-   removed. A run whose ``run_id`` (a hash of the scenario, its values, repeat and seed) is in
-   either file is not run again.
+   removed. A run whose ``run_id`` is in either file is not run again: the id hashes the
+   scenario's path, its values, repeat and seed, and the content of everything the run
+   depends on (the scenario as loaded after the overrides: its scenario, behaviour and plant
+   files), so a file edited since reruns its runs. The table holds this plan's runs only: a
+   row of an earlier plan (other values, or files since edited) is dropped and counted
+   (``dropped (earlier plan)``); a worker that finds the files changed after planning writes
+   an error row rather than a run of other contents under the planned id.
 """
 
 from __future__ import annotations
@@ -73,6 +78,7 @@ __all__ = [
 ]
 
 AUTO_EXPLICIT_TICKS = 2000
+MAX_RUNS = 100_000  # runs of one sweep: each is planned (and its combination loaded) first
 BACKENDS = ("explicit", "online", "auto")
 # Columns every row has, whatever ran (the swept keys come first).
 FIXED_COLUMNS = ("run_id", "repeat", "seed", "backend", "status", "error", "wall_time_s")
@@ -181,6 +187,7 @@ class RunSpec:
     cache: str | None  # the explicit laws' cache folder
     tuning: str  # the law key, shared by the runs that share laws
     build_error: str | None = None  # the laws of this tuning could not be built
+    content: str = ""  # _content of the scenario as planned (part of run_id)
 
 
 @dataclass(frozen=True)
@@ -217,9 +224,21 @@ def _law_key(scenario: Any) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _run_id(scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed: int) -> str:
-    text = json.dumps([scenario, [list(v) for v in values], repeat, seed], default=str)
+def _run_id(
+    scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed: int, content: str
+) -> str:
+    text = json.dumps([scenario, [list(v) for v in values], repeat, seed, content], default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _content(scenario: Any) -> str:
+    """A digest of everything a run of ``scenario`` depends on: the scenario as loaded, after
+    the overrides (its plant, behaviour, eyes, targets, camera, expectations: the contents of
+    the scenario, behaviour and plant files and their bases), its seed aside (a run's own
+    comes from the repeat). Its ``repr`` is that content: every part is a frozen record of
+    numbers, strings and enums (a test holds it to stay so)."""
+    text = repr(dataclasses.replace(scenario, seed=0))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _check_plan(params: Sequence[Param], repeat: int, backend: str) -> None:
@@ -233,6 +252,13 @@ def _check_plan(params: Sequence[Param], repeat: int, backend: str) -> None:
     dupes = sorted({k for k in keys if keys.count(k) > 1})
     if dupes:
         raise ConfigError(f"expected each key once, got {dupes} more than once", key="--param")
+    n_runs = math.prod(len(p.values) for p in params) * repeat
+    if n_runs > MAX_RUNS:
+        raise ConfigError(
+            f"expected at most {MAX_RUNS:,} runs in one sweep (combinations x repeats, each "
+            f"a row planned and kept in memory), got {n_runs:,}",
+            key="--repeat" if repeat > 1 else "--param",
+        )
     if "scenario.seed" in keys:
         raise ConfigError(
             "expected the seed to come from --repeat (seeds are derived per run), got "
@@ -286,18 +312,19 @@ def plan_sweep(
         except ConfigError as exc:
             raise _culprit(path, values, exc) from None
         law = _law_key(sc)
+        content = _content(sc)
         tunings[law] = tunings.get(law, 0) + repeat
         n_ticks = round(sc.duration_s * sc.plant.camera.frame_rate_hz) * len(sc.eyes)
         ticks[law] = ticks.get(law, 0) + repeat * n_ticks
-        loaded.append((ci, values, law, sc))
+        loaded.append((ci, values, law, content))
     chosen = _backends(backend, ticks)
-    for ci, values, law, _sc in loaded:
+    for ci, values, law, content in loaded:
         for r in range(repeat):
             seed = _seed(base.seed, r, ci, unique_seeds)
             runs.append(
                 RunSpec(
                     index=len(runs),
-                    run_id=_run_id(scenario, values, r, seed),
+                    run_id=_run_id(scenario, values, r, seed, content),
                     scenario=scenario,
                     values=values,
                     repeat=r,
@@ -305,6 +332,7 @@ def plan_sweep(
                     backend=chosen[law],
                     cache=None if cache is None else str(Path(cache).resolve()),
                     tuning=law,
+                    content=content,
                 )
             )
     return SweepPlan(scenario, tuple(params), repeat, tuple(runs), tunings)
@@ -379,6 +407,12 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
         from oculomotor.scenario import load_scenario
 
         scenario = load_scenario(spec.scenario, (*spec.values, ("scenario.seed", spec.seed)))
+        if spec.content and _content(scenario) != spec.content:
+            raise ConfigError(
+                "expected the files the sweep planned with, got files edited since (the row "
+                "would hold a run of other contents under this run's id); run the sweep again",
+                file=spec.scenario,
+            )
         report = RunPlan(scenario, laws=_laws_for(spec, scenario), stream=None).run()
         summ = report.summary
         flat: dict[str, Any] = {}
@@ -554,6 +588,7 @@ class SweepReport:
     out: Path
     planned: int
     skipped: int
+    dropped: int  # rows of an earlier plan (other values, or edited files) left out
     ran: int
     errors: int
     failed: int
@@ -570,6 +605,7 @@ class SweepReport:
             "out": str(self.out),
             "planned": self.planned,
             "skipped (already done)": self.skipped,
+            "dropped (earlier plan)": self.dropped,
             "ran": self.ran,
             "failed [expect]": self.failed,
             "errors": self.errors,
@@ -693,10 +729,13 @@ def run_sweep(
         else:
             rows = _process_pool(todo, workers or os.cpu_count() or 1)
         new = _collect(rows, out, len(plan.runs), len(todo), term, on_row)
-    by_id = {r["run_id"]: r for r in (*old, *new)}
     order = {s.run_id: s.index for s in plan.runs}
-    rows_all = sorted(by_id.values(), key=lambda r: order.get(r["run_id"], 1 << 30))
-    if todo or not out.exists():
+    by_id = {r["run_id"]: r for r in (*old, *new)}
+    # the table holds this plan's runs: a row of an earlier plan (other values, or files
+    # since edited: its run_id digests their contents) no longer describes these files
+    stale = [i for i in by_id if i not in order]
+    rows_all = sorted((by_id[i] for i in order if i in by_id), key=lambda r: order[r["run_id"]])
+    if todo or stale or not out.exists():
         _write_parquet(out, rows_all, plan.columns)
     if _partial(out).exists():
         _partial(out).unlink()
@@ -704,6 +743,7 @@ def run_sweep(
         out=out,
         planned=len(plan.runs),
         skipped=len(plan.runs) - len(todo),
+        dropped=len(stale),
         ran=len(new),
         errors=sum(r["status"] == "error" for r in new),
         failed=sum(r["status"] == "failed" for r in new),

@@ -11,7 +11,7 @@ import numpy as np
 
 from oculomotor import values as v
 from oculomotor.arguments import described, expect_sequence
-from oculomotor.automaton.chart import Mode, Region
+from oculomotor.automaton.chart import Mode, Region, check_eye_names
 from oculomotor.automaton.config import Behavior
 from oculomotor.errors import ConfigError
 from oculomotor.models.head import EyePlant, Head, HeadEye, Mount
@@ -19,8 +19,15 @@ from oculomotor.models.trajectory import Target
 from oculomotor.values import CameraKind, StartMode
 
 MIN_CLEARANCE_M = 0.01  # a target never comes nearer an eye than this
+# a range written exactly at the clearance (0.05 m eye, 0.06 m range) is accepted: the
+# subtraction's rounding (0.06 - 0.05 = 0.00999...) is not a nearer target
+_CLEARANCE_TOLERANCE_M = 1e-9
 MIN_TICKS = 3  # the metrics difference the target's angle (np.gradient needs two samples)
 MAX_DURATION_S = 4 * 3600.0  # the trace is kept in memory: ~0.5 KB per eye and tick
+# eye-frames of one run (duration x frame rate x eyes): the trace of every one is kept in
+# memory (112 B of arrays each, more while a chunk is Python rows), so a 10 kHz camera for 4 h
+# (144 M frames, 16 GB) is refused before any work; 8 eyes at 30 Hz for 4 h (3.5 M) is not
+MAX_EYE_FRAMES = 4_000_000
 
 
 @dataclass(frozen=True)
@@ -255,6 +262,7 @@ class Scenario:
         self._check_targets()
         self._check_expectations()
         self.build_head()  # one eye at least, unique names, valid mounts
+        check_eye_names([e.name for e in self.eyes])  # as the head chart names its states
         self._check_start_poses()
 
     def _check_collections(self) -> None:
@@ -280,6 +288,14 @@ class Scenario:
             raise ConfigError(
                 f"expected a duration in [{lo:g}, {hi:g}] s (at least {MIN_TICKS} frames of "
                 f"{period:g} s, at most {hi / 3600:g} h), got {d:g}",
+                key="scenario.duration_s",
+            )
+        frames = round(d / period) * len(self.eyes)
+        if frames > MAX_EYE_FRAMES:
+            raise ConfigError(
+                f"expected at most {MAX_EYE_FRAMES:,} eye-frames in a run (its trace is kept "
+                f"in memory, 112 B per eye and frame), got {frames:,} ({d:g} s at "
+                f"{1 / period:g} Hz for {len(self.eyes)} eye(s), ~{frames * 112 / 1e9:.1f} GB)",
                 key="scenario.duration_s",
             )
 
@@ -322,7 +338,7 @@ class Scenario:
         for i, target in enumerate(self.targets):
             if not isinstance(target, Target):
                 raise ConfigError(f"expected a Target, got {target!r}", key=f"targets[{i}]")
-            if target.range_m < reach + MIN_CLEARANCE_M:
+            if target.range_m - reach < MIN_CLEARANCE_M - _CLEARANCE_TOLERANCE_M:
                 raise ConfigError(
                     f"expected a range of at least {reach + MIN_CLEARANCE_M:g} m (the farthest "
                     f"eye is {reach:g} m from the head centre; the target must stay "

@@ -13,6 +13,7 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,7 +30,7 @@ from oculomotor.automaton.chart import Mode
 from oculomotor.automaton.eye import AxisState, ChartEngine, Eye, EyeState, SensorModel
 from oculomotor.automaton.head import CoordinationTuning, HeadCoordinator
 from oculomotor.automaton.head_scan import head_view
-from oculomotor.automaton.scan import AnyScanPolicy, ScanPolicy
+from oculomotor.automaton.scan import AnyScanPolicy, ScanPolicy, bind_policy
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.law import UnitLaws
 from oculomotor.control.laws import Backend, build_laws
@@ -37,6 +38,7 @@ from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.geometry import unit_angles
 from oculomotor.models.head import Head, HeadEye
+from oculomotor.models.plant import AxisPlant
 from oculomotor.progress import STDERR, Stream
 from oculomotor.scenario.model import CameraKind, EyeSpec, Scenario, StartMode
 from oculomotor.sim.actuator import simulated_unit
@@ -285,6 +287,31 @@ def _eye(
     return eye
 
 
+class _Axis(NamedTuple):
+    """What :func:`~oculomotor.automaton.scan.bind_policy` reads of an axis' laws: its plant."""
+
+    axis: AxisPlant
+
+
+def preflight(
+    scenario: Scenario, scan: ScanPolicy | None = None
+) -> tuple[Head, dict[str, ScanPolicy], dict[str, tuple[EyeState, tuple[float, float] | None]]]:
+    """What a run checks of its scenario before any law is built, and builds the rig from:
+    the head, each eye's scan policy made concrete for its head (and unit) and each eye's
+    start. ``oculomotor check`` calls it too, so it refuses exactly what a run refuses (the
+    laws aside: their build is the run's). ``scan``: a policy for every eye (default: the
+    behaviour's)."""
+    head = scenario.build_head()
+    policy = scenario.behavior.scan if scan is None else scan
+    per_eye = _scan_per_eye(scenario, head, policy)
+    plant = scenario.plant
+    axes = (_Axis(plant.pan), _Axis(plant.tilt))
+    fov = plant.camera.field_of_view_rad
+    for spec in scenario.eyes:  # as each Eye binds its policy to its unit, and starts it
+        bind_policy(per_eye.get(spec.name, policy), axes, fov, spec.name).fixation(spec.name, 0)
+    return head, per_eye, start_states(scenario)
+
+
 def build_rig(
     scenario: Scenario,
     laws: UnitLaws | Mapping[str, UnitLaws] | None = None,
@@ -304,9 +331,10 @@ def build_rig(
         scenario, laws, cache, sources, actuators, scan, engine, stream
     )
     _check_eye_names(scenario, laws=laws, sources=sources, actuators=actuators)
+    policy = scenario.behavior.scan if scan is None else scan
+    head, per_eye, starts = preflight(scenario, scan)  # before the laws' build
     if laws is None:
         laws = scenario_laws(scenario, backend, cache, stream)
-    head = scenario.build_head()
     plant = scenario.plant
     Ts = plant.camera.period_s
     scene = Scene(scenario.targets)
@@ -319,9 +347,6 @@ def build_rig(
     names = [e.name for e in scenario.eyes]
     # what a real camera does, over whichever source each eye has (oculomotor.sim.camera)
     chosen = with_effects(chosen, names, scenario.camera, scenario.seed, scene.at, Ts)
-    policy = scenario.behavior.scan if scan is None else scan
-    per_eye = _scan_per_eye(scenario, head, policy)
-    starts = start_states(scenario)
     slots = []
     for spec, head_eye in zip(scenario.eyes, head.eyes, strict=True):
         start = starts[spec.name]
