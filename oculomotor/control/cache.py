@@ -69,6 +69,20 @@ def cache_key(*parts: str | bytes | float | int | np.ndarray) -> str:
     return h.hexdigest()
 
 
+def content_digest(arrays: Mapping[str, np.ndarray]) -> str:
+    """The digest of an entry's arrays (names, dtypes, shapes, bytes), written in its meta
+    record by :meth:`DiskCache.store` and checked by :meth:`DiskCache.load`: an entry whose
+    arrays changed since (a crafted file with the right key and shapes, bytes changed in
+    place) is a miss, rebuilt. An entry without one (written before digests) is returned,
+    and its ``meta`` has no ``"digest"``: the caller must verify it before trusting it."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 class DiskCache:
     """Arrays plus a JSON meta record per key, under one folder.
 
@@ -138,6 +152,14 @@ class DiskCache:
             return None
         if meta.get("key") != key:
             return None
+        digest = meta.get("digest")
+        if digest is not None and digest != content_digest(arrays):
+            log.warning(
+                "cache entry %s does not match the digest written with it (changed since it "
+                "was stored); rebuilding",
+                p,
+            )
+            return None
         return arrays, meta
 
     def store(
@@ -145,35 +167,117 @@ class DiskCache:
     ) -> Path:
         self.ensure_usable()
         p = self.path(kind, key)
-        record = dict(meta, key=key)
+        record = dict(meta, key=key, digest=content_digest(arrays))
         payload = dict(arrays)
         payload["__meta__"] = np.frombuffer(json.dumps(record).encode(), dtype=np.uint8)
-        fd, tmp = tempfile.mkstemp(dir=self.folder, suffix=TMP_SUFFIX)
-        os.close(fd)
         try:
-            save: Any = np.savez_compressed  # numpy's stub types **kwds as allow_pickle
-            save(tmp, **payload)
-            os.replace(tmp, p)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            fd, tmp = tempfile.mkstemp(dir=self.folder, suffix=TMP_SUFFIX)
+            os.close(fd)
+            try:
+                save: Any = np.savez_compressed  # numpy's stub types **kwds as allow_pickle
+                save(tmp, **payload)
+                os.replace(tmp, p)
+            finally:
+                if os.path.exists(tmp):
+                    os.unlink(tmp)  # nothing half-written is left (the cache stays as it was)
+        except OSError as exc:  # disk full, a file size limit, the folder gone or read-only
+            raise ConfigError(
+                f"cannot write the cache entry {p.name} into {str(self.folder)!r}: "
+                f"{exc.strerror or exc}",
+                key="cache",
+            ) from exc
         return p
 
     @contextlib.contextmanager
     def lock(self, kind: str, key: str) -> Iterator[None]:
         """Hold the entry's lock file while building it: a second builder of the same entry
-        waits here, then finds the entry stored. Lock files are left in place (tiny)."""
+        waits here, then finds the entry stored. Lock files are left in place (tiny).
+
+        The holder writes its process id in the file. A waiter says once whom it waits for
+        (a warning), and waits at most :data:`LOCK_WAIT_S` (then a ConfigError naming the
+        holder); a lock whose recorded holder is no longer alive (the lock kept by a process
+        that inherited it) is broken: the file is replaced and locked afresh."""
         self.ensure_usable()
         if fcntl is None:  # pragma: no cover
             yield
             return
         path = self.folder / f"{kind}-{key[:32]}.lock"
-        with open(path, "a+b") as fh:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+        with _held(path, f"{kind}-{key[:12]}"):
+            yield
+
+
+LOCK_WAIT_S = 3600.0  # the longest a builder waits for another's build of the same entry
+_LOCK_POLL_S = 0.2
+
+
+@contextlib.contextmanager
+def _held(path: Path, label: str) -> Iterator[None]:
+    """``path`` locked (``flock``) by this process for the block; see :meth:`DiskCache.lock`."""
+    t0 = time.monotonic()
+    told = False
+    while True:
+        fh = open(path, "a+b")  # noqa: SIM115 -- closed below or when the block ends
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(fh)
+            fh.close()
+            if holder is not None and not _alive(holder):
+                log.warning("breaking the lock of %s: its process %d is gone", label, holder)
+                with contextlib.suppress(OSError):
+                    path.unlink()
+                continue
+            waited = time.monotonic() - t0
+            if waited > LOCK_WAIT_S:
+                raise ConfigError(
+                    f"expected the lock {path} to be released within {LOCK_WAIT_S:g} s, but "
+                    f"process {holder} still holds it; end it, or remove the file if no such "
+                    "process builds this law",
+                    key="cache",
+                ) from None
+            if not told:
+                log.warning(
+                    "waiting for process %s, which is building %s in this cache (at most %g s)",
+                    holder,
+                    label,
+                    LOCK_WAIT_S,
+                )
+                told = True
+            time.sleep(_LOCK_POLL_S)
+            continue
+        if not os.path.exists(path) or os.stat(path).st_ino != os.fstat(fh.fileno()).st_ino:
+            fh.close()  # the file was broken and replaced while this one locked it
+            continue
+        try:
+            fh.seek(0)
+            fh.truncate()
+            fh.write(str(os.getpid()).encode())
+            fh.flush()
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+            fh.close()
+        return
+
+
+def _holder(fh: Any) -> int | None:
+    """The process id a lock file records, or None."""
+    try:
+        fh.seek(0)
+        text = fh.read(32).decode().strip()
+        return int(text) if text.isdigit() else None
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's: alive
+    return True
 
 
 def _unusable(folder: Path) -> str | None:

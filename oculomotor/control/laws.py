@@ -339,7 +339,7 @@ def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
 
     M = job.lp.matrices()
     key = cache_key(SOLVER_VERSION, M.digest(), job.lower, job.upper, DEFAULT_EPS, job.u_index)
-    return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index) is not None
+    return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index, M) is not None
 
 
 def _build_in_worker(
@@ -443,11 +443,11 @@ def _build_in_pool(
     """Build ``missing`` on ``n`` spawned processes (each rebuilds its job from the tunings,
     which pickle, unlike the CasADi problems); the labels built, in order of completion."""
     import concurrent.futures
-    import multiprocessing
+
+    from oculomotor.children import worker_pool
 
     done: list[str] = []
-    ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
+    with worker_pool(n) as pool:  # its builders end with this process
         futures = [
             pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
             for j in missing

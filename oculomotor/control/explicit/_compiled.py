@@ -15,6 +15,7 @@ with ``rptr`` (region ``i`` is rows
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Callable
@@ -29,7 +30,7 @@ from oculomotor.control.explicit._native_output import native_stdout_to_stderr
 from oculomotor.control.mpqp import Region, from_lp_matrices, solve_mpqp
 from oculomotor.control.polytope import bounding_box, region_vertices
 from oculomotor.control.problems import LPMatrices, ParametricLP
-from oculomotor.errors import ControllerBuildError
+from oculomotor.errors import ConfigError, ControllerBuildError
 
 log = logging.getLogger(__name__)
 
@@ -114,12 +115,13 @@ def compile_lp(
     M = lp.matrices()
     key = cache_key(SOLVER_VERSION, M.digest(), lower, upper, eps, u_index)
     if cache is not None:
-        found = _cached(cache, lp.name, key, lower, upper, u_index)
+        capped = max_regions is not None
+        found = _cached(cache, lp.name, key, lower, upper, u_index, M, capped=capped)
         if found is not None:
             return found
         with cache.lock(lp.name, key):
             # another process may have built it while this one waited for the lock
-            found = _cached(cache, lp.name, key, lower, upper, u_index)
+            found = _cached(cache, lp.name, key, lower, upper, u_index, M, capped=capped)
             if found is not None:
                 return found
             return _build(lp, M, key, lower, upper, u_index, eps, cache, progress, max_regions)
@@ -127,14 +129,38 @@ def compile_lp(
 
 
 def _cached(
-    cache: DiskCache, name: str, key: str, lower: np.ndarray, upper: np.ndarray, u_index: int
+    cache: DiskCache,
+    name: str,
+    key: str,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    u_index: int,
+    M: LPMatrices,
+    *,
+    capped: bool = False,
 ) -> CompiledLP | None:
-    """The cached law, or None when absent or not a consistent record of this law."""
+    """The cached law, or None when absent, not a consistent record of this law, or not to
+    be trusted: an entry without a content digest (written before digests) is checked
+    against the LP (:func:`_disagrees`) and stored again with one; an entry a capped build
+    left incomplete (``--max-regions``) is a law only for a build that is capped too
+    (``capped``), never taken for the whole law."""
     hit = cache.load(name, key)
     if hit is None:
         return None
     arrays, meta = hit
+    if not capped and meta.get("max_regions", 0) is not None and not meta.get("complete"):
+        # (an entry from before the cap was recorded has no "max_regions": taken as capped)
+        log.warning(
+            "cache entry %s is a build stopped at a region cap; building the whole law",
+            cache.path(name, key),
+        )
+        return None
     problem = _inconsistent(arrays, lower, upper)
+    if problem is None and "digest" not in meta:
+        problem = _disagrees(arrays, M, u_index)
+        if problem is None:
+            with contextlib.suppress(ConfigError):  # verified: stored with its digest now
+                cache.store(name, key, arrays, {k: v for k, v in meta.items() if k != "key"})
     if problem is None:
         try:
             return CompiledLP(
@@ -151,6 +177,57 @@ def _cached(
             problem = f"{type(exc).__name__}: {exc}"
     log.warning("cache entry %s is inconsistent (%s); rebuilding", cache.path(name, key), problem)
     return None
+
+
+_VERIFY_REGIONS = 8  # regions of an undigested entry checked against the LP on load
+
+
+def _disagrees(a: dict[str, np.ndarray], M: LPMatrices, u_index: int) -> str | None:
+    """How a record's laws disagree with the LP they claim to solve (None: they agree), at a
+    point inside each of up to :data:`_VERIFY_REGIONS` regions spread over the partition
+    (its vertices' mean): the cost law must be the LP's optimum there, and the input law's
+    value must be the first input of an optimal solution (the LP re-solved with that input
+    fixed reaches the optimum). A record of negated gains fails both."""
+    R = int(a["rptr"].size - 1)
+    vptr, verts = a["vptr"], a["verts"]
+    for i in sorted({int(k) for k in np.linspace(0, R - 1, min(R, _VERIFY_REGIONS))}):
+        if vptr[i + 1] <= vptr[i]:
+            continue  # a region without vertices: no point known inside it
+        p = verts[vptr[i] : vptr[i + 1]].mean(axis=0)
+        u = float(a["u_gain"][i] @ p + a["u_offset"][i])
+        cost = float(a["cost_gain"][i] @ p + a["cost_offset"][i])
+        best = _lp_optimum(M, p)
+        tol = 1e-6 * (1.0 + abs(best)) if best is not None else 0.0
+        if best is None or abs(cost - best) > tol:
+            return f"region {i}: its cost law gives {cost:.9g}, the LP {best}"
+        fixed = _lp_optimum(M, p, (u_index, u))
+        if fixed is None or fixed > best + tol:
+            return f"region {i}: its input law's {u:.9g} is not an optimal first input"
+    return None
+
+
+def _lp_optimum(M: LPMatrices, p: np.ndarray, fix: tuple[int, float] | None = None) -> float | None:
+    """The LP's optimal cost at ``p`` (``fix``: with one variable held at a value), or None
+    when it has no solution (HiGHS through SciPy: independent of the laws' solvers)."""
+    lo, hi = M.lbg - M.Gp @ p - M.g0, M.ubg - M.Gp @ p - M.g0
+    eq = np.isfinite(lo) & np.isfinite(hi) & (np.abs(hi - lo) <= 1e-12)
+    up, dn = np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+    bounds = [
+        (lb if np.isfinite(lb) else None, ub if np.isfinite(ub) else None)
+        for lb, ub in zip(M.lbx, M.ubx, strict=True)
+    ]
+    if fix is not None:
+        bounds[fix[0]] = (fix[1], fix[1])
+    res = scipy.optimize.linprog(
+        M.c,
+        A_ub=np.vstack([M.Gz[up], -M.Gz[dn]]),
+        b_ub=np.concatenate([hi[up], -lo[dn]]),
+        A_eq=M.Gz[eq] if eq.any() else None,
+        b_eq=lo[eq] if eq.any() else None,
+        bounds=bounds,
+        method="highs",
+    )
+    return float(res.fun + M.d @ p) if res.status == 0 else None
 
 
 def _inconsistent(a: dict[str, np.ndarray], lower: np.ndarray, upper: np.ndarray) -> str | None:
@@ -245,6 +322,7 @@ def _build(
                 "regions": out.n_regions,
                 "solver": SOLVER_VERSION,
                 "complete": out.complete,
+                "max_regions": max_regions,  # None: uncapped (incomplete only by the solver)
             },
         )
         out = CompiledLP(**{**out.__dict__, "path": path})

@@ -162,8 +162,32 @@ def _check_fits(t: TreeArrays, n_regions: int, d: int) -> None:
         problems.append("a child that is neither one of its nodes nor one of its leaves")
     if t.lcand.size and (int(t.lcand.max()) >= n_regions or int(t.lcand.min()) < 0):
         problems.append(f"region {int(t.lcand.max())} of only {n_regions}")
+    if not problems:
+        problems.extend(_not_a_tree(t, n_nodes))
     if problems:
         raise ValueError("the tree does not fit these regions: " + "; ".join(problems))
+
+
+MAX_LOADED_DEPTH = 64  # a loaded tree deeper than this is refused (the builder stops at 24)
+
+
+def _not_a_tree(t: TreeArrays, n_nodes: int) -> list[str]:
+    """What keeps ``t`` from being a tree the compiled search ends in: a node reached twice
+    from the root (a cycle, on which the search would loop for ever, or a shared subtree) or
+    a path deeper than :data:`MAX_LOADED_DEPTH`. Children are in range (checked first)."""
+    seen = np.zeros(n_nodes, dtype=bool)
+    stack = [(int(t.root), 0)]
+    while stack:
+        n, depth = stack.pop()
+        if n < 0:
+            continue  # a leaf
+        if depth >= MAX_LOADED_DEPTH:
+            return [f"a path deeper than {MAX_LOADED_DEPTH} nodes"]
+        if seen[n]:
+            return [f"node {n} reached twice from the root (a cycle or a shared subtree)"]
+        seen[n] = True
+        stack.extend(((int(t.nch[n, 0]), depth + 1), (int(t.nch[n, 1]), depth + 1)))
+    return []
 
 
 class _Builder:
