@@ -36,7 +36,22 @@ from pathlib import Path
 
 from oculomotor.errors import ConfigError
 
-__all__ = ["FIGURE_SUFFIXES", "Output", "check_outputs", "kind_of"]
+__all__ = ["FIGURE_SUFFIXES", "Output", "check_outputs", "completed", "kind_of", "written"]
+
+# The files this process has written complete (renamed into place), in order: what an
+# interrupted command reports as written, so its message is true (oculomotor.cli).
+_COMPLETED: list[str] = []
+
+
+def completed(path: str | os.PathLike[str]) -> None:
+    """Record that ``path`` is now written complete (call it right after the rename)."""
+    _COMPLETED.append(str(path))
+
+
+def written() -> tuple[str, ...]:
+    """The files this process has written complete so far (:func:`completed`)."""
+    return tuple(_COMPLETED)
+
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")  # what matplotlib writes from the name alone
 

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from oculomotor.errors import ConfigError
+from oculomotor.outputs import completed as written_complete
 from oculomotor.progress import STDERR, Stream, resolve
 
 if TYPE_CHECKING:
@@ -290,6 +291,7 @@ class RunPlan:
             from oculomotor.viz.figures import plot_run
 
             summ["figure"] = str(plot_run(ran.result, out.figure))
+            written_complete(out.figure)
             self._note(f"figure written to {out.figure}")
         return RunReport(ran.result, checks, summ, ran.ended)
 
@@ -328,6 +330,7 @@ def _recorder(outputs: Outputs, scenario: Scenario) -> Iterator[Any]:
         if partial is not None and final is not None:
             if ok:
                 os.replace(partial, final)
+                written_complete(final)
             else:
                 with contextlib.suppress(OSError):
                     partial.unlink()

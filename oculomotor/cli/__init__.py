@@ -5,7 +5,8 @@ stopped incomplete); 2 bad input (a file, an argument, an output path or a stdou
 be written, a cache folder, controllers that cannot be built from the given tuning); 3 the
 simulation could not go on (e.g. a Zeno loop); 4 an internal error (a bug: one line, the
 traceback with ``--debug``); 130 interrupted (Ctrl-C: one line, nothing half-written is
-presented as complete).
+presented as complete, what was written complete is named); 143 terminated (SIGTERM, the
+same way). Worker processes end with the command (:mod:`oculomotor.children`).
 
 One module per command (its arguments, its handler, its :class:`~.common.Command` record);
 what they share is in :mod:`.common`. Every command imports its heavy libraries (CasADi,
@@ -15,12 +16,20 @@ command's ``--help`` load none of them.
 
 from __future__ import annotations
 
+# first of all: a Ctrl-C during the imports below is 130 without a traceback
+from oculomotor.cli import _early  # noqa: F401  # isort: skip
+
+# isort: split
 import argparse
+import contextlib
 import logging
 import os
+import signal
 import sys
+import threading
 import traceback
 from collections.abc import Sequence
+from typing import Any
 
 from oculomotor import __version__
 from oculomotor.cli import (
@@ -41,12 +50,14 @@ from oculomotor.cli.common import (
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     EXIT_SIMULATION,
+    EXIT_TERMINATED,
     Command,
     GuardedStream,
     StdoutError,
     add_global_options,
 )
 from oculomotor.errors import ConfigError, ControllerBuildError, SimulationError
+from oculomotor.outputs import written
 
 __all__ = [
     "COMMANDS",
@@ -54,6 +65,7 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
     "EXIT_SIMULATION",
+    "EXIT_TERMINATED",
     "build_parser",
     "main",
 ]
@@ -87,7 +99,85 @@ def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentPar
     return p
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived: raised in the main thread, so the run unwinds as for Ctrl-C (pools
+    ended, partial files removed) and the command exits 143."""
+
+
+def _on_signal(signum: int, frame: object) -> None:
+    """The first Ctrl-C or SIGTERM: further ones are ignored from this instant (a second one
+    while the first unwinds would cut its clean-up short), then the run unwinds."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command: its exit code (the module docstring lists them). An interrupt is
+    handled wherever it comes, from the first line here to the last: Ctrl-C is 130 and
+    SIGTERM 143, each one line saying what was written complete before it, and a second
+    one while the first is being handled changes nothing."""
+    previous = _install(_on_signal)
+    before = len(written())  # files this command writes come after these
+    try:
+        code = _main(argv)
+    except (KeyboardInterrupt, Terminated) as exc:
+        try:
+            code = _interrupted(exc, written()[before:])
+        except (KeyboardInterrupt, Terminated):  # a second one, during the first's message
+            code = EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+        if argv is None:  # run as the program: end here, with this code
+            _exit_now(code)
+    _install(previous)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    """End the process with ``code`` after an interrupt, skipping the interpreter's exit.
+    CPython remembers a KeyboardInterrupt raised inside code it ran through ``PyRun_*`` (as
+    some libraries' imports do) even when it was caught, and then ends the process by SIGINT
+    at exit (-2 instead of 130, measured on a Ctrl-C during the first second); its exit
+    would also join the pools' threads again. The pools are ended and the files closed by
+    now; only the standard streams are left to flush."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
+def _install(handlers: Any) -> Any:
+    """Set the SIGINT and SIGTERM handlers (one function for both, or the pair a previous
+    call returned); returns the pair they replace. Outside the main thread (a command run
+    from a thread, as tests may) nothing is set."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if handlers is None:
+        return None
+    pair = handlers if isinstance(handlers, tuple) else (handlers, handlers)
+    # (a handler not set from Python reads as None: it is restored as the default)
+    return (
+        signal.signal(signal.SIGINT, pair[0] if pair[0] is not None else signal.SIG_DFL),
+        signal.signal(signal.SIGTERM, pair[1] if pair[1] is not None else signal.SIG_DFL),
+    )
+
+
+def _interrupted(exc: BaseException, done: Sequence[str]) -> int:
+    """The line an interrupted command prints (``done``: the files it wrote complete), with
+    further interrupts ignored meanwhile."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    what = "terminated" if isinstance(exc, Terminated) else "interrupted"
+    if done:
+        text = f"{what}; written complete before it: {', '.join(done)}; nothing else was"
+    else:
+        text = f"{what}; nothing was written as complete"
+    with contextlib.suppress(OSError, ValueError):
+        print(text, file=sys.stderr)
+    return EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -118,9 +208,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"error: the simulation cannot go on: {exc}", file=sys.stderr)
         return EXIT_SIMULATION
-    except KeyboardInterrupt:
-        print("interrupted; nothing was written as complete", file=sys.stderr)
-        return EXIT_INTERRUPTED
     except Exception as exc:
         if args.debug:
             traceback.print_exc()

@@ -10,13 +10,13 @@ that fails (a bad file, a build error) is a row with its error, not a failed rep
 from __future__ import annotations
 
 import concurrent.futures as cf
-import multiprocessing
 import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from oculomotor.children import worker_pool
 from oculomotor.errors import ConfigError
 
 
@@ -129,9 +129,8 @@ def run_report(
     except OSError as exc:
         raise ConfigError(f"cannot create the report folder: {exc}", key="--out") from exc
     workers = workers or os.cpu_count() or 1
-    ctx = multiprocessing.get_context("spawn")
     rows: list[ReportRow] = []
-    with cf.ProcessPoolExecutor(max_workers=min(workers, len(files)), mp_context=ctx) as pool:
+    with worker_pool(min(workers, len(files))) as pool:  # its workers end with this process
         futures = {
             pool.submit(_run_one, str(f), str(out), None if cache is None else str(cache)): f
             for f in files

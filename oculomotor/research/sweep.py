@@ -52,7 +52,7 @@ import os
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -60,6 +60,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from oculomotor.errors import ConfigError, OculomotorError
+from oculomotor.outputs import completed
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.scenario.overrides import parse_key
 
@@ -501,14 +502,14 @@ def _write_parquet(out: Path, rows: list[dict[str, Any]], swept: Sequence[str]) 
     tmp = out.with_name(out.name + ".tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, out)
+    completed(out)
 
 
 # ---------------------------------------------------------------- executors
 def _process_pool(specs: Sequence[RunSpec], workers: int) -> Iterator[dict[str, Any]]:
-    import multiprocessing
+    from oculomotor.children import worker_pool
 
-    ctx = multiprocessing.get_context("spawn")  # fork under threads (tqdm, numba) is unsafe
-    with _one_thread_each(), ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with _one_thread_each(), worker_pool(workers) as pool:  # its workers end with this process
         futures = [pool.submit(run_spec, s) for s in specs]
         try:
             for f in as_completed(futures):

@@ -17,6 +17,7 @@ import numpy as np
 
 from oculomotor.automaton.chart import Region, Transition
 from oculomotor.models.kinematics import wrap_angle
+from oculomotor.outputs import completed
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
 from oculomotor.sim.result import FLOAT_FIELDS, EyeTrace
 
@@ -250,6 +251,7 @@ class ParquetTraceSink(BaseSink):
         self._writer.close()
         self._writer = None
         os.replace(self.partial, self.path)
+        completed(self.path)
 
     def abort(self) -> None:
         """Close and remove the partial file (an interrupted or failed run)."""
