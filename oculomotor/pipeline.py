@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from oculomotor.errors import ConfigError
+from oculomotor.outputs import completed as written_complete
 from oculomotor.progress import STDERR, Stream, resolve
 
 if TYPE_CHECKING:
@@ -234,8 +235,10 @@ class RunPlan:
     def run(self) -> RunReport:
         """The run in simulated time, checked, summarised, its files written."""
         from oculomotor.sim.parts import SimClock
+        from oculomotor.sim.run import preflight
 
         self.outputs.check(self.scenario)
+        preflight(self.scenario)  # what check refuses, refused before the laws' build
         self.laws()
         with self.writing() as sinks:
             wall0 = time.perf_counter()
@@ -318,6 +321,7 @@ class RunPlan:
             summ["figure"] = str(
                 plot_run(ran.result, out.figure, scenario=self.scenario, dpi=out.dpi)
             )
+            written_complete(out.figure)
             self._note(f"figure written to {out.figure}")
         return RunReport(ran.result, checks, summ, ran.ended)
 
@@ -356,6 +360,7 @@ def _recorder(outputs: Outputs, scenario: Scenario) -> Iterator[Any]:
         if partial is not None and final is not None:
             if ok:
                 os.replace(partial, final)
+                written_complete(final)
             else:
                 with contextlib.suppress(OSError):
                     partial.unlink()

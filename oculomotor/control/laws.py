@@ -41,6 +41,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from oculomotor.arguments import expect_instance, expect_stream
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.explicit import (
     CompiledLP,
@@ -346,7 +347,7 @@ def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
 
     M = job.lp.matrices()
     key = cache_key(SOLVER_VERSION, M.digest(), job.lower, job.upper, DEFAULT_EPS, job.u_index)
-    return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index) is not None
+    return _cached(cache, job.lp.name, key, job.lower, job.upper, job.u_index, M) is not None
 
 
 def _both(a: Callable[[int, int], None], b: Callable[[int, int], None]) -> Any:
@@ -357,18 +358,26 @@ def _both(a: Callable[[int, int], None], b: Callable[[int, int], None]) -> Any:
     return call
 
 
+_REGIONS: Any = None  # a pool worker's queue for its regions found (set as it starts)
+
+
+def _set_regions_queue(queue: Any) -> None:
+    global _REGIONS
+    _REGIONS = queue
+
+
 def _build_in_worker(
     plant: EyePlant,
     pursuit: PursuitTuning,
     saccade: SaccadeTuning,
     label: str,
     folder: str,
-    regions: Any = None,
 ) -> str:
     """A worker process: build one law (and its tree) into the cache folder; the regions
-    found so far go to the ``regions`` queue (label, count), at most twice a second."""
+    found so far go to the pool's queue (label, count), at most twice a second."""
     jobs = {j.label: j for j in compile_jobs(plant, pursuit, saccade)}
     last = [0.0]
+    regions = _REGIONS
 
     def report(n: int, pending: int) -> None:
         now = time.monotonic()
@@ -475,19 +484,17 @@ def _build_in_pool(
     which pickle, unlike the CasADi problems); the labels built, in order of completion."""
     import concurrent.futures
     import multiprocessing
+    import queue as queues
+
+    from oculomotor.children import worker_pool
 
     done: list[str] = []
-    ctx = multiprocessing.get_context("spawn")
     found: dict[str, int] = {}  # label -> regions found so far (the work done, shown)
-    with (
-        ctx.Manager() as manager,
-        concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool,
-    ):
-        queue = manager.Queue()
+    queue = multiprocessing.get_context("spawn").Queue()
+    # its builders end with this process; each reports its regions on the queue
+    with worker_pool(n, _set_regions_queue, (queue,)) as pool:
         futures = [
-            pool.submit(
-                _build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder), queue
-            )
+            pool.submit(_build_in_worker, plant, pursuit, saccade, j.label, str(cache.folder))
             for j in missing
         ]
         pending = set(futures)
@@ -499,9 +506,10 @@ def _build_in_pool(
             )
             for f in ready:
                 done.append(f.result())
-            while not queue.empty():
-                label, count = queue.get_nowait()
-                found[label] = max(found.get(label, 0), count)
+            with contextlib.suppress(queues.Empty):
+                while True:
+                    label, count = queue.get_nowait()
+                    found[label] = max(found.get(label, 0), count)
             if bar is not None:
                 bar.set_postfix_str(f"{sum(found.values())} regions found", refresh=False)
                 bar.update(len(ready))
@@ -549,6 +557,7 @@ def build_laws(
     progress bar on ``stream`` where missing; ``"online"``: the same LPs solved at every call
     (by DAQP, or HiGHS without it); ``"online-highs"``: by HiGHS.
     """
+    _check_build_arguments(plant, pursuit, saccade, cache, stream)
     backend = Backend.parse(backend)
     if backend is Backend.ONLINE or backend is Backend.ONLINE_HIGHS:
         solver = online_solver(backend)
@@ -559,6 +568,23 @@ def build_laws(
     return UnitLaws(
         *(_explicit_axis(plant, name, pursuit, saccade, cache, stream) for name in AXES)
     )
+
+
+def _check_build_arguments(
+    plant: object, pursuit: object, saccade: object, cache: object, stream: object
+) -> None:
+    """:func:`build_laws`' arguments of their types, each error naming its argument (the two
+    tunings handed in swapped are said to be)."""
+    expect_instance(plant, EyePlant, "plant", "an EyePlant (see oculomotor.load_plant)")
+    if isinstance(pursuit, SaccadeTuning) and isinstance(saccade, PursuitTuning):
+        raise ConfigError(
+            "expected a PursuitTuning then a SaccadeTuning, got them swapped", key="pursuit"
+        )
+    expect_instance(pursuit, PursuitTuning, "pursuit", "a PursuitTuning (Behavior.pursuit)")
+    expect_instance(saccade, SaccadeTuning, "saccade", "a SaccadeTuning (Behavior.saccade)")
+    if cache is not None:
+        expect_instance(cache, DiskCache, "cache", "None or a DiskCache")
+    expect_stream(stream)
 
 
 def online_solver(backend: Backend | str = Backend.ONLINE) -> LPSolverFactory:

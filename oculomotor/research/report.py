@@ -10,13 +10,13 @@ that fails (a bad file, a build error) is a row with its error, not a failed rep
 from __future__ import annotations
 
 import concurrent.futures as cf
-import multiprocessing
 import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from oculomotor.children import worker_pool
 from oculomotor.errors import ConfigError
 
 
@@ -182,8 +182,7 @@ def _rows(
                 yield f.result()
         return
     n = min(workers or os.cpu_count() or 1, len(args))
-    ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+    with worker_pool(n) as pool:  # its workers end with this process
         futures = [pool.submit(_run_one, *a) for a in args]
         for fut in cf.as_completed(futures):
             yield fut.result()

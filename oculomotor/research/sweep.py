@@ -32,8 +32,13 @@ How a sweep runs (``oculomotor sweep``, :func:`run_sweep`):
 5. **Resumable.** Each finished row is appended to ``OUT.partial.jsonl`` as it comes (an
    interrupted sweep keeps what it did); at the end the rows already in ``OUT`` plus the new
    ones are written to ``OUT`` (a temporary file, then renamed) and the partial file is
-   removed. A run whose ``run_id`` (a hash of the scenario, its values, repeat and seed) is in
-   either file is not run again.
+   removed. A run whose ``run_id`` is in either file is not run again: the id hashes the
+   scenario's path, its values, repeat and seed, and the content of everything the run
+   depends on (the scenario as loaded after the overrides: its scenario, behaviour and plant
+   files), so a file edited since reruns its runs. The table holds this plan's runs only: a
+   row of an earlier plan (other values, or files since edited) is dropped and counted
+   (``dropped (earlier plan)``); a worker that finds the files changed after planning writes
+   an error row rather than a run of other contents under the planned id.
 """
 
 from __future__ import annotations
@@ -44,11 +49,12 @@ import hashlib
 import itertools
 import json
 import logging
+import math
 import os
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -56,6 +62,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from oculomotor.errors import ConfigError, OculomotorError
+from oculomotor.outputs import completed
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.scenario.overrides import parse_key
 
@@ -74,6 +81,7 @@ __all__ = [
 ]
 
 AUTO_EXPLICIT_TICKS = 2000
+MAX_RUNS = 100_000  # runs of one sweep: each is planned (and its combination loaded) first
 BACKENDS = ("explicit", "online", "auto")
 # Columns every row has, whatever ran (the swept keys come first).
 FIXED_COLUMNS = ("run_id", "repeat", "seed", "backend", "status", "error", "wall_time_s")
@@ -185,6 +193,7 @@ class RunSpec:
     # whose [expect] judges the run: "base" (the swept file's), "none" (no checks: a run that
     # completes is "ok"), or the path of the scenario file holding this condition's [expect]
     expect: str = "base"
+    content: str = ""  # _content of the scenario as planned (part of run_id)
 
 
 @dataclass(frozen=True)
@@ -290,15 +299,31 @@ def _law_key(scenario: Any) -> str:
 
 
 def _run_id(
-    scenario: str, values: Sequence[tuple[str, Any]], repeat: int, seed: int, expect: str = "base"
+    scenario: str,
+    values: Sequence[tuple[str, Any]],
+    repeat: int,
+    seed: int,
+    content: str,
+    expect: str = "base",
 ) -> str:
-    """A run's identity; its ``[expect]`` is part of it unless it is the base file's (so the
-    ids of sweeps written before ``--expect`` existed still match)."""
-    key: list[Any] = [scenario, [list(v) for v in values], repeat, seed]
+    """A run's identity: the scenario, its swept values, repeat and seed, the digest of its
+    contents after the overrides (an edited file is another run), and its ``[expect]`` unless
+    it is the base file's."""
+    key: list[Any] = [scenario, [list(v) for v in values], repeat, seed, content]
     if expect != "base":
         key.append(expect)
     text = json.dumps(key, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _content(scenario: Any) -> str:
+    """A digest of everything a run of ``scenario`` depends on: the scenario as loaded, after
+    the overrides (its plant, behaviour, eyes, targets, camera, expectations: the contents of
+    the scenario, behaviour and plant files and their bases), its seed aside (a run's own
+    comes from the repeat). Its ``repr`` is that content: every part is a frozen record of
+    numbers, strings and enums (a test holds it to stay so)."""
+    text = repr(dataclasses.replace(scenario, seed=0))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _check_plan(params: Sequence[Param], repeat: int, backend: str) -> None:
@@ -312,6 +337,13 @@ def _check_plan(params: Sequence[Param], repeat: int, backend: str) -> None:
     dupes = sorted({k for k in keys if keys.count(k) > 1})
     if dupes:
         raise ConfigError(f"expected each key once, got {dupes} more than once", key="--param")
+    n_runs = math.prod(len(p.values) for p in params) * repeat
+    if n_runs > MAX_RUNS:
+        raise ConfigError(
+            f"expected at most {MAX_RUNS:,} runs in one sweep (combinations x repeats, each "
+            f"a row planned and kept in memory), got {n_runs:,}",
+            key="--repeat" if repeat > 1 else "--param",
+        )
     if "scenario.seed" in keys:
         raise ConfigError(
             "expected the seed to come from --repeat (seeds are derived per run), got "
@@ -375,19 +407,20 @@ def plan_sweep(
         except ConfigError as exc:
             raise _culprit(path, values, exc) from None
         law = _law_key(sc)
+        content = _content(sc)
         tunings[law] = tunings.get(law, 0) + repeat
         n_ticks = round(sc.duration_s * sc.plant.camera.frame_rate_hz) * len(sc.eyes)
         ticks[law] = ticks.get(law, 0) + repeat * n_ticks
-        loaded.append((ci, values, law, sc))
+        loaded.append((ci, values, law, content))
     chosen = _backends(backend, ticks)
-    for ci, values, law, _sc in loaded:
+    for ci, values, law, content in loaded:
         judge = kind if judges is None else judges[ci]
         for r in range(repeat):
             seed = _seed(base.seed, r, ci, unique_seeds)
             runs.append(
                 RunSpec(
                     index=len(runs),
-                    run_id=_run_id(scenario, values, r, seed, judge),
+                    run_id=_run_id(scenario, values, r, seed, content, judge),
                     scenario=scenario,
                     values=values,
                     repeat=r,
@@ -396,6 +429,7 @@ def plan_sweep(
                     cache=None if cache is None else str(Path(cache).resolve()),
                     tuning=law,
                     expect=judge,
+                    content=content,
                 )
             )
     return SweepPlan(scenario, tuple(params), repeat, tuple(runs), tunings, kind)
@@ -481,6 +515,12 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
         from oculomotor.scenario import load_scenario
 
         scenario = load_scenario(spec.scenario, (*spec.values, ("scenario.seed", spec.seed)))
+        if spec.content and _content(scenario) != spec.content:
+            raise ConfigError(
+                "expected the files the sweep planned with, got files edited since (the row "
+                "would hold a run of other contents under this run's id); run the sweep again",
+                file=spec.scenario,
+            )
         scenario = _judged_by(scenario, spec.expect)
         row["expect"] = spec.expect if spec.expect in ("base", "none") else Path(spec.expect).name
         report = RunPlan(scenario, laws=_laws_for(spec, scenario), stream=None).run()
@@ -571,14 +611,14 @@ def _write_parquet(out: Path, rows: list[dict[str, Any]], swept: Sequence[str]) 
     tmp = out.with_name(out.name + ".tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, out)
+    completed(out)
 
 
 # ---------------------------------------------------------------- executors
 def _process_pool(specs: Sequence[RunSpec], workers: int) -> Iterator[dict[str, Any]]:
-    import multiprocessing
+    from oculomotor.children import worker_pool
 
-    ctx = multiprocessing.get_context("spawn")  # fork under threads (tqdm, numba) is unsafe
-    with _one_thread_each(), ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with _one_thread_each(), worker_pool(workers) as pool:  # its workers end with this process
         futures = [pool.submit(run_spec, s) for s in specs]
         try:
             for f in as_completed(futures):
@@ -672,6 +712,7 @@ class SweepReport:
     out: Path
     planned: int
     skipped: int
+    dropped: int  # rows of an earlier plan (other values, or edited files) left out
     ran: int
     errors: int
     failed: int
@@ -695,6 +736,7 @@ class SweepReport:
             "rows": self.rows,
             "ok": self.ok,
             "failed_expect": self.failed,
+            "dropped_earlier_plan": self.dropped,
             "errors": self.errors,
             "expect": self.expect,
             "ran": self.ran,
@@ -811,10 +853,13 @@ def run_sweep(
         else:
             rows = _process_pool(todo, workers or os.cpu_count() or 1)
         new = _collect(rows, out, len(plan.runs), len(todo), term, on_row)
-    by_id = {r["run_id"]: r for r in (*old, *new)}
     order = {s.run_id: s.index for s in plan.runs}
-    rows_all = sorted(by_id.values(), key=lambda r: order.get(r["run_id"], 1 << 30))
-    if todo or not out.exists():
+    by_id = {r["run_id"]: r for r in (*old, *new)}
+    # the table holds this plan's runs: a row of an earlier plan (other values, or files
+    # since edited: its run_id digests their contents) no longer describes these files
+    stale = [i for i in by_id if i not in order]
+    rows_all = sorted((by_id[i] for i in order if i in by_id), key=lambda r: order[r["run_id"]])
+    if todo or stale or not out.exists():
         _write_parquet(out, rows_all, plan.columns)
     if _partial(out).exists():
         _partial(out).unlink()
@@ -822,6 +867,7 @@ def run_sweep(
         out=out,
         planned=len(plan.runs),
         skipped=len(plan.runs) - len(todo),
+        dropped=len(stale),
         ran=len(new),
         errors=sum(r["status"] == "error" for r in rows_all),
         failed=sum(r["status"] == "failed" for r in rows_all),

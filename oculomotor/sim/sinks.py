@@ -17,6 +17,7 @@ import numpy as np
 
 from oculomotor.automaton.chart import Transition
 from oculomotor.models.kinematics import wrap_angle
+from oculomotor.outputs import completed
 from oculomotor.sim.frames import COLUMNS as TRACE_COLUMNS
 from oculomotor.sim.frames import degrees, region_label
 from oculomotor.sim.parts import BaseSink, RunInfo, Tick
@@ -235,6 +236,7 @@ class ParquetTraceSink(BaseSink):
         self._writer.close()
         self._writer = None
         os.replace(self.partial, self.path)
+        completed(self.path)
 
     def abort(self) -> None:
         """Close and remove the partial file (an interrupted or failed run)."""
