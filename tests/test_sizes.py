@@ -99,3 +99,30 @@ def test_the_run_bound_of_a_sweep_is_its_plan():
     with pytest.raises(ConfigError) as info:
         plan_sweep(ONE, [Param("targets[0].range_m", (2.0, 3.0))], repeat=MAX_RUNS // 2 + 1)
     assert info.value.key == "--repeat" and f"{MAX_RUNS:,}" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("\nn_max = 3", "\nn_max = 12", "saccade.n_max"),
+        ("horizon = 2", "horizon = 6", "pursuit.horizon"),
+    ],
+)
+@pytest.mark.parametrize("command", ["run", "compile"])
+def test_a_behaviour_whose_explicit_laws_would_not_finish_is_refused(
+    old, new, key, command, tmp_path, capsys
+):
+    # a behaviour file's own horizons, not only compile --max-n: an explicit build of 12
+    # saccade horizons (or a pursuit tree 6 deep) would not end
+    behavior = tmp_path / "deep.toml"
+    text = (ROOT / "behaviors" / "paper.toml").read_text()
+    assert old in text
+    behavior.write_text(text.replace(old, new))
+    sc = tmp_path / "s.toml"
+    sc.write_text(ONE.read_text().replace('behavior = "paper"', 'behavior = "deep.toml"'))
+    t0 = time.monotonic()
+    assert main([command, str(sc), "--cache", str(tmp_path / "c")]) == 2
+    assert time.monotonic() - t0 < 20
+    err = capsys.readouterr().err
+    assert key in err and "--backend online" in err, err
+    assert not (tmp_path / "c").exists() or not any((tmp_path / "c").rglob("*.npz"))

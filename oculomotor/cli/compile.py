@@ -69,6 +69,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
             file=args.file,
         )
     max_n = behavior.saccade.n_max if args.max_n is None else args.max_n
+    if args.max_regions is None and args.max_n is None:  # the behaviour's own horizons
+        from oculomotor.control.laws import check_explicit_size
+
+        check_explicit_size(behavior.pursuit, behavior.saccade)
     if args.max_n is not None and args.max_n > MAX_N_UNCAPPED and args.max_regions is None:
         raise ConfigError(
             f"expected at most {MAX_N_UNCAPPED} horizons without --max-regions (the laws grow "

@@ -562,12 +562,41 @@ def build_laws(
     if backend is Backend.ONLINE or backend is Backend.ONLINE_HIGHS:
         solver = online_solver(backend)
         return UnitLaws(*(_online_axis(plant, name, pursuit, saccade, solver) for name in AXES))
+    check_explicit_size(pursuit, saccade)
     cache = DiskCache() if cache is None else cache
     cache.ensure_usable()  # a folder that cannot hold the laws fails before any work
     prebuild_parallel(plant, pursuit, saccade, cache, stream=stream)
     return UnitLaws(
         *(_explicit_axis(plant, name, pursuit, saccade, cache, stream) for name in AXES)
     )
+
+
+# The largest tunings whose explicit laws a build finishes uncapped: the saccade laws grow
+# about 7x per horizon (28, 348, 2294 regions for N = 1, 2, 3; ~15,000 at 4) and the pursuit
+# law 2^N scenario leaves deep (N = 3: 34,908 regions in 151 s, reported incomplete). Larger
+# ones run on the online backend, or compile with --max-regions.
+MAX_EXPLICIT_N_MAX = 4
+MAX_EXPLICIT_PURSUIT_HORIZON = 3
+
+
+def check_explicit_size(pursuit: PursuitTuning, saccade: SaccadeTuning) -> None:
+    """Refuse, before any work, tunings whose explicit build would not end (ConfigError naming
+    the behaviour's key)."""
+    if saccade.n_max > MAX_EXPLICIT_N_MAX:
+        raise ConfigError(
+            f"expected at most {MAX_EXPLICIT_N_MAX} saccade horizons for explicit laws (they "
+            f"grow about 7x per horizon: 28, 348, 2294 regions for N = 1, 2, 3; N = "
+            f"{saccade.n_max} would not finish building), got {saccade.n_max}; run it with "
+            "--backend online",
+            key="saccade.n_max",
+        )
+    if pursuit.horizon > MAX_EXPLICIT_PURSUIT_HORIZON:
+        raise ConfigError(
+            f"expected a pursuit horizon of at most {MAX_EXPLICIT_PURSUIT_HORIZON} for explicit "
+            f"laws (2^N scenario leaves: N = 3 already gives ~35,000 regions), got "
+            f"{pursuit.horizon}; run it with --backend online",
+            key="pursuit.horizon",
+        )
 
 
 def _check_build_arguments(
