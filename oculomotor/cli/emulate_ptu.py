@@ -14,8 +14,10 @@ from typing import Any
 
 from oculomotor.cli.common import Command, positive_float
 
-FAULTS = ("no-reply", "partial", "garbage", "late", "unplug")
+FAULTS = ("no-reply", "partial", "garbage", "late", "unplug", "lost", "garbled", "delayed")
+_RATES = ("lost", "garbled", "delayed")  # NAME=P: each reply's probability
 _FAULT_VALUE = positive_float(3600.0, zero=True)  # late=SECONDS
+_RATE = positive_float(1.0, zero=True)
 
 
 def _fault(text: str) -> tuple[str, float]:
@@ -25,6 +27,8 @@ def _fault(text: str) -> tuple[str, float]:
             f"expected one of {', '.join(FAULTS)} (late=SECONDS), got {text!r}"
         )
     try:
+        if name in _RATES:
+            return name, _RATE(value) if value else 0.01
         v = _FAULT_VALUE(value) if value else 0.5
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(f"{name}: {exc}") from None
@@ -65,7 +69,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME[=VALUE]",
-        help=f"inject a fault: {', '.join(FAULTS)} (late=SECONDS); repeatable",
+        help=f"inject a fault: {', '.join(FAULTS)} (late=SECONDS: every reply that late; "
+        "lost=P, garbled=P, delayed=P: each reply lost, garbled or 1.5 s late with probability "
+        "P); repeatable",
+    )
+    p.add_argument(
+        "--seed", type=int, default=None, help="seed of the drawn faults (default: unseeded)"
+    )
+    p.add_argument(
+        "--replug-at",
+        type=positive_float(1e6),
+        default=None,
+        metavar="SECONDS",
+        help="pull the cable this long after start, and plug it back in --replug-after later",
+    )
+    p.add_argument(
+        "--replug-after",
+        type=positive_float(60.0),
+        default=0.5,
+        metavar="SECONDS",
+        help="how long the cable stays out (default 0.5)",
     )
 
 
@@ -89,6 +112,13 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
             emu.faults.reply_delay_s = value
         elif name == "unplug":
             emu.unplug()
+        elif name == "lost":
+            emu.faults.lost = value
+        elif name == "garbled":
+            emu.faults.garbled = value
+        elif name == "delayed":
+            emu.faults.late = value
+    emu.faults.reseed(args.seed)
     stop = stop or threading.Event()
     server = serve_pty(emu)
 
@@ -99,9 +129,10 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, on_signal)
     print(server.device_path, flush=True)
+    replug = _Replug(emu, args.replug_at, args.replug_after)
     try:
-        while not stop.wait(0.2):
-            pass
+        while not stop.wait(0.02):
+            replug.poll()
     except KeyboardInterrupt:
         pass
     finally:
@@ -111,6 +142,31 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
         # the unit's state as it was left, for whoever drove it (one JSON line)
         print(json.dumps(final_state(emu)), flush=True)
     return 0
+
+
+class _Replug:
+    """The cable pulled at ``at_s`` after start and plugged back in ``after_s`` later (a
+    USB adapter replugged on the same path: the unit, powered on its own, keeps its state)."""
+
+    def __init__(self, emu: Any, at_s: float | None, after_s: float):
+        import time
+
+        self._time = time.monotonic
+        self.emu = emu
+        t0 = self._time()
+        self.out_at = None if at_s is None else t0 + at_s
+        self.in_at = None if at_s is None else t0 + at_s + after_s
+
+    def poll(self) -> None:
+        now = self._time()
+        if self.out_at is not None and now >= self.out_at:
+            self.out_at = None
+            print("emulate-ptu: cable pulled", file=sys.stderr, flush=True)
+            self.emu.unplug()
+        elif self.out_at is None and self.in_at is not None and now >= self.in_at:
+            self.in_at = None
+            print("emulate-ptu: cable plugged back in", file=sys.stderr, flush=True)
+            self.emu.replug()
 
 
 def final_state(emu: Any) -> dict[str, Any]:

@@ -321,9 +321,11 @@ class Emulator:
 
     def _reply(self, text: str, t: float) -> None:
         """The reply ``text`` at ``t``, as the faults in force let it leave."""
-        data = self.faults.shape(text)
-        if self.faults.reply_delay_s > 0:
-            self._pending_replies.append((t + self.faults.reply_delay_s, data))
+        data, delay = self.faults.draw(text)
+        if data is None:
+            return
+        if delay > 0:
+            self._pending_replies.append((t + delay, data))
         else:
             self._send(data, t)
 

@@ -1,11 +1,22 @@
-"""The line to one PTU-D46: its port, the framing of replies, their timeouts and one retry.
+"""The line to one PTU-D46: its port, the framing of replies, their timeouts and retries.
 
 :class:`PtuLink` writes a batch of commands in one write and reads one reply per command
 within a deadline from the wire time at the line's rate, so no exchange can block for longer
-than its bytes take plus ``reply_timeout_s``. Before each exchange it drains what came
-unasked (a limit notice raises; anything else is a stale line), so a late reply is never
-taken for the next command's. It knows nothing of axes' state: what a command does to the
-predicted pose is the caller's, through ``on_write``, run right after the write.
+than its bytes take plus ``reply_timeout_s``. It knows nothing of axes' state: what a command
+does to the predicted pose is the caller's, through ``on_write``, run right after the write.
+
+Replies are paired with their commands by sequence, not by guess. The PTU-D46's replies
+carry no sequence number, but they are of two forms that identify their kind: a bare ``*``
+acknowledges a command, ``* <value>`` answers a query. The link keeps the books: every
+command written is owed one reply line, every reply line pays one. An exchange that gives up
+(a timeout, garbage, a notice) leaves the replies it did not get *owed* with their kind and
+write time; a line that later comes (at once, or 1.5 s late, before or after the replies of
+commands written since) pays the oldest owed reply of its own kind, so it is never taken for
+another command's: an acknowledgement may stand for another acknowledgement (they say the
+same), but no value query is written while a value reply is owed (:meth:`PtuLink.exchange`
+first waits for it or for its horizon), so a value is always its own query's. A line with
+nothing owed of its kind is stale (counted, dropped). An owed reply older than
+``horizon_s`` is lost (counted); a reply later than that would be stale, never misread.
 
 The link is used by one thread at a time (the driver's worker); its counters live in the
 driver's :class:`LinkStats`, updated under the driver's lock.
@@ -16,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,6 +50,15 @@ from oculomotor.hw.d46 import (
 
 Command = tuple[Cmd, Axis | None, int | None]  # a command, its axis and its value
 _LONGEST_LINE = 80  # characters: the longest error or verbose sentence a reply may be
+HORIZON_S = 2.0  # an owed reply later than this is taken as lost (a late one is <= 1.5 s)
+
+
+@dataclass(frozen=True)
+class _Owed:
+    """A reply an exchange gave up on: whether it is a value's, when its command left."""
+
+    value: bool
+    t: float
 
 
 @dataclass
@@ -54,6 +75,7 @@ class LinkStats:
     retries: int = 0
     protocol_errors: int = 0
     polls: int = 0
+    polls_missed: int = 0
     last_poll_s: float = 0.0
     resyncs: int = 0
     clamps: int = 0
@@ -64,6 +86,8 @@ class LinkStats:
     reconnects: int = 0
     recoveries: int = 0
     stale_lines: int = 0
+    late_replies: int = 0
+    lost_replies: int = 0
     max_poll_error_steps: float = 0.0
     errors: list[str] = field(default_factory=list)
 
@@ -106,6 +130,8 @@ class PtuLink:
         self._stats = stats
         self.port: Any = None  # None: not open
         self._splitter = LineSplitter()
+        self.horizon_s = HORIZON_S
+        self._owed: deque[_Owed] = deque()  # replies given up on, oldest first
 
     @property
     def char_s(self) -> float:
@@ -114,6 +140,7 @@ class PtuLink:
     def open(self) -> None:
         """Open the port unless it is open; PtuDisconnected when it cannot be."""
         if self.port is None:
+            self.forget_owed()  # what the old port owed will not come on the new one
             try:
                 self.port = self._factory(
                     self.url, baudrate=self.baudrate, timeout=0.02, write_timeout=1.0
@@ -132,26 +159,70 @@ class PtuLink:
         """Write ``H`` without waiting for its reply (after a fault; the port may be it)."""
         self.port.write(encode(Cmd.HALT))
 
+    # ------------------------------------------------------------ the books
+    @property
+    def owed(self) -> int:
+        """How many replies exchanges gave up on are still to come (or to expire)."""
+        return len(self._owed)
+
+    @property
+    def value_owed(self) -> bool:
+        """Whether a value reply is owed (after expiring those past the horizon): no value
+        query may be written until none is."""
+        self._expire()
+        return any(o.value for o in self._owed)
+
+    def forget_owed(self) -> None:
+        """A new port (a replug) or a power-cycled unit: nothing owed any more."""
+        self._owed.clear()
+
+    def _expire(self) -> None:
+        end = time.monotonic() - self.horizon_s
+        n = 0
+        while self._owed and self._owed[0].t < end:
+            self._owed.popleft()
+            n += 1
+        if n:
+            with self._cv:
+                self._stats.lost_replies += n
+
+    def _give_up(self, wanted: Sequence[bool], t_w: float) -> None:
+        """The replies of kinds ``wanted`` an exchange did not get are owed from now on."""
+        self._owed.extend(_Owed(v, t_w) for v in wanted)
+
+    def _pay(self, value: bool | None) -> bool:
+        """A reply line of kind ``value`` (None: unreadable or an error, any kind) pays the
+        oldest owed reply of its kind; False when none is owed."""
+        for i, o in enumerate(self._owed):
+            if value is None or o.value == value:
+                del self._owed[i]
+                with self._cv:
+                    self._stats.late_replies += 1
+                return True
+        return False
+
     # ------------------------------------------------------------ reading what came unasked
     def drain(self) -> None:
-        """Take what has arrived unasked (limit notices count; the rest is stale) and clear
-        the input buffer, so a late reply is never taken for the next command's."""
+        """Take what has arrived unasked: limit notices count, a late reply pays what is
+        owed, the rest is stale; so a late reply is never taken for the next command's."""
         port = self.port
         n = port.in_waiting
         if n:
             for line in self._splitter.feed(port.read(n)):
-                self._stale(line)
-            end = time.monotonic() + wire_time_s(8, self.baudrate) + 0.002
-            while self._splitter.pending and time.monotonic() < end:  # finish a notice
+                self._unasked(line)
+            end = time.monotonic() + wire_time_s(_LONGEST_LINE, self.baudrate) + 0.002
+            while self._splitter.pending and time.monotonic() < end:  # finish the line
                 port.timeout = max(0.001, end - time.monotonic())
-                for line in self._splitter.feed(port.read(1)):
-                    self._stale(line)
-        port.reset_input_buffer()
-        self._splitter.clear()
+                for line in self._splitter.feed(port.read(max(1, port.in_waiting))):
+                    self._unasked(line)
+            if self._splitter.pending:  # a line cut short (no line end): one line all the same
+                line = self._splitter.pending.decode("latin-1")
+                self._splitter.clear()
+                self._unasked(line)
 
     def quiet(self, quiet_s: float, max_s: float, notices: bool = True) -> None:
-        """Read and drop what comes until the line has been silent for ``quiet_s`` (at most
-        ``max_s``): a banner still printing, the late replies of a timed-out command."""
+        """Read what comes until the line has been silent for ``quiet_s`` (at most
+        ``max_s``): a banner still printing, late replies (which pay what is owed)."""
         port = self.port
         end = time.monotonic() + max_s
         last = time.monotonic()
@@ -164,24 +235,34 @@ class PtuLink:
             if data:
                 last = time.monotonic()
                 for line in self._splitter.feed(data):
-                    if notices:
-                        self._stale(line)
+                    self._unasked(line, notices)
         self._splitter.clear()
 
     def quiet_s(self) -> float:
         """How long a silent line means no more late replies are coming."""
         return max(0.02, wire_time_s(20, self.baudrate))
 
-    def _stale(self, line: str) -> None:
+    def _unasked(self, line: str, notices: bool = True) -> None:
         try:
             r = parse_reply(line)
         except ReplyError:
             r = None
         if r is not None and r.kind is Kind.NOTICE:
-            self._notice(r)
-        else:
+            if notices:
+                self._notice(r)
+            return
+        kind = None if r is None or r.kind is Kind.ERROR else r.value is not None
+        if not self._pay(kind):
             with self._cv:
                 self._stats.stale_lines += 1
+
+    def _settle(self) -> None:
+        """Wait (reading) until no value reply is owed: it came, or passed the horizon."""
+        port = self.port
+        while self.value_owed:
+            port.timeout = 0.02
+            for line in self._splitter.feed(port.read(max(1, port.in_waiting))):
+                self._unasked(line)
 
     def _notice(self, r: Reply) -> None:
         with self._cv:
@@ -208,8 +289,11 @@ class PtuLink:
         port = self.port
         if port is None:
             raise PtuDisconnected(f"{self.name}: not connected")
+        wanted = [v is None and c.queryable for c, _, v in cmds]
         try:
             self.drain()
+            if any(wanted):
+                self._settle()  # a value reply still owed would be taken for this one's
             chunks = [encode(c, a, v) for c, a, v in cmds]
             data = b"".join(chunks)
             c = self.char_s
@@ -230,20 +314,26 @@ class PtuLink:
             deadline = (
                 t_w + (len(data) + n_reply) * c * 1.5 + self.reply_timeout_s + extra_timeout_s
             )
-            replies = self._read_replies(len(cmds), data, t_w, deadline, tolerant)
+            replies = self._read_replies(wanted, data, t_w, deadline, tolerant)
             for (cmd, axis, value), r in zip(cmds, replies, strict=True):
                 self._check_reply(cmd, axis, value, r)
             return replies, effect
         except serial.SerialException as e:
             raise PtuDisconnected(f"{self.name}: port I/O failed: {e}") from e
 
-    def _read_replies(
-        self, count: int, data: bytes, t_w: float, deadline: float, tolerant: bool
+    def _read_replies(  # long: the books' rules, line by line, in one place
+        self, wanted: list[bool], data: bytes, t_w: float, deadline: float, tolerant: bool
     ) -> list[Reply]:
-        """``count`` replies to ``data`` (written at ``t_w``) by ``deadline``, in order."""
+        """One reply per entry of ``wanted`` (whether it is a value's) to ``data`` (written
+        at ``t_w``) by ``deadline``, in order; what is not got is owed when this raises."""
         port = self.port
+        count = len(wanted)
         replies: list[Reply] = []
         extended = False
+
+        def give_up() -> None:
+            self._give_up(wanted[len(replies) :], t_w)
+
         while len(replies) < count:
             now = time.monotonic()
             if now >= deadline and not extended and self._splitter.pending:
@@ -253,8 +343,10 @@ class PtuLink:
                 deadline = now + wire_time_s(_LONGEST_LINE, self.baudrate) + 0.005
             if now >= deadline:
                 partial = self._splitter.pending
+                self._splitter.clear()
                 with self._cv:
                     self._stats.timeouts += 1
+                give_up()
                 what = f"; partial line {partial!r}" if partial else ""
                 raise PtuTimeout(
                     f"{self.name}: {len(replies)} of {count} replies to "
@@ -263,6 +355,9 @@ class PtuLink:
             port.timeout = min(0.02, deadline - now)
             chunk = port.read(max(1, port.in_waiting))
             for line in self._splitter.feed(chunk):
+                if len(replies) == count:  # a line after the last one wanted: a late one
+                    self._unasked(line)
+                    continue
                 try:
                     r = parse_reply(line)
                 except ReplyError:
@@ -270,11 +365,18 @@ class PtuLink:
                         continue
                     with self._cv:
                         self._stats.protocol_errors += 1
+                    replies.append(Reply(Kind.ERROR, None, "garbage"))  # paid: one line
+                    give_up()
                     raise PtuProtocolError(
                         f"{self.name}: garbage {line!r} in reply to {data.decode().strip()!r}"
                     ) from None
                 if r.kind is Kind.NOTICE:
+                    give_up()
                     self._notice(r)
+                is_value = r.value is not None
+                other_kind = r.kind is Kind.SUCCESS and is_value != wanted[len(replies)]
+                if other_kind and self._pay(is_value):  # owed by a given-up exchange
+                    continue
                 replies.append(r)
         return replies
 
@@ -295,19 +397,22 @@ class PtuLink:
                 r,
             )
 
-    def exchange_retry(self, cmds: Sequence[Command], **kw: Any) -> tuple[list[Reply], list[float]]:
-        """An idempotent exchange, retried once after a timeout or garbage."""
-        try:
-            return self.exchange(cmds, **kw)
-        except (PtuTimeout, PtuProtocolError) as e:
-            if isinstance(e, PtuProtocolError) and e.reply is not None:
-                raise  # a definite answer: retrying would get it again
-            if isinstance(e, PtuLimitError):
-                raise
-            with self._cv:
-                self._stats.retries += 1
-            self.quiet(self.quiet_s(), 0.5)  # let the first try's late reply pass
-            return self.exchange(cmds, **kw)
+    def exchange_retry(
+        self, cmds: Sequence[Command], tries: int = 3, **kw: Any
+    ) -> tuple[list[Reply], list[float]]:
+        """An idempotent exchange, tried up to ``tries`` times after a timeout or garbage
+        (at once: what the first try did not get is owed, so its late reply pays that)."""
+        for attempt in range(tries):
+            try:
+                return self.exchange(cmds, **kw)
+            except (PtuTimeout, PtuProtocolError) as e:
+                if isinstance(e, PtuProtocolError) and e.reply is not None:
+                    raise  # a definite answer: retrying would get it again
+                if isinstance(e, PtuLimitError) or attempt == tries - 1:
+                    raise
+                with self._cv:
+                    self._stats.retries += 1
+        raise AssertionError("unreachable")
 
     def query(
         self, cmds: Sequence[tuple[Cmd, Axis | None]], **kw: Any

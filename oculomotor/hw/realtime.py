@@ -11,9 +11,11 @@ simulated scene. An eye without a camera is hardware-in-the-loop: the target is 
 the unit is real, and the unit's state is the driver's prediction from its commands.
 
 Safety: before the loop each unit slews to the eye's start pose; after it, whatever ended
-it (the last frame, Ctrl-C, a unit's fault, an error in the loop), every unit is halted and
-its port closed. A fault on one unit stops the run (a head with one eye frozen is not the
-scenario any more), but its worker thread never stalls the other unit's commands.
+it (the last frame, Ctrl-C, a unit that does not recover, an error in the loop), every unit
+is halted and its port closed. A unit's fault halts that unit and its eye while its driver
+recovers; the other eyes go on (:mod:`.watch` records each fault and recovery as a
+transition, and ends the run when a unit does not come back), and one unit's worker thread
+never stalls another unit's commands.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ from oculomotor.automaton.eye import Observation
 from oculomotor.errors import ConfigError, HardwareError, PtuDisconnected, PtuError
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
+from oculomotor.hw.emulated import EMULATE, emulator_args, is_emulated
 from oculomotor.hw.unit import PtuUnit
+from oculomotor.hw.watch import UnitWatch
 from oculomotor.models import kinematics as kin
 from oculomotor.pipeline import Outputs, RunPlan, RunReport
 from oculomotor.progress import STDERR, Stream, resolve
@@ -52,7 +56,6 @@ __all__ = [
     "run_hw",
 ]
 
-EMULATE = "emulate"  # --ptu left=emulate[:PROFILE]: an emulated unit on a pseudo-terminal
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
 
@@ -131,6 +134,8 @@ class ModelFollowingUnit:
         return self.unit.state()
 
     def apply(self, command: Any) -> tuple[float, float]:
+        if not self.unit.healthy:  # halted while it recovers: nothing is sent, nothing applied
+            return 0.0, 0.0
         st = self.unit.state()
         _, pan_rate, u_pan = self._pan.step(st.pan.angle_rad, st.pan.rate_rad_s, command.u_pan)
         _, tilt_rate, u_tilt = self._tilt.step(
@@ -302,13 +307,20 @@ class EmulatorProcess:
     final: dict[str, Any] | None = None
 
     @classmethod
-    def start(cls, baud: int, profile: str = "manual", timeout_s: float = 30.0) -> EmulatorProcess:
+    def start(
+        cls,
+        baud: int,
+        profile: str = "manual",
+        timeout_s: float = 30.0,
+        extra: Sequence[str] = (),
+    ) -> EmulatorProcess:
         import subprocess
         import sys
 
         code = "import sys; from oculomotor.cli import main; sys.exit(main(sys.argv[1:]))"
+        args = ["emulate-ptu", "--baud", str(baud), "--profile", profile, *extra]
         proc = subprocess.Popen(
-            [sys.executable, "-c", code, "emulate-ptu", "--baud", str(baud), "--profile", profile],
+            [sys.executable, "-c", code, *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -354,9 +366,9 @@ def _emulators(
     urls = dict(ptus)
     try:
         for name, url in ptus.items():
-            if url == EMULATE or url.startswith(EMULATE + ":"):
-                profile = url.partition(":")[2] or "manual"
-                procs[name] = EmulatorProcess.start(baud, profile)
+            if is_emulated(url):
+                profile, extra = emulator_args(url, name)
+                procs[name] = EmulatorProcess.start(baud, profile, extra=extra)
                 urls[name] = procs[name].device_path
         yield urls
     finally:
@@ -449,16 +461,8 @@ def _check_units(scenario: Any, ptus: Mapping[str, str], duration_s: float | Non
             f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
         )
     for name, url in ptus.items():
-        if url.startswith(EMULATE + ":"):
-            from oculomotor.hw.emu.profile import PROFILES
-
-            profile = url.partition(":")[2]
-            if profile not in PROFILES:
-                raise ConfigError(
-                    f"eye '{name}': expected emulate or emulate:PROFILE with a profile in "
-                    f"{sorted(PROFILES)}, got {url!r}",
-                    key="--ptu",
-                )
+        if is_emulated(url):
+            emulator_args(url, name)  # refused here, before any port is opened
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
 
@@ -534,21 +538,30 @@ def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out
     _run_up(units, ramps)
 
 
-def _stopped(units: Mapping[str, PtuUnit], sources: Mapping[str, CameraSource]) -> str | None:
-    """Why the run stops after this frame: a unit's fault, or a camera's video ended."""
-    bad = [n for n, u in units.items() if not u.healthy]
-    if bad:
-        return "fault: " + "; ".join(f"{n}: {units[n].fault}" for n in bad)
+def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | None:
+    """Why the run stops after this frame: a unit's fault it did not recover from in time
+    (the watch records each fault and recovery), or a camera's video ended."""
+    why = watch.check()
+    if why is not None:
+        return why
     if any(s.ended for s in sources.values()):
         return "completed (a camera's video ended)"
     return None
 
 
-def _unit_stats(units: Mapping[str, PtuUnit]) -> dict[str, dict[str, Any]]:
+def _unit_stats(units: Mapping[str, PtuUnit], watch: UnitWatch) -> dict[str, dict[str, Any]]:
     stats = {}
     for name, unit in units.items():
         s = unit.driver.stats
         stats[name] = {
+            "fault_s": round(watch.fault_s[name], 3),
+            "recoveries": s.recoveries,
+            "reconnects": s.reconnects,
+            "late_replies": s.late_replies,
+            "lost_replies": s.lost_replies,
+            "stale_lines": s.stale_lines,
+            "polls": s.polls,
+            "polls_missed": s.polls_missed,
             "url": unit.driver.url,
             "link_mean_ms": round(s.mean_link_s * 1e3, 2),
             "link_max_ms": round(s.max_link_s * 1e3, 2),
@@ -608,10 +621,15 @@ def run_hw(
                 file=out,
                 flush=True,
             )
-        stop = functools.partial(_stopped, units, sources)
+        watch = UnitWatch(units, [*files, *plan.sinks])
+        stop = functools.partial(_stopped, watch, sources)
         # the loop's start drops the warm-up's saccade plans
-        ran = plan.drive(rig, clock, files, stop=stop, interrupts=_INTERRUPTS)
-        stats = _unit_stats(units)
+        ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
+        watch.finish()
+        ran.result.transitions = sorted(
+            [*ran.result.transitions, *watch.transitions], key=lambda tr: tr.tick
+        )
+        stats = _unit_stats(units, watch)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too
     ran.result.wall_time_s = time.perf_counter() - wall0

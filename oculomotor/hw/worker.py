@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from typing import Any, TypeVar
 
-from oculomotor.errors import PtuDisconnected, PtuLimitError
+from oculomotor.errors import PtuDisconnected, PtuLimitError, PtuProtocolError, PtuTimeout
 from oculomotor.hw.d46 import Axis, Cmd, wire_time_s
 from oculomotor.hw.faults import reply_int
 from oculomotor.hw.link import Command, LinkStats, PtuLink
@@ -31,6 +31,7 @@ from oculomotor.hw.ptu_init import AXES, AxisInfo, Change, Setting, init_unit
 from oculomotor.hw.recovery import Recovery
 
 T = TypeVar("T")
+_POLLS_MISSED = 3  # periodic polls in a row without an answer: the unit has stopped answering
 
 
 class PtuWorker:
@@ -72,6 +73,7 @@ class PtuWorker:
         self._last_apply = 0.0
         self._apply_period = 1.0 / 30.0
         self._next_poll = math.inf
+        self.polls_missed = 0
         self._thread = threading.Thread(target=self._run, name=f"ptu-{self.name}", daemon=True)
 
     # ------------------------------------------------------------ called by the driver
@@ -178,7 +180,7 @@ class PtuWorker:
             pair, self._pending = self._pending, None
             return (functools.partial(self.do_velocity, pair), Future())
         if self._poll_allowed():
-            return (self.do_poll, Future())
+            return (self.do_periodic_poll, Future())
         self.cv.wait(0.01)
         return None
 
@@ -263,15 +265,43 @@ class PtuWorker:
         now = time.monotonic()
         if now < self._next_poll or self.link.port is None or self.recovery.fault is not None:
             return False
+        if self.link.value_owed:  # its late reply would be taken for this poll's: not yet
+            return False
         cost = wire_time_s(6 + 2 * 9, self.link.baudrate) + 0.005
         if self._last_apply and now - self._last_apply < 1.0:
             next_cmd = self._last_apply + self._apply_period
             return now + cost < next_cmd - 0.002
         return True
 
+    def do_periodic_poll(self) -> tuple[int, int] | None:
+        """A poll the prediction can do without: one that gets no clean answer is owed and
+        skipped (the next comes at its time), unless ``_POLLS_MISSED`` in a row are (then the
+        unit has stopped answering: the fault is raised)."""
+        try:
+            out = self._poll(tries=1)
+        except (PtuTimeout, PtuProtocolError) as e:
+            if isinstance(e, PtuProtocolError) and e.reply is not None:
+                raise
+            with self.cv:
+                self.polls_missed += 1
+                self.stats.polls_missed += 1
+                if self.poll_interval_s is not None:
+                    self._next_poll = time.monotonic() + self.poll_interval_s
+                if self.polls_missed < _POLLS_MISSED:
+                    return None
+            raise
+        with self.cv:
+            self.polls_missed = 0
+        return out
+
     def do_poll(self) -> tuple[int, int]:
+        return self._poll(tries=3)
+
+    def _poll(self, tries: int) -> tuple[int, int]:
         t0 = time.monotonic()
-        r, eff = self.link.query([(Cmd.POSITION, Axis.PAN), (Cmd.POSITION, Axis.TILT)])
+        r, eff = self.link.exchange_retry(
+            [(Cmd.POSITION, Axis.PAN, None), (Cmd.POSITION, Axis.TILT, None)], tries=tries
+        )
         out = (reply_int(r[0], "PP"), reply_int(r[1], "TP"))
         with self.cv:
             self.stats.polls += 1

@@ -1,0 +1,106 @@
+"""Replies paired with their commands by sequence (oculomotor.hw.link's books): a reply that
+comes late, after its exchange gave up, is never taken for another command's, whether it
+comes before a later query is written (its value would be that query's answer), during a
+later command's exchange (a value where an acknowledgement is due), or among drawn lost,
+garbled and late replies (Hypothesis, a few examples: each is real time)."""
+
+from __future__ import annotations
+
+import itertools
+import threading
+
+import pytest
+import serial
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import oculomotor.hw.driver  # noqa: F401  (registers the ptuemu:// handler)
+from oculomotor.errors import PtuProtocolError, PtuTimeout
+from oculomotor.hw.d46 import Axis, Cmd
+from oculomotor.hw.emulator import Emulator, register
+from oculomotor.hw.link import LinkStats, PtuLink
+
+_names = itertools.count()
+BAUD = 115200
+
+
+def link_to(emu: Emulator, timeout_s: float = 0.05) -> PtuLink:
+    name = f"resync-{next(_names)}"
+    register(name, emu)
+    link = PtuLink(
+        name, f"ptuemu://{name}", BAUD, timeout_s, serial.serial_for_url,
+        threading.Condition(threading.RLock()), LinkStats(),
+    )  # fmt: skip
+    link.open()
+    link.exchange_retry([(Cmd.ECHO_OFF, None, None)], tolerant=True)
+    link.exchange_retry([(Cmd.TERSE, None, None)], tolerant=True)
+    return link
+
+
+def place(emu: Emulator, pan: int) -> None:
+    """Put the emulated pan axis at rest at ``pan`` (no command: no reply owed)."""
+    with emu._cond:
+        m = emu.axes[Axis.PAN].motion
+        m.advance(emu.now())
+        m.position, m.velocity, m.plan, m.end_position = float(pan), 0.0, [], None
+
+
+def pan(link: PtuLink) -> int:
+    r, _ = link.exchange([(Cmd.POSITION, Axis.PAN, None)])
+    assert isinstance(r[0].value, int)
+    return r[0].value
+
+
+def test_a_late_value_is_not_the_next_querys_answer():
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    place(emu, 500)
+    emu.faults.reply_delay_s = 0.25
+    with pytest.raises(PtuTimeout):
+        pan(link)  # its '* 500' comes 0.25 s later, owed
+    assert link.value_owed
+    place(emu, 800)
+    link.reply_timeout_s = 0.6
+    assert pan(link) == 800  # not the late '* 500'
+    assert link._stats.late_replies == 1 and not link.value_owed
+
+
+def test_a_late_value_during_a_command_pays_its_own_query():
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    place(emu, 500)
+    emu.faults.reply_delay_s = 0.15
+    with pytest.raises(PtuTimeout):
+        pan(link)
+    link.reply_timeout_s = 0.6
+    # the late '* 500' arrives while this acknowledgement is due: it is the query's, paid
+    link.exchange([(Cmd.SPEED, Axis.PAN, 100)])
+    assert link._stats.late_replies == 1 and link.owed == 0
+
+
+@settings(
+    max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
+)
+@given(
+    seed=st.integers(0, 2**16),
+    lost=st.sampled_from([0.0, 0.1]),
+    garbled=st.sampled_from([0.0, 0.1]),
+    late=st.sampled_from([0.1, 0.3]),
+)
+def test_drawn_faults_never_give_another_querys_value(seed, lost, garbled, late):
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu, timeout_s=0.03)
+    link.horizon_s = 0.4  # the drawn late replies are 0.2 s late
+    emu.faults.late_s = 0.2
+    emu.faults.lost, emu.faults.garbled, emu.faults.late = lost, garbled, late
+    emu.faults.reseed(seed)
+    answered = 0
+    for i in range(12):
+        place(emu, 100 * i - 600)
+        try:
+            value = pan(link)
+        except (PtuTimeout, PtuProtocolError):
+            continue
+        assert value == 100 * i - 600, (i, value, link._stats)
+        answered += 1
+    assert answered >= 3
