@@ -66,7 +66,9 @@ FAULTS = {
                 lambda e: setattr(e.faults, "partial", False), PtuTimeout),
     "garbage": (lambda e: setattr(e.faults, "garbage", True),
                 lambda e: setattr(e.faults, "garbage", False), PtuProtocolError),
-    "late": (lambda e: setattr(e.faults, "reply_delay_s", 0.3),
+    # every reply later than the link's silence bound (0.4 s): the unit has stopped answering
+    # in time (a speed is not waited for, so replies a little late are only paid late)
+    "late": (lambda e: setattr(e.faults, "reply_delay_s", 0.6),
              lambda e: setattr(e.faults, "reply_delay_s", 0.0), PtuTimeout),
     "notice": (lambda e: e.inject_notice(Axis.TILT), lambda e: None, PtuLimitError),
     "unplug": (lambda e: e.unplug(), lambda e: e.replug(), PtuTimeout),
@@ -208,7 +210,10 @@ def test_two_units_one_unplugged_does_not_stall_the_other():
         assert a.stats.reconnects >= 1
 
 
-def test_polls_resync_only_when_the_link_has_time():
+def test_polls_interleave_with_commands_at_9600():
+    """A speed pair is written and not waited for, so a position poll fits in the frame's
+    line time at 9600 baud even with a new rate every frame (the poll is sent only when it
+    ends before the next command is due)."""
     _emu, url = emulated(baud=9600)
     with PtuDriver(url, poll_interval_s=0.2) as d:
         for _ in range(40):  # the same rate each tick: the link is free for polls
@@ -216,10 +221,11 @@ def test_polls_resync_only_when_the_link_has_time():
             time.sleep(1 / 30)
         assert d.stats.polls >= 1 and d.stats.max_poll_error_steps <= 1.0
         n = d.stats.polls
-        for k in range(20):  # a new rate every tick: no room for a poll at 9600
+        for k in range(30):  # a new rate every tick: polls between the commands
             d.set_velocity(0.1 + 0.01 * k, 0.0)
             time.sleep(1 / 30)
-        assert d.stats.polls <= n + 1
+        assert d.stats.polls >= n + 3 and d.stats.late_replies == 0, d.stats
+        assert d.stats.max_poll_error_steps <= 1.5
 
 
 def test_settings_are_set_at_init_and_again_after_a_power_cycle():

@@ -51,6 +51,7 @@ from oculomotor.hw.d46 import (
 Command = tuple[Cmd, Axis | None, int | None]  # a command, its axis and its value
 _LONGEST_LINE = 80  # characters: the longest error or verbose sentence a reply may be
 HORIZON_S = 2.0  # an owed reply later than this is taken as lost (a late one is <= 1.5 s)
+SILENT_S = 0.4  # replies owed this long without a line since: the unit has stopped answering
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,7 @@ class _Owed:
 
     value: bool
     t: float
+    given_up: bool = True  # by an exchange that gave up (else written without waiting)
 
 
 @dataclass
@@ -131,6 +133,9 @@ class PtuLink:
         self.port: Any = None  # None: not open
         self._splitter = LineSplitter()
         self.horizon_s = HORIZON_S
+        self.silent_s = SILENT_S
+        self.unanswered_since: float | None = None  # the first write since the last reply
+        self._garbled = 0  # lines that were no reply since the last reply
         self._owed: deque[_Owed] = deque()  # replies given up on, oldest first
 
     @property
@@ -141,6 +146,7 @@ class PtuLink:
         """Open the port unless it is open; PtuDisconnected when it cannot be."""
         if self.port is None:
             self.forget_owed()  # what the old port owed will not come on the new one
+            self.unanswered_since = None
             try:
                 self.port = self._factory(
                     self.url, baudrate=self.baudrate, timeout=0.02, write_timeout=1.0
@@ -196,8 +202,9 @@ class PtuLink:
         for i, o in enumerate(self._owed):
             if value is None or o.value == value:
                 del self._owed[i]
-                with self._cv:
-                    self._stats.late_replies += 1
+                if o.given_up:
+                    with self._cv:
+                        self._stats.late_replies += 1
                 return True
         return False
 
@@ -218,7 +225,7 @@ class PtuLink:
             if self._splitter.pending:  # a line cut short (no line end): one line all the same
                 line = self._splitter.pending.decode("latin-1")
                 self._splitter.clear()
-                self._unasked(line)
+                self._unasked(line, ended=False)
 
     def quiet(self, quiet_s: float, max_s: float, notices: bool = True) -> None:
         """Read what comes until the line has been silent for ``quiet_s`` (at most
@@ -242,19 +249,97 @@ class PtuLink:
         """How long a silent line means no more late replies are coming."""
         return max(0.02, wire_time_s(20, self.baudrate))
 
-    def _unasked(self, line: str, notices: bool = True) -> None:
+    def _unasked(self, line: str, notices: bool = True, ended: bool = True) -> None:
         try:
             r = parse_reply(line)
         except ReplyError:
             r = None
+        if r is not None and ended:  # a reply, whole: the unit answers
+            self._answered()
+        elif ended:  # a line cut short is a reply that did not come; this one came garbled
+            self._garbled += 1
         if r is not None and r.kind is Kind.NOTICE:
             if notices:
                 self._notice(r)
             return
         kind = None if r is None or r.kind is Kind.ERROR else r.value is not None
-        if not self._pay(kind):
+        paid = self._pay(kind)
+        if r is not None and r.kind is Kind.ERROR and paid and notices:
+            with self._cv:
+                self._stats.protocol_errors += 1
+            # a command sent without waiting (a speed) was refused: said, not dropped
+            raise PtuProtocolError(f"{self.name}: the unit refused a command: '! {r.message}'", r)
+        if not paid:
             with self._cv:
                 self._stats.stale_lines += 1
+
+    # ------------------------------------------------------------ commands not waited for
+    def send(
+        self, cmds: Sequence[Command], on_write: Callable[[list[float]], None] | None = None
+    ) -> list[float]:
+        """Write commands whose replies are bare acknowledgements without waiting for them
+        (a speed pair: the frame's line time is not spent waiting, and a lost reply stalls
+        nothing): each is owed from the write, and paid by the acknowledgement that comes;
+        a refusal raises when it is read. Returns each command's effect time."""
+        port = self.port
+        if port is None:
+            raise PtuDisconnected(f"{self.name}: not connected")
+        try:
+            self.drain()
+            self.check_answering()
+            chunks = [encode(c, a, v) for c, a, v in cmds]
+            t_w = time.monotonic()
+            port.write(b"".join(chunks))
+            self._written(t_w)
+        except serial.SerialException as e:
+            raise PtuDisconnected(f"{self.name}: port I/O failed: {e}") from e
+        effect, n = [], 0
+        for ch in chunks:
+            n += len(ch)
+            effect.append(t_w + n * self.char_s)
+        with self._cv:
+            self._stats.commands_sent += len(cmds)
+        self._owed.extend(_Owed(False, t_w, given_up=False) for _ in cmds)
+        if on_write is not None:
+            on_write(effect)
+        return effect
+
+    def listen(self) -> None:
+        """Read what has come (acknowledgements of what was sent) and check that the unit
+        still answers (:meth:`check_answering`)."""
+        if self.port is None:
+            raise PtuDisconnected(f"{self.name}: not connected")
+        try:
+            self.drain()
+        except serial.SerialException as e:
+            raise PtuDisconnected(f"{self.name}: port I/O failed: {e}") from e
+        self.check_answering()
+
+    def check_answering(self) -> None:
+        """PtuTimeout when a command was written ``silent_s`` ago and not a well-formed reply
+        has come since (the unit has stopped answering; a lost or garbled reply is followed
+        by good ones)."""
+        since = self.unanswered_since
+        now = time.monotonic()
+        if since is not None and now - since > self.silent_s:
+            if self._garbled:
+                with self._cv:
+                    self._stats.protocol_errors += 1
+                raise PtuProtocolError(
+                    f"{self.name}: {self._garbled} garbled lines and no reply for "
+                    f"{now - since:.2f} s"
+                )
+            with self._cv:
+                self._stats.timeouts += 1
+            raise PtuTimeout(f"{self.name}: no reply for {now - since:.2f} s")
+
+    def _answered(self) -> None:
+        self.unanswered_since = None
+        self._garbled = 0
+
+    def _written(self, t: float) -> None:
+        if self.unanswered_since is None:
+            self.unanswered_since = t
 
     def _settle(self) -> None:
         """Wait (reading) until no value reply is owed: it came, or passed the horizon."""
@@ -303,6 +388,7 @@ class PtuLink:
             )
             t_w = time.monotonic()
             port.write(data)
+            self._written(t_w)
             effect, n = [], 0
             for ch in chunks:
                 n += len(ch)
@@ -370,6 +456,7 @@ class PtuLink:
                     raise PtuProtocolError(
                         f"{self.name}: garbage {line!r} in reply to {data.decode().strip()!r}"
                     ) from None
+                self._answered()
                 if r.kind is Kind.NOTICE:
                     give_up()
                     self._notice(r)

@@ -58,6 +58,7 @@ __all__ = [
 
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
+OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
 
 def parse_assignments(text: str | None, option: str, eyes: list[str]) -> dict[str, str]:
@@ -425,6 +426,7 @@ def _open_units(urls: Mapping[str, str], baud: int, plant: Any) -> dict[str, Ptu
                     name=name,
                     accel_steps_s2=settings["accel_steps_s2"],
                     upper_speed_steps_s=settings["upper_speed_steps_s"],
+                    open_timeout_s=OPEN_TIMEOUT_S,
                 )
             except PtuError as exc:
                 if not isinstance(exc, PtuDisconnected):  # it opened: the unit is at fault

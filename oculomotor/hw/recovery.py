@@ -21,12 +21,13 @@ from typing import Protocol, TypeVar
 
 import serial
 
-from oculomotor.errors import PtuDisconnected, PtuError
+from oculomotor.errors import PtuDisconnected, PtuError, PtuProtocolError
 from oculomotor.hw.d46 import wire_time_s
 from oculomotor.hw.link import LinkStats, PtuLink
 
 log = logging.getLogger("oculomotor.hw")
 T = TypeVar("T")
+_FIRST_INITS = 3  # tries of the first init
 
 
 class Unit(Protocol):
@@ -90,9 +91,26 @@ class Recovery:
 
     # ------------------------------------------------------------ the jobs of a recovery
     def connect(self) -> None:
-        """Open the port (unless open) and initialise the unit."""
+        """Open the port (unless open) and initialise the unit: the first time, up to
+        ``_FIRST_INITS`` times (on a line that loses replies an init of some fifty may lose
+        more than its exchanges' retries take; a unit that refuses a setting refuses it
+        every time, and says so)."""
         self.link.open()
-        self.unit.init()
+        tries = 1 if self.connected_once else _FIRST_INITS
+        for attempt in range(tries):
+            try:
+                self.unit.init()
+                break
+            except PtuDisconnected:
+                raise
+            except PtuProtocolError as e:
+                if e.reply is not None or attempt == tries - 1:
+                    raise
+                log.warning("%s: init failed, again: %s", self.name, e)
+            except PtuError as e:
+                if attempt == tries - 1:
+                    raise
+                log.warning("%s: init failed, again: %s", self.name, e)
         with self.cv:
             if self.connected_once:
                 self.stats.reconnects += 1

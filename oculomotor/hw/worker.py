@@ -74,6 +74,7 @@ class PtuWorker:
         self._apply_period = 1.0 / 30.0
         self._next_poll = math.inf
         self.polls_missed = 0
+        self._last_listen = 0.0
         self._thread = threading.Thread(target=self._run, name=f"ptu-{self.name}", daemon=True)
 
     # ------------------------------------------------------------ called by the driver
@@ -181,6 +182,10 @@ class PtuWorker:
             return (functools.partial(self.do_velocity, pair), Future())
         if self._poll_allowed():
             return (self.do_periodic_poll, Future())
+        listen = self.link.owed or self.link.unanswered_since is not None
+        if listen and time.monotonic() - self._last_listen > 0.01:
+            self._last_listen = time.monotonic()
+            return (self.link.listen, Future())
         self.cv.wait(0.01)
         return None
 
@@ -253,13 +258,10 @@ class PtuWorker:
                     self.motion.velocity_sent(a, t, v, self.info[a].accel)
 
         t0 = time.monotonic()
-        retries = self.stats.retries
-        self.link.exchange_retry(cmds, on_write=model)
+        self.link.send(cmds, on_write=model)  # acknowledgements paid as they come
         dt = time.monotonic() - t0
         with self.cv:
             self.stats.record_tick(dt)
-            if self.stats.retries != retries:  # did the first try take effect? look
-                self._next_poll = time.monotonic()
 
     def _poll_allowed(self) -> bool:
         now = time.monotonic()
