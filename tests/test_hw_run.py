@@ -21,6 +21,7 @@ from oculomotor.hw.realtime import (
     run_hw,
     unit_settings,
 )
+from oculomotor.hw.watch import GIVE_UP_S, UNIT_FAULT, UNIT_RECOVERED
 from oculomotor.sim.parts import BaseSink, WallClock
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,7 +97,10 @@ def test_ctrl_c_stops_the_run_and_halts_every_unit(two_inprocess_units):
         assert _at_rest(emu)
 
 
-def test_a_fault_on_one_unit_ends_the_run_and_halts_the_other(two_inprocess_units):
+def test_a_unit_that_stops_answering_ends_the_run_and_halts_the_other(two_inprocess_units):
+    """Unplugged for good: the fault is a transition of that eye within a second (its eye
+    halted, the other going on), the run ends when the unit has not come back within
+    GIVE_UP_S, and every unit that can be told is halted."""
     urls, (left, right) = two_inprocess_units
     scenario = load_scenario(TWO_UNITS)
     unplugged = []
@@ -109,8 +113,13 @@ def test_a_fault_on_one_unit_ends_the_run_and_halts_the_other(two_inprocess_unit
     run = run_hw(scenario, urls, sinks=[_Stop(30, unplug)], stream=None)
     took = time.monotonic() - unplugged[0]
     assert run.ended.startswith("fault: right"), run.ended
-    assert len(run.result.t) < 30 + 30  # within a second of frames
-    assert took < 5.0, took  # bounded: typed error, halt, shutdown
+    faults = [tr for tr in run.result.transitions if tr.cause == UNIT_FAULT]
+    assert [tr.eye for tr in faults] == ["right"] and faults[0].target == "halted"
+    assert faults[0].tick < 30 + 30  # detected within a second of frames
+    assert not [tr for tr in run.result.transitions if tr.eye == "left" and tr.tick > 30
+                and tr.cause in (UNIT_FAULT, UNIT_RECOVERED)]  # fmt: skip
+    assert len(run.result.t) < 30 + 30 + GIVE_UP_S * 30  # then given up on
+    assert took < GIVE_UP_S + 3.0, took  # bounded: typed error, halt, shutdown
     assert run.summary["hardware"]["halted"]["left"] is True
     assert run.summary["hardware"]["halted"]["right"] is False  # it could not be told
     assert _at_rest(left) and left.commands(executed_only=True)[-1] == "H"

@@ -185,6 +185,23 @@ class PtuDriver:
         with self._cv:
             return replace(self._stats, errors=list(self._stats.errors))
 
+    def prediction_errors(self) -> dict[Axis, list[float]]:
+        """Each axis's pose error (measured less predicted, steps) at every poll so far."""
+        with self._cv:
+            return {a: list(e) for a, e in self._worker.motion.errors.items()}
+
+    def clear_prediction_errors(self) -> None:
+        """Forget the errors so far (a run reports its own, not its slew's)."""
+        with self._cv:
+            for e in self._worker.motion.errors.values():
+                e.clear()
+
+    @property
+    def instant_seen(self) -> dict[Axis, bool]:
+        """Whether each axis's pose follows the hypothesis of instant speed changes."""
+        with self._cv:
+            return dict(self._worker.motion.instant_seen)
+
     def resolution(self, axis: Axis) -> Resolution:
         return self.info[axis].resolution
 

@@ -89,6 +89,8 @@ class LinkStats:
     recoveries: int = 0
     stale_lines: int = 0
     late_replies: int = 0
+    bytes_out: int = 0
+    bytes_in: int = 0
     lost_replies: int = 0
     max_poll_error_steps: float = 0.0
     errors: list[str] = field(default_factory=list)
@@ -135,6 +137,7 @@ class PtuLink:
         self.horizon_s = HORIZON_S
         self.silent_s = SILENT_S
         self.unanswered_since: float | None = None  # the first write since the last reply
+        self._tx_free = 0.0  # when the bytes written so far have all left
         self._garbled = 0  # lines that were no reply since the last reply
         self._owed: deque[_Owed] = deque()  # replies given up on, oldest first
 
@@ -161,9 +164,33 @@ class PtuLink:
             with contextlib.suppress(Exception):
                 port.close()
 
+    def _effects(self, chunks: Sequence[bytes], t_w: float) -> list[float]:
+        """When each command written at ``t_w`` reaches the unit: its delimiter's arrival,
+        behind the bytes of earlier writes still on the wire (a poll written just after a
+        speed pair waits for the pair's last byte)."""
+        t = max(t_w, self._tx_free)
+        out = []
+        for ch in chunks:
+            t += len(ch) * self.char_s
+            out.append(t)
+        self._tx_free = t
+        return out
+
+    def _read(self, n: int) -> bytes:
+        data: bytes = self.port.read(n)
+        if data:
+            with self._cv:
+                self._stats.bytes_in += len(data)
+        return data
+
+    def _write(self, data: bytes) -> None:
+        self.port.write(data)
+        with self._cv:
+            self._stats.bytes_out += len(data)
+
     def write_halt(self) -> None:
         """Write ``H`` without waiting for its reply (after a fault; the port may be it)."""
-        self.port.write(encode(Cmd.HALT))
+        self._write(encode(Cmd.HALT))
 
     # ------------------------------------------------------------ the books
     @property
@@ -196,17 +223,17 @@ class PtuLink:
         """The replies of kinds ``wanted`` an exchange did not get are owed from now on."""
         self._owed.extend(_Owed(v, t_w) for v in wanted)
 
-    def _pay(self, value: bool | None) -> bool:
+    def _pay(self, value: bool | None) -> _Owed | None:
         """A reply line of kind ``value`` (None: unreadable or an error, any kind) pays the
-        oldest owed reply of its kind; False when none is owed."""
+        oldest owed reply of its kind, which it returns; None when none is owed."""
         for i, o in enumerate(self._owed):
             if value is None or o.value == value:
                 del self._owed[i]
                 if o.given_up:
                     with self._cv:
                         self._stats.late_replies += 1
-                return True
-        return False
+                return o
+        return None
 
     # ------------------------------------------------------------ reading what came unasked
     def drain(self) -> None:
@@ -215,12 +242,12 @@ class PtuLink:
         port = self.port
         n = port.in_waiting
         if n:
-            for line in self._splitter.feed(port.read(n)):
+            for line in self._splitter.feed(self._read(n)):
                 self._unasked(line)
             end = time.monotonic() + wire_time_s(_LONGEST_LINE, self.baudrate) + 0.002
             while self._splitter.pending and time.monotonic() < end:  # finish the line
                 port.timeout = max(0.001, end - time.monotonic())
-                for line in self._splitter.feed(port.read(max(1, port.in_waiting))):
+                for line in self._splitter.feed(self._read(max(1, port.in_waiting))):
                     self._unasked(line)
             if self._splitter.pending:  # a line cut short (no line end): one line all the same
                 line = self._splitter.pending.decode("latin-1")
@@ -238,7 +265,7 @@ class PtuLink:
             if now - last >= quiet_s or now >= end:
                 break
             port.timeout = max(0.001, min(quiet_s - (now - last), end - now))
-            data = port.read(max(1, port.in_waiting))
+            data = self._read(max(1, port.in_waiting))
             if data:
                 last = time.monotonic()
                 for line in self._splitter.feed(data):
@@ -264,12 +291,13 @@ class PtuLink:
             return
         kind = None if r is None or r.kind is Kind.ERROR else r.value is not None
         paid = self._pay(kind)
-        if r is not None and r.kind is Kind.ERROR and paid and notices:
+        unwaited = paid is not None and not paid.given_up
+        if r is not None and r.kind is Kind.ERROR and unwaited and notices:
             with self._cv:
                 self._stats.protocol_errors += 1
             # a command sent without waiting (a speed) was refused: said, not dropped
             raise PtuProtocolError(f"{self.name}: the unit refused a command: '! {r.message}'", r)
-        if not paid:
+        if paid is None:
             with self._cv:
                 self._stats.stale_lines += 1
 
@@ -289,14 +317,11 @@ class PtuLink:
             self.check_answering()
             chunks = [encode(c, a, v) for c, a, v in cmds]
             t_w = time.monotonic()
-            port.write(b"".join(chunks))
+            self._write(b"".join(chunks))
             self._written(t_w)
         except serial.SerialException as e:
             raise PtuDisconnected(f"{self.name}: port I/O failed: {e}") from e
-        effect, n = [], 0
-        for ch in chunks:
-            n += len(ch)
-            effect.append(t_w + n * self.char_s)
+        effect = self._effects(chunks, t_w)
         with self._cv:
             self._stats.commands_sent += len(cmds)
         self._owed.extend(_Owed(False, t_w, given_up=False) for _ in cmds)
@@ -346,7 +371,7 @@ class PtuLink:
         port = self.port
         while self.value_owed:
             port.timeout = 0.02
-            for line in self._splitter.feed(port.read(max(1, port.in_waiting))):
+            for line in self._splitter.feed(self._read(max(1, port.in_waiting))):
                 self._unasked(line)
 
     def _notice(self, r: Reply) -> None:
@@ -387,12 +412,9 @@ class PtuLink:
                 for c_, _, v in cmds
             )
             t_w = time.monotonic()
-            port.write(data)
+            self._write(data)
             self._written(t_w)
-            effect, n = [], 0
-            for ch in chunks:
-                n += len(ch)
-                effect.append(t_w + n * c)
+            effect = self._effects(chunks, t_w)
             with self._cv:
                 self._stats.commands_sent += len(cmds)
             if on_write is not None:
@@ -439,7 +461,7 @@ class PtuLink:
                     f"{data.decode().strip()!r} within {deadline - t_w:.3f} s{what}"
                 )
             port.timeout = min(0.02, deadline - now)
-            chunk = port.read(max(1, port.in_waiting))
+            chunk = self._read(max(1, port.in_waiting))
             for line in self._splitter.feed(chunk):
                 if len(replies) == count:  # a line after the last one wanted: a late one
                     self._unasked(line)
@@ -462,7 +484,7 @@ class PtuLink:
                     self._notice(r)
                 is_value = r.value is not None
                 other_kind = r.kind is Kind.SUCCESS and is_value != wanted[len(replies)]
-                if other_kind and self._pay(is_value):  # owed by a given-up exchange
+                if other_kind and self._pay(is_value) is not None:  # owed by another
                     continue
                 replies.append(r)
         return replies

@@ -36,7 +36,7 @@ from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
 from oculomotor.hw.emulated import EMULATE, emulator_args, is_emulated
 from oculomotor.hw.unit import PtuUnit
-from oculomotor.hw.watch import UnitWatch
+from oculomotor.hw.watch import GIVE_UP_S, UnitWatch
 from oculomotor.models import kinematics as kin
 from oculomotor.pipeline import Outputs, RunPlan, RunReport
 from oculomotor.progress import STDERR, Stream, resolve
@@ -58,6 +58,7 @@ __all__ = [
 
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
+POLL_INTERVAL_S = 0.2  # the pose polled five times a second, between the frames' commands
 OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
 
@@ -192,10 +193,21 @@ class HwRun:
             f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}",
         ]
         for name, st in hw["units"].items():
+            err = st["prediction_error_deg"]
+            budget = st["line_budget_used"]
             lines.append(
                 f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
                 f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
-                f"{st['timeouts']} timeouts, {st['faults']} faults"
+                f"{st['timeouts']} timeouts, {st['faults']} faults, {st['recoveries']} "
+                f"recoveries, {st['fault_s']} s in fault; {st['late_replies']} late and "
+                f"{st['lost_replies']} lost replies"
+            )
+            lines.append(
+                f"    pose: {st['polls']} polls, prediction error p50/p99/max pan "
+                f"{err['pan']['p50']}/{err['pan']['p99']}/{err['pan']['max']} deg, tilt "
+                f"{err['tilt']['p50']}/{err['tilt']['p99']}/{err['tilt']['max']} deg; line "
+                f"budget per frame out {budget['out']['p50']}/{budget['out']['max']}, in "
+                f"{budget['in']['p50']}/{budget['in']['max']} (p50/max)"
             )
         return "\n".join(lines)
 
@@ -224,11 +236,17 @@ def _slew(
         )
         for n, u in units.items()
     }
+    faulted: dict[str, float] = {}
     while True:
         done = True
         for name, unit in units.items():
-            if not unit.healthy:
-                raise HardwareError(f"unit '{name}' failed while slewing: {unit.fault}")
+            if not unit.healthy:  # halted: wait for its recovery, as the run does
+                since = faulted.setdefault(name, time.monotonic())
+                if time.monotonic() - since > GIVE_UP_S:
+                    raise HardwareError(f"unit '{name}' failed while slewing: {unit.fault}")
+                done = False
+                continue
+            faulted.pop(name, None)
             st = unit.state()
             ep = poses[name][0] - st.pan.angle_rad
             et = poses[name][1] - st.tilt.angle_rad
@@ -427,6 +445,7 @@ def _open_units(urls: Mapping[str, str], baud: int, plant: Any) -> dict[str, Ptu
                     accel_steps_s2=settings["accel_steps_s2"],
                     upper_speed_steps_s=settings["upper_speed_steps_s"],
                     open_timeout_s=OPEN_TIMEOUT_S,
+                    poll_interval_s=POLL_INTERVAL_S,
                 )
             except PtuError as exc:
                 if not isinstance(exc, PtuDisconnected):  # it opened: the unit is at fault
@@ -551,11 +570,51 @@ def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | Non
     return None
 
 
-def _unit_stats(units: Mapping[str, PtuUnit], watch: UnitWatch) -> dict[str, dict[str, Any]]:
+def _percentiles(values: Sequence[float], scale: float = 1.0) -> dict[str, Any]:
+    """p50 / p99 / max of ``|values|`` times ``scale`` (4 decimals) and their count."""
+    import numpy as np
+
+    if not values:
+        return {"n": 0, "p50": None, "p99": None, "max": None}
+    a = np.abs(np.asarray(values, dtype=float)) * scale
+    p50, p99 = np.percentile(a, [50, 99])
+    return {
+        "n": len(values),
+        "p50": round(float(p50), 4),
+        "p99": round(float(p99), 4),
+        "max": round(float(a.max()), 4),
+    }
+
+
+def _pose_figures(unit: PtuUnit, frame_bytes: Sequence[tuple[int, int]], baud: int, period: float
+) -> dict[str, Any]:  # fmt: skip
+    """A unit's closed-loop pose figures: the prediction error at each poll of the run
+    (measured less predicted, deg, per axis), the hypothesis the pose followed, and the line
+    budget each frame used (its bytes' wire time over the frame, out and in)."""
+    d = unit.driver
+    errors = d.prediction_errors()
+    capacity = period * baud / 10.0  # characters a frame's time holds, each way
+    return {
+        "prediction_error_deg": {
+            a.label.lower(): _percentiles(errors[a], d.resolution(a).to_rad(1) * 180 / math.pi)
+            for a in errors
+        },
+        "instant_speed_changes": {a.label.lower(): v for a, v in d.instant_seen.items()},
+        "line_budget_used": {
+            "out": _percentiles([o / capacity for o, _ in frame_bytes]),
+            "in": _percentiles([i / capacity for _, i in frame_bytes]),
+        },
+    }
+
+
+def _unit_stats(
+    units: Mapping[str, PtuUnit], watch: UnitWatch, baud: int, period: float
+) -> dict[str, dict[str, Any]]:
     stats = {}
     for name, unit in units.items():
         s = unit.driver.stats
         stats[name] = {
+            **_pose_figures(unit, watch.frame_bytes[name], baud, period),
             "fault_s": round(watch.fault_s[name], 3),
             "recoveries": s.recoveries,
             "reconnects": s.reconnects,
@@ -613,6 +672,8 @@ def run_hw(
         _trap_sigterm(stack)
         _warm_up(scenario, laws)
         _to_start(units, scenario, slew_timeout_s, out)
+        for unit in units.values():  # the run's prediction errors, not the slew's
+            unit.driver.clear_prediction_errors()
         following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
         rig = plan.rig(sources=sources or None, actuators=following)
         clock = WallClock(period, rig.n_ticks if duration_s is None else round(duration_s / period))
@@ -631,7 +692,7 @@ def run_hw(
         ran.result.transitions = sorted(
             [*ran.result.transitions, *watch.transitions], key=lambda tr: tr.tick
         )
-        stats = _unit_stats(units, watch)
+        stats = _unit_stats(units, watch, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too
     ran.result.wall_time_s = time.perf_counter() - wall0

@@ -1,4 +1,5 @@
-"""Each unit's health through a hardware run: its faults and recoveries as transitions.
+"""Each unit's health through a hardware run: its faults and recoveries as transitions, and
+the bytes each frame puts on its line (the line budget used).
 
 A unit's fault (a timeout, garbage, a lost port) halts that unit and starts its recovery (the
 driver's); the run goes on. The eye of a unit in fault is halted (its commands are not sent:
@@ -26,7 +27,7 @@ logger = logging.getLogger("oculomotor.hw")
 HALTED = "halted"  # the state a transition names while the eye's unit is in fault
 UNIT_FAULT = "unit_fault"
 UNIT_RECOVERED = "unit_recovered"
-GIVE_UP_S = 4.0  # a unit in fault this long has stopped answering: the run ends
+GIVE_UP_S = 2.0  # a unit in fault this long has stopped answering: the run ends
 
 
 class UnitWatch(BaseSink):
@@ -46,10 +47,19 @@ class UnitWatch(BaseSink):
         self._tick = 0
         self._time_s = 0.0
         self._modes: dict[str, str] = {}
+        self._bytes: dict[str, tuple[int, int]] = {}
+        self.frame_bytes: dict[str, list[tuple[int, int]]] = {n: [] for n in units}
 
     def on_tick(self, tick: Tick) -> None:
         self._tick, self._time_s = tick.tick, tick.time_s
         self._modes = {e.name: e.command.mode.label for e in tick.eyes}
+        for name, unit in self.units.items():  # the bytes each frame put on the line
+            st = unit.driver.stats
+            last = self._bytes.get(name)
+            now = (st.bytes_out, st.bytes_in)
+            if last is not None:
+                self.frame_bytes[name].append((now[0] - last[0], now[1] - last[1]))
+            self._bytes[name] = now
 
     def check(self) -> str | None:
         """After a tick: each change of a unit's health as a transition; why the run ends

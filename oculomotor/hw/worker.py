@@ -334,9 +334,8 @@ class PtuWorker:
                     assert a is not None and v is not None
                     target = v if c is Cmd.POSITION else self.motion.target(a) + v
                     info = self.info[a]
-                    self.motion.axes[a].command_position(
-                        t, float(target), info.move_speed, info.accel
-                    )
+                    for m in (self.motion.axes[a], self.motion.instant[a]):  # moves ramp
+                        m.command_position(t, float(target), info.move_speed, info.accel)
 
         if idempotent:
             self.link.exchange_retry(cmds, on_write=model)
