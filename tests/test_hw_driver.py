@@ -66,9 +66,10 @@ FAULTS = {
                 lambda e: setattr(e.faults, "partial", False), PtuTimeout),
     "garbage": (lambda e: setattr(e.faults, "garbage", True),
                 lambda e: setattr(e.faults, "garbage", False), PtuProtocolError),
-    # every reply later than the link's silence bound (0.4 s): the unit has stopped answering
-    # in time (a speed is not waited for, so replies a little late are only paid late)
-    "late": (lambda e: setattr(e.faults, "reply_delay_s", 0.6),
+    # every reply later than the link's silence bound (0.4 s, then 0.4 s after a probe): the
+    # unit has stopped answering in time (a speed is not waited for, so replies a little late
+    # are only paid late)
+    "late": (lambda e: setattr(e.faults, "reply_delay_s", 1.2),
              lambda e: setattr(e.faults, "reply_delay_s", 0.0), PtuTimeout),
     "notice": (lambda e: e.inject_notice(Axis.TILT), lambda e: None, PtuLimitError),
     "unplug": (lambda e: e.unplug(), lambda e: e.replug(), PtuTimeout),

@@ -138,6 +138,7 @@ class PtuLink:
         self.silent_s = SILENT_S
         self.unanswered_since: float | None = None  # the first write since the last reply
         self._tx_free = 0.0  # when the bytes written so far have all left
+        self._probed: float | None = None  # when a silence was last probed
         self._garbled = 0  # lines that were no reply since the last reply
         self._owed: deque[_Owed] = deque()  # replies given up on, oldest first
 
@@ -224,8 +225,17 @@ class PtuLink:
         self._owed.extend(_Owed(v, t_w) for v in wanted)
 
     def _pay(self, value: bool | None) -> _Owed | None:
-        """A reply line of kind ``value`` (None: unreadable or an error, any kind) pays the
-        oldest owed reply of its kind, which it returns; None when none is owed."""
+        """A reply line of kind ``value`` (None: unreadable or an error, any kind; an
+        exchange that gave up first, as a speed is never sent where it could be refused)
+        pays the oldest owed reply of its kind, which it returns; None when none is owed."""
+        if value is None:
+            given_up = [i for i, o in enumerate(self._owed) if o.given_up]
+            if given_up:
+                o = self._owed[given_up[0]]
+                del self._owed[given_up[0]]
+                with self._cv:
+                    self._stats.late_replies += 1
+                return o
         for i, o in enumerate(self._owed):
             if value is None or o.value == value:
                 del self._owed[i]
@@ -341,12 +351,21 @@ class PtuLink:
         self.check_answering()
 
     def check_answering(self) -> None:
-        """PtuTimeout when a command was written ``silent_s`` ago and not a well-formed reply
-        has come since (the unit has stopped answering; a lost or garbled reply is followed
-        by good ones)."""
+        """PtuTimeout when a command was written more than ``silent_s`` ago, not a
+        well-formed reply has come since, and a probe (``LE``, harmless, answered at once)
+        written then has gone unanswered for ``silent_s`` too: the unit has stopped
+        answering (a lost, garbled or late reply is followed by good ones, or by the probe's;
+        a hang is told within ``2 x silent_s``)."""
         since = self.unanswered_since
         now = time.monotonic()
-        if since is not None and now - since > self.silent_s:
+        if since is None or now - since <= self.silent_s:
+            return
+        if self._probed is None or self._probed < since:
+            # the last replies may only be late: ask something harmless, answered at once
+            self._probed = now
+            self.send([(Cmd.LIMITS_ENABLE, None, None)])
+            return
+        if now - self._probed > self.silent_s:
             if self._garbled:
                 with self._cv:
                     self._stats.protocol_errors += 1
@@ -356,7 +375,10 @@ class PtuLink:
                 )
             with self._cv:
                 self._stats.timeouts += 1
-            raise PtuTimeout(f"{self.name}: no reply for {now - since:.2f} s")
+            raise PtuTimeout(
+                f"{self.name}: no reply for {now - since:.2f} s, nor to a probe "
+                f"{now - self._probed:.2f} s ago"
+            )
 
     def _answered(self) -> None:
         self.unanswered_since = None
@@ -470,6 +492,10 @@ class PtuLink:
                     r = parse_reply(line)
                 except ReplyError:
                     if tolerant:
+                        continue
+                    self._garbled += 1
+                    if self._owed:  # an earlier command's reply, garbled (the line is FIFO)
+                        self._pay(None)
                         continue
                     with self._cv:
                         self._stats.protocol_errors += 1

@@ -31,7 +31,7 @@ from oculomotor.hw.ptu_init import AXES, AxisInfo, Change, Setting, init_unit
 from oculomotor.hw.recovery import Recovery
 
 T = TypeVar("T")
-_POLLS_MISSED = 3  # periodic polls in a row without an answer: the unit has stopped answering
+_POLLS_MISSED = 5  # periodic polls in a row without an answer: the unit has stopped answering
 
 
 class PtuWorker:
