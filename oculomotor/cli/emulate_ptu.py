@@ -81,7 +81,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=positive_float(1e6),
         default=None,
         metavar="SECONDS",
-        help="pull the cable this long after start, and plug it back in --replug-after later",
+        help="unplug the unit this long after start, and plug it back in (as from power-up, "
+        "no homing) --replug-after later",
     )
     p.add_argument(
         "--replug-after",
@@ -145,8 +146,10 @@ def run_emulate(args: argparse.Namespace, stop: threading.Event | None = None) -
 
 
 class _Replug:
-    """The cable pulled at ``at_s`` after start and plugged back in ``after_s`` later (a
-    USB adapter replugged on the same path: the unit, powered on its own, keeps its state)."""
+    """The unit unplugged at ``at_s`` after start and plugged back in ``after_s`` later on the
+    same path: nothing passes while it is out, and it comes back as from power-up (factory
+    settings, echo on, verbose, its banner if it prints one; no homing cycle, as a unit set
+    not to home at power-up), its axes where they were."""
 
     def __init__(self, emu: Any, at_s: float | None, after_s: float):
         import time
@@ -161,11 +164,12 @@ class _Replug:
         now = self._time()
         if self.out_at is not None and now >= self.out_at:
             self.out_at = None
-            print("emulate-ptu: cable pulled", file=sys.stderr, flush=True)
+            print("emulate-ptu: unplugged", file=sys.stderr, flush=True)
             self.emu.unplug()
         elif self.out_at is None and self.in_at is not None and now >= self.in_at:
             self.in_at = None
-            print("emulate-ptu: cable plugged back in", file=sys.stderr, flush=True)
+            print("emulate-ptu: plugged back in", file=sys.stderr, flush=True)
+            self.emu.power_cycle(home=False)
             self.emu.replug()
 
 

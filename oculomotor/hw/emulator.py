@@ -205,9 +205,9 @@ class Emulator:
         """The start-up banner (with its ``*`` prompt line on a profile that prints one)."""
         return BANNER + ("*\r\n" if self.profile.banner_prompt else "")
 
-    def power_cycle(self) -> None:
+    def power_cycle(self, home: bool = True) -> None:
         """Power off and on: queues lost, factory settings (echo on, verbose), the banner if
-        enabled, then the homing cycle (the unit answers again when it ends)."""
+        enabled, then (``home``) the homing cycle (the unit answers again when it ends)."""
         with self._cond:
             t = self.now()
             for ax in self.axes:
@@ -216,7 +216,7 @@ class Emulator:
             self._pending_replies.clear()
             self._token.clear()
             self._wire.idle()
-            self._power_up(t, home=True)
+            self._power_up(t, home=home)
             self._cond.notify_all()
 
     def homing_time_s(self) -> float:

@@ -291,6 +291,8 @@ class PtuLink:
             r = parse_reply(line)
         except ReplyError:
             r = None
+        if r is not None and r.echo and notices:
+            self._reset(line)
         if r is not None and ended:  # a reply, whole: the unit answers
             self._answered()
         elif ended:  # a line cut short is a reply that did not come; this one came garbled
@@ -395,6 +397,18 @@ class PtuLink:
             port.timeout = 0.02
             for line in self._splitter.feed(self._read(max(1, port.in_waiting))):
                 self._unasked(line)
+
+    def _reset(self, line: str) -> None:
+        """A reply with an echo, after the init turned the echo off: the unit was reset (a
+        replug, a power cycle) and is back at its factory settings; it is initialised again.
+        Nothing owed will come: the reset emptied its queues."""
+        self.forget_owed()
+        with self._cv:
+            self._stats.protocol_errors += 1
+        raise PtuProtocolError(
+            f"{self.name}: the unit echoes again ({line.strip()!r}): it was reset, "
+            "initialising it again"
+        )
 
     def _notice(self, r: Reply) -> None:
         with self._cv:
@@ -505,6 +519,8 @@ class PtuLink:
                         f"{self.name}: garbage {line!r} in reply to {data.decode().strip()!r}"
                     ) from None
                 self._answered()
+                if r.echo and not tolerant:
+                    self._reset(line)
                 if r.kind is Kind.NOTICE:
                     give_up()
                     self._notice(r)
