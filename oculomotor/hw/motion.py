@@ -52,6 +52,7 @@ def safe_speed(distance: float, v0: float, accel: float, lookahead_s: float, v_m
 
 
 _SCORE = 0.3  # weight of a new poll in each hypothesis's running mean square error
+_INFORMATIVE = 1.5  # steps: a poll scores the hypotheses only where they differ this much
 _SWITCH = 0.5  # the other hypothesis is taken when its mean square is under this fraction
 _LEARN_DV = 50.0  # steps/s: a speed change between polls large enough to learn the delay from
 _DELAY_STEP_S = 0.01  # the most one poll may move the learnt delay ...
@@ -132,9 +133,12 @@ class MotionModel:
         self.errors[a].append(seen_err)
         self._learn_delay(a, t, seen_err)
         score = self._score[a]
-        for i, m in enumerate((self.axes[a], self.instant[a])):
-            err = measured - m.at(t)[0]
-            score[i] += _SCORE * (err * err - score[i])
+        models = (self.axes[a], self.instant[a])
+        errs = [measured - m.at(t)[0] for m in models]
+        informative = abs(errs[0] - errs[1]) > _INFORMATIVE  # else it cannot tell them apart
+        for i, (m, err) in enumerate(zip(models, errs, strict=True)):
+            if informative:
+                score[i] += _SCORE * (err * err - score[i])
             if abs(err) > 0.5:
                 m.advance(t)
                 m.position += err

@@ -58,6 +58,8 @@ __all__ = [
 
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
+RUN_UP_S = 1.0  # the run-up along the start line before t = 0
+RUN_UP_GAIN_PER_S = 6.0  # its correction toward the line: a ramp's lag decays by exp(-6)
 POLL_INTERVAL_S = 0.2  # the pose polled five times a second, between the frames' commands
 OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
@@ -266,7 +268,7 @@ def _slew(
 
 @dataclass(frozen=True)
 class _RunUp:
-    """Where a unit waits before the run, and the rates it ramps to so that it passes the
+    """Where a unit waits before the run, and the rates it runs up to so that it passes the
     start pose at the start rates at t = 0 (an eye that starts on a moving target)."""
 
     pre_pose: tuple[float, float]
@@ -275,45 +277,46 @@ class _RunUp:
 
 
 def _flying_starts(units: Mapping[str, PtuUnit], starts: Mapping[str, Any]) -> dict[str, _RunUp]:
+    """Each moving unit's run-up: ``RUN_UP_S`` along the start pose's line at the start
+    rates, from where that line was ``RUN_UP_S`` before t = 0."""
     out = {}
     for name, (state, rates) in starts.items():
-        unit = units[name]
         pose = (state.pan.angle_rad, state.tilt.angle_rad)
         if rates is None or not any(rates):
             out[name] = _RunUp(pose, (0.0, 0.0), 0.0)
             continue
-        pre, ramp = [], 0.0
-        for axis, angle, rate in zip((Axis.PAN, Axis.TILT), pose, rates, strict=True):
-            info = unit.driver.info[axis]
-            accel = info.resolution.to_rad(info.accel)  # rad/s^2, as the unit was set
-            # ramping from rest at accel to rate covers rate^2 / (2 accel)
-            pre.append(angle - math.copysign(rate * rate / (2.0 * accel), rate))
-            ramp = max(ramp, abs(rate) / accel)
-        out[name] = _RunUp((pre[0], pre[1]), (rates[0], rates[1]), ramp)
+        pre = (pose[0] - rates[0] * RUN_UP_S, pose[1] - rates[1] * RUN_UP_S)
+        out[name] = _RunUp(pre, (rates[0], rates[1]), RUN_UP_S)
     return out
 
 
-def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp]) -> None:
-    """Start each unit's ramp so that every unit reaches its start rates together, when this
-    returns (the run's t = 0). Each axis ramps for rate / accel; the longest sets the wait."""
+def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s: float) -> None:
+    """Run each moving unit up along its start line: the line's rate plus a proportional
+    correction toward it (on the pose the observer sees), so that at t = 0, when this
+    returns, every unit is on its start pose at its start rates whether its speed changes
+    ramp or are instant (the lag of a ramp decays by ``exp(-gain x RUN_UP_S)``)."""
     from oculomotor.automaton.chart import Mode
     from oculomotor.automaton.eye import Command
 
-    longest = max((r.ramp_s for r in ramps.values()), default=0.0)
-    if longest <= 0:
+    moving = {n: r for n, r in ramps.items() if r.ramp_s > 0}
+    if not moving:
         return
     t0 = time.monotonic()
-    pending = sorted(ramps.items(), key=lambda kv: -kv[1].ramp_s)
-    for name, r in pending:
-        if r.ramp_s <= 0:
-            continue
-        wait = t0 + (longest - r.ramp_s) - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
-        units[name].apply(Command(Mode.SMOOTH_PURSUIT, r.rates[0], r.rates[1], -1, -1))
-    wait = t0 + longest - time.monotonic()
-    if wait > 0:
-        time.sleep(wait)
+    end = t0 + RUN_UP_S
+    while (now := time.monotonic()) < end:
+        for name, r in moving.items():
+            unit = units[name]
+            if not unit.healthy:
+                continue
+            st = unit.state()
+            k = now - t0
+            ep = r.pre_pose[0] + r.rates[0] * k - st.pan.angle_rad
+            et = r.pre_pose[1] + r.rates[1] * k - st.tilt.angle_rad
+            g = RUN_UP_GAIN_PER_S
+            unit.apply(
+                Command(Mode.SMOOTH_PURSUIT, r.rates[0] + g * ep, r.rates[1] + g * et, -1, -1)
+            )
+        time.sleep(max(0.0, min(period_s, end - time.monotonic())))
 
 
 @dataclass
@@ -556,7 +559,7 @@ def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out
     ramps = _flying_starts(units, start_states(scenario))
     period = scenario.plant.camera.period_s
     _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, timeout_s)
-    _run_up(units, ramps)
+    _run_up(units, ramps, period)
 
 
 def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | None:
