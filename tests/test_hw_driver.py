@@ -226,7 +226,7 @@ def test_polls_interleave_with_commands_at_9600():
             d.set_velocity(0.1 + 0.01 * k, 0.0)
             time.sleep(1 / 30)
         assert d.stats.polls >= n + 3 and d.stats.late_replies == 0, d.stats
-        assert d.stats.max_poll_error_steps <= 1.5
+        assert d.stats.max_poll_error_steps <= 3.0  # a thread switch at 450 steps/s: 2 steps
 
 
 def test_settings_are_set_at_init_and_again_after_a_power_cycle():

@@ -4,8 +4,9 @@ The hardware run's claims (a run survives lost, garbled and late replies, a repl
 measured if the faults can be asked for from the command line the run is started with; each
 ``+KEY=VALUE`` becomes an ``oculomotor emulate-ptu`` option of the eye's emulator process:
 ``lost=P``, ``garbled=P``, ``delayed=P`` (each reply lost, garbled, or 1.5 s late with
-probability P), ``seed=N`` (the draws repeatable), ``replug-at=S`` (the cable pulled S seconds
-after the emulator starts, plugged back in 0.5 s later).
+probability P), ``seed=N`` (the draws repeatable), ``replug-at=S`` (the unit unplugged S
+seconds after the emulator starts, plugged back in ``replug-after`` seconds later, 0.5 by
+default, as from power-up).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from oculomotor.errors import ConfigError
 
 EMULATE = "emulate"
 _RATES = ("lost", "garbled", "delayed")
-KEYS = (*_RATES, "seed", "replug-at")
+KEYS = (*_RATES, "seed", "replug-at", "replug-after")
 
 
 def is_emulated(url: str) -> bool:
