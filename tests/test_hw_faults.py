@@ -126,3 +126,24 @@ def test_a_run_goes_on_through_a_replug_and_a_bad_line():
     assert units["left"]["recoveries"] == 1 and 0 < units["left"]["fault_s"] < 2.0
     assert units["right"]["lost_replies"] + units["right"]["late_replies"] > 0
     assert run.summary["hardware"]["halted"] == {"left": True, "right": True}
+
+
+def test_hw_check_probes_a_unit_and_says_what_it_found(capsys):
+    from oculomotor.cli import main
+
+    name = f"faults-{next(_names)}"
+    register(name, Emulator(baud=9600, profile="factory-d46"))
+    try:
+        assert main(["hw", "--check", f"ptuemu://{name}", "--json"]) == 0
+    finally:
+        forget(name)
+    import json
+
+    found = json.loads(capsys.readouterr().out)
+    assert found["axes"]["pan"]["speed_bounds_steps_s"][0] == 31  # the floor it cannot lower
+    assert found["axes"]["pan"]["limits_steps"] == [-3090, 3090]
+    assert found["speed_changes"]["pan"] == "instant"
+    assert found["move"]["moved_deg"] > 0.3
+    assert abs(found["move"]["pan_steps"][2] - found["move"]["pan_steps"][0]) <= 3
+    assert found["prediction_error_max_deg"]["pan"] < 0.5
+    assert main(["hw", "--check", "ptuemu://nowhere?baud=x"]) in (2, 3)

@@ -2,21 +2,37 @@
 URLs or emulated units), with cameras or the scenario's simulated target; the run's summary
 and the hardware's (frames, late ticks, link times, faults). A run the hardware ends (a unit
 that cannot be brought up, a fault mid-run) exits 3 with one line saying why, as a simulation
-that cannot go on does: never 1 (a failed ``[expect]``) nor 4 (a bug)."""
+that cannot go on does: never 1 (a failed ``[expect]``) nor 4 (a bug). ``--check PORT``
+probes one unit instead (:mod:`oculomotor.hw.check`): the first command to run on a unit."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from oculomotor.cli.common import EXIT_SIMULATION, Command, integer, path_arg, positive_float
+from oculomotor.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_SIMULATION,
+    Command,
+    integer,
+    path_arg,
+    positive_float,
+)
 
 
 def add_arguments(hw: argparse.ArgumentParser) -> None:
-    hw.add_argument("scenario", type=path_arg)
+    hw.add_argument("scenario", type=path_arg, nargs="?", default=None)
+    hw.add_argument(
+        "--check",
+        default=None,
+        metavar="PORT",
+        help="probe one unit instead of running a scenario: open PORT (a serial device, a "
+        "pyserial URL or 'emulate[:PROFILE]'), read its configuration, make a small move, "
+        "and print what it found",
+    )
     hw.add_argument(
         "--ptu",
-        required=True,
+        default=None,
         metavar="EYE=PORT[,EYE=PORT]",
         help="each eye's unit: a serial device (/dev/ttyUSB0), any pyserial URL, or 'emulate' "
         "(an emulated unit on a pseudo-terminal; 'emulate:PROFILE' a kind of unit of "
@@ -51,6 +67,11 @@ def cmd_hw(args: argparse.Namespace) -> int:
     from oculomotor.pipeline import Outputs
     from oculomotor.scenario import load_scenario
 
+    if args.check is not None:
+        return _check(args)
+    if args.scenario is None or args.ptu is None:
+        print("error: hw: expected a SCENARIO and --ptu (or --check PORT)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     scenario = load_scenario(args.scenario)
     outputs = Outputs(recording=args.rrd, spawn=args.spawn)
     outputs.check(scenario)  # before a port is opened or a law built
@@ -73,6 +94,24 @@ def cmd_hw(args: argparse.Namespace) -> int:
         print(f"error: the hardware run cannot go on: {run.ended}", file=sys.stderr)
         return EXIT_SIMULATION
     return run.report.exit_code
+
+
+def _check(args: argparse.Namespace) -> int:
+    import json
+
+    from oculomotor.errors import HardwareError, PtuError
+    from oculomotor.hw.check import check_unit, format_check
+
+    if args.scenario is not None:
+        print("error: hw: --check takes no SCENARIO", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        found = check_unit(args.check, args.baud)
+    except (HardwareError, PtuError) as exc:
+        print(f"error: the unit check cannot go on: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION
+    print(json.dumps(found) if args.json else format_check(found))
+    return 0
 
 
 COMMAND = Command(
