@@ -5,19 +5,22 @@
 limits, speed bound, acceleration, version, control mode) and then serves velocity commands
 from the frame loop without ever blocking it: :meth:`PtuDriver.set_velocity` rounds and clamps
 the rates, leaves them for the worker (the latest wins when the previous pair is still on the
-wire) and returns at once. The position is *predicted* from the commands - the same ramp at the
-unit's acceleration that the unit follows, from the time each command takes effect (its write
-time plus its wire time) - and polled only occasionally, when the link has time to spare.
+wire) and returns at once; the worker writes the pair and does not wait for its
+acknowledgements (the link's books pay them as they come). The position is *predicted* from
+the commands, from the time each takes effect (its bytes' arrival, behind what is still on
+the wire), and polled between the commands (``poll_interval_s``, only when the poll ends
+before the next command is due); the observer in :mod:`.motion` fuses the two.
 
-Faults (a timeout, an ``!`` reply, garbage, a limit notice, a lost port) halt the unit (``H``)
-and make the driver unhealthy; the worker then recovers by itself (halt, await, position
-query), reopening the port with a bounded exponential back-off after a disconnect. A relative
-move is never sent twice: after a timeout its effect is unknown and the position is re-read.
+Faults (a unit that stops answering, an ``!`` reply, garbage, a limit notice, a reset unit, a
+lost port) halt the unit (``H``) and make the driver unhealthy; the worker then recovers by
+itself (the whole init again), reopening the port with a bounded exponential back-off after
+a disconnect. A relative move is never sent twice: after a timeout its effect is unknown and
+the position is re-read.
 
 The driver is this facade over cooperating parts, each with one job:
 
 * :mod:`.link` - the line: one write per batch of commands, one reply each within a deadline
-  from the wire time, one retry of an idempotent exchange;
+  from the wire time, retries of an idempotent exchange, replies paired by sequence;
 * :mod:`.ptu_init` - the settings asked for and the init sequence, and what it reads back;
 * :mod:`.motion` - the pose predicted from the commands, and the software limit check;
 * :mod:`.worker` - the thread that runs the jobs in turn (requests, the latest velocity pair,
