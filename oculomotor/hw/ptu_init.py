@@ -12,7 +12,7 @@ import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
-from oculomotor.errors import PtuLimitError, PtuProtocolError
+from oculomotor.errors import PtuLimitError, PtuProtocolError, PtuTimeout
 from oculomotor.hw.d46 import Axis, Cmd, Reply, Resolution
 from oculomotor.hw.faults import reply_int
 from oculomotor.hw.link import PtuLink
@@ -20,6 +20,7 @@ from oculomotor.hw.link import PtuLink
 log = logging.getLogger("oculomotor.hw")
 AXES = (Axis.PAN, Axis.TILT)
 Setting = tuple[Cmd, Axis, int]  # an absolute setting sent at every init: command, axis, value
+_SINGLE_TRIES = 5  # a single query of the configuration, on a line that failed its batch
 _SETTLE_MAX_S = 5.0  # the longest the first halt may take to come to rest (speeds unknown)
 
 
@@ -195,7 +196,14 @@ def read_axes(link: PtuLink) -> dict[Axis, AxisInfo]:
     )
     out = {}
     for a in AXES:  # one batch per axis: 7 short replies, well within a frame's line time
-        r, _ = link.query([(c, a) for c in per_axis])
+        try:
+            r, _ = link.query([(c, a) for c in per_axis], tries=1)
+        except (PtuTimeout, PtuProtocolError) as e:
+            if isinstance(e, PtuProtocolError) and e.reply is not None:
+                raise
+            # a line that loses or delays replies fails a batch of seven often: one by one,
+            # each with its own tries
+            r = [link.query([(c, a)], tries=_SINGLE_TRIES)[0][0] for c in per_axis]
         out[a] = _axis_info(link.name, a, r)
     return out
 
