@@ -102,6 +102,8 @@ class LinkStats:
         self.mean_link_s += (dt - self.mean_link_s) / self.ticks
 
 
+# Split, each part would reach into the others: every read feeds the splitter, pays the books
+# long: one line's state (port, splitter, owed replies, silence) that every read updates
 class PtuLink:
     """The port of one unit and the exchanges on it.
 

@@ -691,10 +691,7 @@ def run_hw(
         stop = functools.partial(_stopped, watch, sources)
         # the loop's start drops the warm-up's saccade plans
         ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
-        watch.finish()
-        ran.result.transitions = sorted(
-            [*ran.result.transitions, *watch.transitions], key=lambda tr: tr.tick
-        )
+        watch.finish(ran.result)
         stats = _unit_stats(units, watch, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too

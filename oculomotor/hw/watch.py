@@ -85,11 +85,15 @@ class UnitWatch(BaseSink):
                 )
         return None
 
-    def finish(self) -> None:
-        """The time of the faults still in force when the run ends."""
+    def finish(self, result: Any) -> None:
+        """The run ended: the time of the faults still in force counted, and the units'
+        transitions put in ``result``'s log among the eyes' (in tick order)."""
         now = time.monotonic()
         for name, t in self.faulted_at.items():
             self.fault_s[name] += now - t
+        result.transitions = sorted(
+            [*result.transitions, *self.transitions], key=lambda tr: tr.tick
+        )
 
     def _emit(self, eye: str, cause: str, numbers: dict[str, Any]) -> None:
         mode = self._modes.get(eye, "scan")

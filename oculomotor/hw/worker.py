@@ -34,6 +34,7 @@ T = TypeVar("T")
 _POLLS_MISSED = 5  # periodic polls in a row without an answer: the unit has stopped answering
 
 
+# long: the jobs of the one thread that owns a unit's line, over the state they share
 class PtuWorker:
     """The worker of one :class:`~oculomotor.hw.driver.PtuDriver` (see the driver for the
     parameters); :meth:`start` starts its thread with the first connect and init, whose
