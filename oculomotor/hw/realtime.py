@@ -11,9 +11,11 @@ simulated scene. An eye without a camera is hardware-in-the-loop: the target is 
 the unit is real, and the unit's state is the driver's prediction from its commands.
 
 Safety: before the loop each unit slews to the eye's start pose; after it, whatever ended
-it (the last frame, Ctrl-C, a unit's fault, an error in the loop), every unit is halted and
-its port closed. A fault on one unit stops the run (a head with one eye frozen is not the
-scenario any more), but its worker thread never stalls the other unit's commands.
+it (the last frame, Ctrl-C, a unit that does not recover, an error in the loop), every unit
+is halted and its port closed. A unit's fault halts that unit and its eye while its driver
+recovers; the other eyes go on (:mod:`.watch` records each fault and recovery as a
+transition, and ends the run when a unit does not come back), and one unit's worker thread
+never stalls another unit's commands.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ from oculomotor.automaton.eye import Observation
 from oculomotor.errors import ConfigError, HardwareError, PtuDisconnected, PtuError
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
+from oculomotor.hw.emulated import EMULATE, emulator_args, is_emulated
 from oculomotor.hw.unit import PtuUnit
+from oculomotor.hw.watch import GIVE_UP_S, UnitWatch
 from oculomotor.models import kinematics as kin
 from oculomotor.pipeline import Outputs, RunPlan, RunReport
 from oculomotor.progress import STDERR, Stream, resolve
@@ -52,9 +56,12 @@ __all__ = [
     "run_hw",
 ]
 
-EMULATE = "emulate"  # --ptu left=emulate[:PROFILE]: an emulated unit on a pseudo-terminal
 SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining error
 SLEW_TOLERANCE_STEPS = 2.0
+RUN_UP_S = 1.0  # the run-up along the start line before t = 0
+RUN_UP_GAIN_PER_S = 6.0  # its correction toward the line: a ramp's lag decays by exp(-6)
+POLL_INTERVAL_S = 0.2  # the pose polled five times a second, between the frames' commands
+OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
 
 def parse_assignments(text: str | None, option: str, eyes: list[str]) -> dict[str, str]:
@@ -131,6 +138,8 @@ class ModelFollowingUnit:
         return self.unit.state()
 
     def apply(self, command: Any) -> tuple[float, float]:
+        if not self.unit.healthy:  # halted while it recovers: nothing is sent, nothing applied
+            return 0.0, 0.0
         st = self.unit.state()
         _, pan_rate, u_pan = self._pan.step(st.pan.angle_rad, st.pan.rate_rad_s, command.u_pan)
         _, tilt_rate, u_tilt = self._tilt.step(
@@ -186,10 +195,21 @@ class HwRun:
             f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}",
         ]
         for name, st in hw["units"].items():
+            err = st["prediction_error_deg"]
+            budget = st["line_budget_used"]
             lines.append(
                 f"  unit {name} ({st['url']}): link {st['link_mean_ms']} ms mean, "
                 f"{st['link_max_ms']} ms max per frame; {st['commands_sent']} commands, "
-                f"{st['timeouts']} timeouts, {st['faults']} faults"
+                f"{st['timeouts']} timeouts, {st['faults']} faults, {st['recoveries']} "
+                f"recoveries, {st['fault_s']} s in fault; {st['late_replies']} late and "
+                f"{st['lost_replies']} lost replies"
+            )
+            lines.append(
+                f"    pose: {st['polls']} polls, prediction error p50/p99/max pan "
+                f"{err['pan']['p50']}/{err['pan']['p99']}/{err['pan']['max']} deg, tilt "
+                f"{err['tilt']['p50']}/{err['tilt']['p99']}/{err['tilt']['max']} deg; line "
+                f"budget per frame out {budget['out']['p50']}/{budget['out']['max']}, in "
+                f"{budget['in']['p50']}/{budget['in']['max']} (p50/max)"
             )
         return "\n".join(lines)
 
@@ -218,11 +238,17 @@ def _slew(
         )
         for n, u in units.items()
     }
+    faulted: dict[str, float] = {}
     while True:
         done = True
         for name, unit in units.items():
-            if not unit.healthy:
-                raise HardwareError(f"unit '{name}' failed while slewing: {unit.fault}")
+            if not unit.healthy:  # halted: wait for its recovery, as the run does
+                since = faulted.setdefault(name, time.monotonic())
+                if time.monotonic() - since > GIVE_UP_S:
+                    raise HardwareError(f"unit '{name}' failed while slewing: {unit.fault}")
+                done = False
+                continue
+            faulted.pop(name, None)
             st = unit.state()
             ep = poses[name][0] - st.pan.angle_rad
             et = poses[name][1] - st.tilt.angle_rad
@@ -242,7 +268,7 @@ def _slew(
 
 @dataclass(frozen=True)
 class _RunUp:
-    """Where a unit waits before the run, and the rates it ramps to so that it passes the
+    """Where a unit waits before the run, and the rates it runs up to so that it passes the
     start pose at the start rates at t = 0 (an eye that starts on a moving target)."""
 
     pre_pose: tuple[float, float]
@@ -251,45 +277,46 @@ class _RunUp:
 
 
 def _flying_starts(units: Mapping[str, PtuUnit], starts: Mapping[str, Any]) -> dict[str, _RunUp]:
+    """Each moving unit's run-up: ``RUN_UP_S`` along the start pose's line at the start
+    rates, from where that line was ``RUN_UP_S`` before t = 0."""
     out = {}
     for name, (state, rates) in starts.items():
-        unit = units[name]
         pose = (state.pan.angle_rad, state.tilt.angle_rad)
         if rates is None or not any(rates):
             out[name] = _RunUp(pose, (0.0, 0.0), 0.0)
             continue
-        pre, ramp = [], 0.0
-        for axis, angle, rate in zip((Axis.PAN, Axis.TILT), pose, rates, strict=True):
-            info = unit.driver.info[axis]
-            accel = info.resolution.to_rad(info.accel)  # rad/s^2, as the unit was set
-            # ramping from rest at accel to rate covers rate^2 / (2 accel)
-            pre.append(angle - math.copysign(rate * rate / (2.0 * accel), rate))
-            ramp = max(ramp, abs(rate) / accel)
-        out[name] = _RunUp((pre[0], pre[1]), (rates[0], rates[1]), ramp)
+        pre = (pose[0] - rates[0] * RUN_UP_S, pose[1] - rates[1] * RUN_UP_S)
+        out[name] = _RunUp(pre, (rates[0], rates[1]), RUN_UP_S)
     return out
 
 
-def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp]) -> None:
-    """Start each unit's ramp so that every unit reaches its start rates together, when this
-    returns (the run's t = 0). Each axis ramps for rate / accel; the longest sets the wait."""
+def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s: float) -> None:
+    """Run each moving unit up along its start line: the line's rate plus a proportional
+    correction toward it (on the pose the observer sees), so that at t = 0, when this
+    returns, every unit is on its start pose at its start rates whether its speed changes
+    ramp or are instant (the lag of a ramp decays by ``exp(-gain x RUN_UP_S)``)."""
     from oculomotor.automaton.chart import Mode
     from oculomotor.automaton.eye import Command
 
-    longest = max((r.ramp_s for r in ramps.values()), default=0.0)
-    if longest <= 0:
+    moving = {n: r for n, r in ramps.items() if r.ramp_s > 0}
+    if not moving:
         return
     t0 = time.monotonic()
-    pending = sorted(ramps.items(), key=lambda kv: -kv[1].ramp_s)
-    for name, r in pending:
-        if r.ramp_s <= 0:
-            continue
-        wait = t0 + (longest - r.ramp_s) - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
-        units[name].apply(Command(Mode.SMOOTH_PURSUIT, r.rates[0], r.rates[1], -1, -1))
-    wait = t0 + longest - time.monotonic()
-    if wait > 0:
-        time.sleep(wait)
+    end = t0 + RUN_UP_S
+    while (now := time.monotonic()) < end:
+        for name, r in moving.items():
+            unit = units[name]
+            if not unit.healthy:
+                continue
+            st = unit.state()
+            k = now - t0
+            ep = r.pre_pose[0] + r.rates[0] * k - st.pan.angle_rad
+            et = r.pre_pose[1] + r.rates[1] * k - st.tilt.angle_rad
+            g = RUN_UP_GAIN_PER_S
+            unit.apply(
+                Command(Mode.SMOOTH_PURSUIT, r.rates[0] + g * ep, r.rates[1] + g * et, -1, -1)
+            )
+        time.sleep(max(0.0, min(period_s, end - time.monotonic())))
 
 
 @dataclass
@@ -302,13 +329,20 @@ class EmulatorProcess:
     final: dict[str, Any] | None = None
 
     @classmethod
-    def start(cls, baud: int, profile: str = "manual", timeout_s: float = 30.0) -> EmulatorProcess:
+    def start(
+        cls,
+        baud: int,
+        profile: str = "manual",
+        timeout_s: float = 30.0,
+        extra: Sequence[str] = (),
+    ) -> EmulatorProcess:
         import subprocess
         import sys
 
         code = "import sys; from oculomotor.cli import main; sys.exit(main(sys.argv[1:]))"
+        args = ["emulate-ptu", "--baud", str(baud), "--profile", profile, *extra]
         proc = subprocess.Popen(
-            [sys.executable, "-c", code, "emulate-ptu", "--baud", str(baud), "--profile", profile],
+            [sys.executable, "-c", code, *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -354,9 +388,9 @@ def _emulators(
     urls = dict(ptus)
     try:
         for name, url in ptus.items():
-            if url == EMULATE or url.startswith(EMULATE + ":"):
-                profile = url.partition(":")[2] or "manual"
-                procs[name] = EmulatorProcess.start(baud, profile)
+            if is_emulated(url):
+                profile, extra = emulator_args(url, name)
+                procs[name] = EmulatorProcess.start(baud, profile, extra=extra)
                 urls[name] = procs[name].device_path
         yield urls
     finally:
@@ -413,6 +447,8 @@ def _open_units(urls: Mapping[str, str], baud: int, plant: Any) -> dict[str, Ptu
                     name=name,
                     accel_steps_s2=settings["accel_steps_s2"],
                     upper_speed_steps_s=settings["upper_speed_steps_s"],
+                    open_timeout_s=OPEN_TIMEOUT_S,
+                    poll_interval_s=POLL_INTERVAL_S,
                 )
             except PtuError as exc:
                 if not isinstance(exc, PtuDisconnected):  # it opened: the unit is at fault
@@ -449,16 +485,8 @@ def _check_units(scenario: Any, ptus: Mapping[str, str], duration_s: float | Non
             f"expected a unit for every eye {names}, got none for {missing}", key="--ptu"
         )
     for name, url in ptus.items():
-        if url.startswith(EMULATE + ":"):
-            from oculomotor.hw.emu.profile import PROFILES
-
-            profile = url.partition(":")[2]
-            if profile not in PROFILES:
-                raise ConfigError(
-                    f"eye '{name}': expected emulate or emulate:PROFILE with a profile in "
-                    f"{sorted(PROFILES)}, got {url!r}",
-                    key="--ptu",
-                )
+        if is_emulated(url):
+            emulator_args(url, name)  # refused here, before any port is opened
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise ConfigError(f"expected a duration > 0 s, got {duration_s!r}", key="--duration")
 
@@ -531,24 +559,73 @@ def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out
     ramps = _flying_starts(units, start_states(scenario))
     period = scenario.plant.camera.period_s
     _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, timeout_s)
-    _run_up(units, ramps)
+    _run_up(units, ramps, period)
 
 
-def _stopped(units: Mapping[str, PtuUnit], sources: Mapping[str, CameraSource]) -> str | None:
-    """Why the run stops after this frame: a unit's fault, or a camera's video ended."""
-    bad = [n for n, u in units.items() if not u.healthy]
-    if bad:
-        return "fault: " + "; ".join(f"{n}: {units[n].fault}" for n in bad)
+def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | None:
+    """Why the run stops after this frame: a unit's fault it did not recover from in time
+    (the watch records each fault and recovery), or a camera's video ended."""
+    why = watch.check()
+    if why is not None:
+        return why
     if any(s.ended for s in sources.values()):
         return "completed (a camera's video ended)"
     return None
 
 
-def _unit_stats(units: Mapping[str, PtuUnit]) -> dict[str, dict[str, Any]]:
+def _percentiles(values: Sequence[float], scale: float = 1.0) -> dict[str, Any]:
+    """p50 / p99 / max of ``|values|`` times ``scale`` (4 decimals) and their count."""
+    import numpy as np
+
+    if not values:
+        return {"n": 0, "p50": None, "p99": None, "max": None}
+    a = np.abs(np.asarray(values, dtype=float)) * scale
+    p50, p99 = np.percentile(a, [50, 99])
+    return {
+        "n": len(values),
+        "p50": round(float(p50), 4),
+        "p99": round(float(p99), 4),
+        "max": round(float(a.max()), 4),
+    }
+
+
+def _pose_figures(unit: PtuUnit, frame_bytes: Sequence[tuple[int, int]], baud: int, period: float
+) -> dict[str, Any]:  # fmt: skip
+    """A unit's closed-loop pose figures: the prediction error at each poll of the run
+    (measured less predicted, deg, per axis), the hypothesis the pose followed, and the line
+    budget each frame used (its bytes' wire time over the frame, out and in)."""
+    d = unit.driver
+    errors = d.prediction_errors()
+    capacity = period * baud / 10.0  # characters a frame's time holds, each way
+    return {
+        "prediction_error_deg": {
+            a.label.lower(): _percentiles(errors[a], d.resolution(a).to_rad(1) * 180 / math.pi)
+            for a in errors
+        },
+        "instant_speed_changes": {a.label.lower(): v for a, v in d.instant_seen.items()},
+        "line_budget_used": {
+            "out": _percentiles([o / capacity for o, _ in frame_bytes]),
+            "in": _percentiles([i / capacity for _, i in frame_bytes]),
+        },
+    }
+
+
+def _unit_stats(
+    units: Mapping[str, PtuUnit], watch: UnitWatch, baud: int, period: float
+) -> dict[str, dict[str, Any]]:
     stats = {}
     for name, unit in units.items():
         s = unit.driver.stats
         stats[name] = {
+            **_pose_figures(unit, watch.frame_bytes[name], baud, period),
+            "fault_s": round(watch.fault_s[name], 3),
+            "recoveries": s.recoveries,
+            "reconnects": s.reconnects,
+            "late_replies": s.late_replies,
+            "lost_replies": s.lost_replies,
+            "stale_lines": s.stale_lines,
+            "polls": s.polls,
+            "polls_missed": s.polls_missed,
             "url": unit.driver.url,
             "link_mean_ms": round(s.mean_link_s * 1e3, 2),
             "link_max_ms": round(s.max_link_s * 1e3, 2),
@@ -598,6 +675,8 @@ def run_hw(
         _trap_sigterm(stack)
         _warm_up(scenario, laws)
         _to_start(units, scenario, slew_timeout_s, out)
+        for unit in units.values():  # the run's prediction errors, not the slew's
+            unit.driver.clear_prediction_errors()
         following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
         rig = plan.rig(sources=sources or None, actuators=following)
         clock = WallClock(period, rig.n_ticks if duration_s is None else round(duration_s / period))
@@ -608,10 +687,12 @@ def run_hw(
                 file=out,
                 flush=True,
             )
-        stop = functools.partial(_stopped, units, sources)
+        watch = UnitWatch(units, [*files, *plan.sinks])
+        stop = functools.partial(_stopped, watch, sources)
         # the loop's start drops the warm-up's saccade plans
-        ran = plan.drive(rig, clock, files, stop=stop, interrupts=_INTERRUPTS)
-        stats = _unit_stats(units)
+        ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
+        watch.finish(ran.result)
+        stats = _unit_stats(units, watch, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too
     ran.result.wall_time_s = time.perf_counter() - wall0
