@@ -39,6 +39,9 @@ CASES = [
     (["emulate-ptu"], "--baud", ["0", "-9600", "nan", "inf"]),
     (["emulate-ptu"], "--time-scale", ["0", "-1", "nan", "inf", HUGE]),
     (["emulate-ptu"], "--fault", ["late=-1", "late=nan", "late=inf", "late=x"]),
+    (["emulate-ptu"], "--seed", ["-1", "nan", "1.5", HUGE]),
+    (["emulate-ptu"], "--replug-at", ["0", "-1", "nan", "inf"]),
+    (["emulate-ptu"], "--replug-after", ["0", "-1", "nan", "inf"]),
     (["sweep", S], "--scheduler", ["not a url", "http://h:1", "host", "h:0", "h:99999", ""]),
     # issue 25: the options the grammar gave more commands
     (["run", S], "--dpi", ["0", "-1", "nan", "inf", "1e400"]),

@@ -12,7 +12,7 @@ import threading
 from types import FrameType
 from typing import Any
 
-from oculomotor.cli.common import Command, add_json_option, positive_float
+from oculomotor.cli.common import Command, add_json_option, integer, positive_float
 
 FAULTS = ("no-reply", "partial", "garbage", "late", "unplug", "lost", "garbled", "delayed")
 _RATES = ("lost", "garbled", "delayed")  # NAME=P: each reply's probability
@@ -75,7 +75,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "P); repeatable",
     )
     p.add_argument(
-        "--seed", type=int, default=None, help="seed of the drawn faults (default: unseeded)"
+        "--seed",
+        type=integer(0, 2**32 - 1),
+        default=None,
+        help="seed of the drawn faults (default: unseeded)",
     )
     p.add_argument(
         "--replug-at",
