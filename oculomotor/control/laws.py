@@ -301,17 +301,7 @@ def _explicit(
             max_regions=max_regions,
         )
         bar.done(compiled.n_regions, compiled.build_time_s, compiled.complete, compiled.from_cache)
-    backstop = None
-    if not compiled.complete:
-        log.warning(
-            "%s: the explicit build left facet pieces unresolved; parameters in no "
-            "region are solved online",
-            job.label,
-        )
-        # the fastest online solver that agrees, cold each call: the explicit law keeps no
-        # state a run could reset, so a hole's answer must be a function of p alone
-        solver = online_solver()
-        backstop = DaqpLP(job.lp, warm=False) if solver is DaqpLP else solver(job.lp)
+    backstop = None if compiled.complete else _backstop(job)
     with build_bar(out, f"{job.label} tree") as tree_bar:
         law = ExplicitLaw(
             compiled,
@@ -337,6 +327,19 @@ def _explicit(
             _LOADED.pop(next(iter(_LOADED)))
         _LOADED[memo_key] = (law, report)
     return law, report
+
+
+def _backstop(job: CompileJob) -> Any:
+    """The online solver of an incomplete explicit law's holes: the fastest that agrees, cold
+    each call (the explicit law keeps no state a run could reset, so a hole's answer must be
+    a function of p alone)."""
+    log.warning(
+        "%s: the explicit build left facet pieces unresolved; parameters in no region are "
+        "solved online",
+        job.label,
+    )
+    solver = online_solver()
+    return DaqpLP(job.lp, warm=False) if solver is DaqpLP else solver(job.lp)
 
 
 def _is_cached(job: CompileJob, cache: DiskCache) -> bool:
@@ -372,12 +375,14 @@ def _build_in_worker(
     saccade: SaccadeTuning,
     label: str,
     folder: str,
+    regions: Any = None,
 ) -> str:
     """A worker process: build one law (and its tree) into the cache folder; the regions
-    found so far go to the pool's queue (label, count), at most twice a second."""
+    found so far go to the ``regions`` queue (default: the pool's) as (label, count), at
+    most twice a second."""
     jobs = {j.label: j for j in compile_jobs(plant, pursuit, saccade)}
     last = [0.0]
-    regions = _REGIONS
+    regions = _REGIONS if regions is None else regions
 
     def report(n: int, pending: int) -> None:
         now = time.monotonic()
