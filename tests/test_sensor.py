@@ -127,3 +127,27 @@ def test_noise_alone_does_not_end_pursuit(seed, monkeypatch):
     monkeypatch.setattr(tracker, "DOUBT_SIGMA", 0.0)
     res = oculomotor.simulate(sc, stream=None)
     assert len(res.saccades("left")) >= 1
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_a_noisy_acceleration_is_not_extrapolated_across_the_latency(seed, monkeypatch):
+    # Fig. 4 at 0.45 Hz with everything a real camera does at once: 0.05 deg of noise, two
+    # frames of latency, 10 % dropouts, 1 % false detections 3 deg off
+    path = PAPER / "sinusoid-0.45hz.toml"
+    real = {
+        "camera.noise_deg": 0.05,
+        "camera.latency_frames": 2,
+        "camera.dropout_probability": 0.1,
+        "camera.outlier_probability": 0.01,
+        "camera.outlier_deg": 3.0,
+        "scenario.seed": seed,
+    }
+    sc = oculomotor.load_scenario(path, real)
+    res = oculomotor.simulate(sc, stream=None)
+    assert res.in_window_fraction("left") >= 0.9 and not res.lost("left")
+    # predicted across the latency with the raw acceleration estimate, it holds much less
+    from oculomotor.automaton.eye import tracker
+
+    monkeypatch.setattr(tracker, "_shrunk_accel", lambda k: k)
+    raw = oculomotor.simulate(sc, stream=None)
+    assert raw.in_window_fraction("left") < 0.85

@@ -20,6 +20,7 @@ from oculomotor.models import kinematics as kin
 from oculomotor.models.estimator import (
     KalmanConfig,
     KalmanState,
+    _state,
     kf_init,
     kf_predict,
     kf_step,
@@ -36,6 +37,23 @@ GATE_SIGMA = 4.0
 # every frame the estimate strays past the edge of pursuit's set (at 0.05 deg of noise the
 # error rate's sigma is ~1.5 deg/s, against a band of about +-8 deg/s).
 DOUBT_SIGMA = 2.0
+
+
+def _shrunk_accel(k: KalmanState) -> KalmanState:
+    """``k`` with its acceleration shrunk by its own uncertainty (positive-part James-Stein:
+    ``a (1 - var / a^2)``, zero when the estimate is within one sigma of zero), covariance
+    kept: the mean-square best single guess to extrapolate across a latency when the
+    estimate is noisy. Differencing a camera's noise gives an acceleration uncertain by
+    ~30 deg/s^2 at 0.05 deg, which two frames of prediction turn into ~2 deg/s of rate."""
+    f = k._flat
+    a, var = f[2], f[11]
+    if a * a <= var:
+        a = 0.0
+    else:
+        a -= var / a
+    if a == f[2]:
+        return k
+    return _state((f[0], f[1], a, *f[3:]))
 
 
 class TargetPredictor:
@@ -217,8 +235,11 @@ class Tracker:
             track.kf = track.lagged
             return
         now: list[KalmanState | None] = []
+        shrink = self.doubt_sigma > 0.0
         for k in track.lagged:
             if k is not None:
+                if shrink:
+                    k = _shrunk_accel(k)
                 for _ in range(ahead):
                     k = kf_predict(self.kalman, k)
             now.append(k)

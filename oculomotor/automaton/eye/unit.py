@@ -78,19 +78,18 @@ class UnitPredictor:
         if prev is not None and self.history:
             errs = self.errors
             e0 = self._error(prev, state, self._command(0, prev))
-            if e0 > 0.0 or self.delay:
-                n = min(len(errs), len(self.history))  # delays the commands given can explain
-                for d in range(n):
+            # every candidate judged on the same frames, each explained by commands given
+            if (e0 > 0.0 or self.delay) and len(self.history) > MAX_DELAY_FRAMES:
+                for d in range(len(errs)):
                     e = e0 if d == 0 else self._error(prev, state, self._command(d, prev))
                     errs[d] = FORGET * errs[d] + e
                 change = (state[0][1] - prev[0][1]) ** 2 + (state[1][1] - prev[1][1]) ** 2
                 self.signal = FORGET * self.signal + change
-                if n == len(errs):
-                    best = min(range(n), key=errs.__getitem__)
-                    cur = errs[self.delay]
-                    bar = SWITCH_RATIO * min(cur, self.signal)
-                    if best != self.delay and cur > NOISE_FLOOR and errs[best] < bar:
-                        self.delay = best
+                best = min(range(len(errs)), key=errs.__getitem__)
+                cur = errs[self.delay]
+                bar = SWITCH_RATIO * min(cur, self.signal)
+                if best != self.delay and cur > NOISE_FLOOR and errs[best] < bar:
+                    self.delay = best
         return self.ahead(state)
 
     def ahead(self, state: EyeState) -> EyeState:
