@@ -34,17 +34,18 @@ def test_limits_are_the_sinusoid_formulas_and_the_plant_s_bounds():
     assert not Limits(90.0, 300.0, 40.0).within_unit(0.70, 10.0)  # beyond a slow unit's rate
 
 
+GRID = {
+    "frequencies_hz": (0.3, 1.2),
+    "amplitudes_deg": (10.0,),
+    "noises_deg": (0.0, 0.02),
+    "latencies_frames": (0,),
+    "repeat": 2,
+    "stream": None,
+}
+
+
 def test_envelope_study_on_a_small_grid(tmp_path):
-    res = envelope_study(
-        tmp_path,
-        frequencies_hz=(0.3, 1.2),
-        amplitudes_deg=(10.0,),
-        noises_deg=(0.0, 0.02),
-        latencies_frames=(0,),
-        repeat=2,
-        workers=2,
-        stream=None,
-    )
+    res = envelope_study(tmp_path, workers=2, **GRID)
     assert res.figure.stat().st_size > 10_000
     motion = pq.read_table(res.parquets[0]).to_pylist()
     sensor = pq.read_table(res.parquets[1]).to_pylist()
@@ -63,14 +64,5 @@ def test_envelope_study_on_a_small_grid(tmp_path):
     assert "| 1.2 | 10 |" in res.markdown and "Camera noise x latency" in res.markdown
     assert (tmp_path / "envelope.md").read_text().strip() == res.markdown.strip()
     # run again: every run is already in the tables, none is run twice
-    again = envelope_study(
-        tmp_path,
-        frequencies_hz=(0.3, 1.2),
-        amplitudes_deg=(10.0,),
-        noises_deg=(0.0, 0.02),
-        latencies_frames=(0,),
-        repeat=2,
-        workers=1,
-        stream=None,
-    )
+    again = envelope_study(tmp_path, workers=1, **GRID)
     assert sum(r.ran for r in again.reports) == 0 and again.motion == res.motion

@@ -79,21 +79,17 @@ class LawBank:
         toward zero error by up to ``k_sigma`` of its own standard deviations in the error and
         its rate (:meth:`pursuit_input` is then the law's input there). ``k_sigma = 0`` is
         :meth:`pursuit_feasible`."""
+        if self.pursuit_feasible(kf, state):
+            return True
         if k_sigma <= 0.0:
-            return self.pursuit_feasible(kf, state)
-        memo = self.memo
+            return False
         for i in (0, 1):
             k = kf[i]
             if k is None:
                 raise SimulationError(f"eye '{self.name}': no target estimate")
             cam = state[i]
             e, ed = k.angle - cam[0], k.rate - cam[1]
-            p = (cam[0], cam[1], e, ed)
-            hit = memo[i]
-            if hit is None or hit[0] != p:
-                hit = (p, self.pursuit[i](np.array(p)))
-                memo[i] = hit
-            if hit[1][1].feasible:
+            if self.call(PURSUIT, i, (cam[0], cam[1], e, ed))[1].feasible:  # memo: no new call
                 continue
             f = k._flat
             me, med = k_sigma * math.sqrt(f[3]), k_sigma * math.sqrt(f[7])
@@ -101,7 +97,7 @@ class LawBank:
             out = self.pursuit[i](np.array(q))
             if not out[1].feasible:
                 return False
-            memo[i] = (q, out)
+            self.memo[i] = (q, out)
         return True
 
     def pursuit_input(self, i: int) -> float:
