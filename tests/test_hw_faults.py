@@ -144,6 +144,11 @@ def test_hw_check_probes_a_unit_and_says_what_it_found(capsys):
     assert found["axes"]["pan"]["limits_steps"] == [-3090, 3090]
     assert found["speed_changes"]["pan"] == "instant"
     assert found["move"]["moved_deg"] > 0.3
-    assert abs(found["move"]["pan_steps"][2] - found["move"]["pan_steps"][0]) <= 3
+    # back where it started, to within a frame of the move's speed (the two legs are timed
+    # by the host's clock)
+    from oculomotor.hw.check import MOVE_DEG_S
+
+    frame_steps = MOVE_DEG_S / 30.0 / (185.1428 / 3600.0)
+    assert abs(found["move"]["pan_steps"][2] - found["move"]["pan_steps"][0]) <= frame_steps + 1
     assert found["prediction_error_max_deg"]["pan"] < 0.5
     assert main(["hw", "--check", "ptuemu://nowhere?baud=x"]) in (2, 3)

@@ -1,8 +1,9 @@
 """``oculomotor hw --check PORT``: the first command an engineer runs on a unit.
 
 It opens the port, brings the unit up as a run would (the whole configuration read, the lower
-speed bound lowered where the unit lets it, velocity control), makes a small move (a slow
-pan one way and back, about half a degree, polled as it goes), and prints what it found: the
+speed bound lowered where the unit lets it, velocity control), makes a small move (pan at
+10 deg/s one way for 0.4 s and back, about 4 degrees, polled as it goes: fast enough that
+ramped and instant speed changes differ by a few steps), and prints what it found: the
 version, each axis's resolution, limits, speed bounds, base speed and acceleration, what the
 init changed, whether the unit's speed changes ramp or are instant (the observer's verdict
 from the polls), how far the pan axis moved and how far the pose the driver predicts was
@@ -20,7 +21,7 @@ from oculomotor.errors import HardwareError, PtuError
 from oculomotor.hw.d46 import Axis
 
 MOVE_S = 0.4  # each way
-MOVE_DEG_S = 1.5  # slow: above a factory unit's lower bound (31 steps/s = 1.6 deg/s) x 2
+MOVE_DEG_S = 10.0  # fast enough that ramped and instant speed changes differ by ~3 steps (0.2 deg)
 
 
 def check_unit(port: str, baud: int = 9600) -> dict[str, Any]:
