@@ -28,15 +28,6 @@ EPS = 1e-6
 # A row is violated when beyond its bound by more than this: HiGHS's default primal
 # feasibility tolerance, so that both solvers draw the boundary of feasibility alike.
 PRIMAL_TOL = 1e-7
-_EXIT_INFEASIBLE = -1
-
-
-def daqp_available() -> bool:
-    try:
-        import daqp  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 class CondensedHorizon:

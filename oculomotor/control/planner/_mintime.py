@@ -42,7 +42,8 @@ import numpy as np
 import scipy.sparse
 
 from oculomotor.control.law import LawInfo, LawStatus, StatefulLaw
-from oculomotor.control.planner._feasible import CondensedHorizon, daqp_available
+from oculomotor.control.planner._feasible import CondensedHorizon
+from oculomotor.control.problems._daqp import daqp_available
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.models.plant import AxisKind, TrackingModel
 
