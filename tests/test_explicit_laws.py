@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.optimize
 
 import oculomotor
 from oculomotor.control.cache import DiskCache
@@ -22,6 +21,7 @@ from oculomotor.control.explicit import ExplicitLaw, compile_lp
 from oculomotor.control.law import LawStatus
 from oculomotor.control.laws import LawKind, compile_jobs
 from oculomotor.control.problems import OnlineLP, SolveStatus
+from oculomotor.peers.compare import fixed_input_cost  # the reference LP, first input fixed
 from oculomotor.sim.run import scenario_laws
 from tests.feasible import sample_feasible
 
@@ -41,22 +41,6 @@ def compiled(default_law_cache):
         (job, compile_lp(job.lp, job.lower, job.upper, u_index=job.u_index, cache=cache))
         for job in jobs
     ]
-
-
-def fixed_input_cost(M, p, iu, u):
-    """The LP's optimal cost with its first input fixed to ``u`` (None when infeasible)."""
-    g = M.Gp @ p + M.g0
-    fu, fl = np.isfinite(M.ubg), np.isfinite(M.lbg)
-    A_ub = np.vstack([M.Gz[fu], -M.Gz[fl]])
-    b_ub = np.concatenate([M.ubg[fu] - g[fu], -(M.lbg[fl] - g[fl])])
-    bounds = [
-        (lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
-        for lo, hi in zip(M.lbx, M.ubx, strict=True)
-    ]
-    slack = 1e-9
-    bounds[iu] = (u - slack, u + slack)
-    res = scipy.optimize.linprog(M.c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
-    return None if res.status != 0 else float(res.fun + M.d @ p)
 
 
 def test_every_default_law_compiles_complete(compiled):
