@@ -255,13 +255,21 @@ class RunPlan:
         stop: Callable[[], str | None] | None = None,
         interrupts: tuple[type[BaseException], ...] = (),
         wall0: float | None = None,
+        ready: Callable[[], None] | None = None,
     ) -> RigRun:
         """Run ``rig`` on ``clock`` with ``sinks`` (from :meth:`writing`) and the plan's own
-        (:func:`oculomotor.sim.run.run_rig` says what ``stop`` and ``interrupts`` do)."""
+        (:func:`oculomotor.sim.run.run_rig` says what ``stop``, ``interrupts`` and ``ready``
+        do)."""
         from oculomotor.sim.run import run_rig
 
         return run_rig(
-            rig, clock, (*sinks, *self.sinks), stop=stop, interrupts=interrupts, wall0=wall0
+            rig,
+            clock,
+            (*sinks, *self.sinks),
+            stop=stop,
+            interrupts=interrupts,
+            wall0=wall0,
+            ready=ready,
         )
 
     @contextlib.contextmanager

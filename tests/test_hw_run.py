@@ -5,6 +5,7 @@ or Ctrl-C stops the run and leaves every unit halted."""
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
@@ -95,6 +96,37 @@ def test_ctrl_c_stops_the_run_and_halts_every_unit(two_inprocess_units):
     for emu in emus:
         assert "H" in emu.commands(executed_only=True)[-3:]
         assert _at_rest(emu)
+
+
+class _SlowStart(BaseSink):
+    """A sink that takes ``delay_s`` to start (a recorder opening its file, say) and keeps
+    each eye's pan error to its target at the first frame."""
+
+    def __init__(self, delay_s: float):
+        self.delay_s = delay_s
+        self.first: dict[str, float] = {}
+
+    def on_start(self, info):
+        time.sleep(self.delay_s)
+
+    def on_tick(self, tick):
+        if not self.first:
+            self.first = {e.name: e.state.pan.angle_rad - e.truth[0] for e in tick.eyes}
+
+
+def test_the_first_frame_meets_the_units_on_their_flying_start(two_inprocess_units):
+    """The units run up to pass their start poses at the target's rates at t = 0; the first
+    frame is taken then, however long the run's setup takes (a sink slow to start here). Set
+    up after the run-up, frame 0 found the units 0.25 s x 37.6 deg/s = 9 deg past the target,
+    and a longer setup under load (~60 ms) was enough to start the eye with a saccade that
+    never landed."""
+    urls, _ = two_inprocess_units
+    scenario = load_scenario(TWO_UNITS)
+    slow = _SlowStart(0.25)
+    run = run_hw(scenario, urls, sinks=[slow, _Stop(3)], stream=None)
+    assert run.ended == "interrupted" and set(slow.first) == {"left", "right"}
+    for name, error in slow.first.items():
+        assert abs(error) < math.radians(0.5), (name, math.degrees(error))
 
 
 def test_a_unit_that_stops_answering_ends_the_run_and_halts_the_other(two_inprocess_units):

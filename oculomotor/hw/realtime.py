@@ -550,8 +550,15 @@ def _trap_sigterm(stack: contextlib.ExitStack) -> None:
     stack.callback(lambda: _restore(previous))
 
 
-def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out: Any) -> None:
-    """Slew every unit to where its run-up starts, then run them up to their start rates."""
+def _to_start(
+    units: Mapping[str, PtuUnit],
+    scenario: Any,
+    timeout_s: float,
+    out: Any,
+    n_ticks: int | None = None,
+) -> None:
+    """Slew every unit to where its run-up starts, then run them up to their start rates;
+    returns at the run's t = 0. The run's prediction errors start there, not the slew's."""
     from oculomotor.sim.run import start_states
 
     if out is not None:
@@ -559,7 +566,17 @@ def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out
     ramps = _flying_starts(units, start_states(scenario))
     period = scenario.plant.camera.period_s
     _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, timeout_s)
+    if out is not None:
+        frames = "" if n_ticks is None else f"{n_ticks} frames at "
+        print(
+            f"running {scenario.name} in real time: {frames}{1 / period:g} Hz "
+            "(Ctrl-C stops and halts the units)",
+            file=out,
+            flush=True,
+        )
     _run_up(units, ramps, period)
+    for unit in units.values():
+        unit.driver.clear_prediction_errors()
 
 
 def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | None:
@@ -674,23 +691,19 @@ def run_hw(
         stack.callback(_shutdown, units, halted)
         _trap_sigterm(stack)
         _warm_up(scenario, laws)
-        _to_start(units, scenario, slew_timeout_s, out)
-        for unit in units.values():  # the run's prediction errors, not the slew's
-            unit.driver.clear_prediction_errors()
         following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
         rig = plan.rig(sources=sources or None, actuators=following)
         clock = WallClock(period, rig.n_ticks if duration_s is None else round(duration_s / period))
-        if out is not None:
-            print(
-                f"running {scenario.name} in real time: {clock.n_ticks} frames at "
-                f"{1 / period:g} Hz (Ctrl-C stops and halts the units)",
-                file=out,
-                flush=True,
-            )
         watch = UnitWatch(units, [*files, *plan.sinks])
         stop = functools.partial(_stopped, watch, sources)
+        # everything is set up before the units run up to their start: the run-up ends at the
+        # flying start's t = 0, and the clock's first frame follows at once (setting up after it
+        # started frame 0 with the units 50-100 ms, 2-4 deg, past their start poses)
+        ready = functools.partial(_to_start, units, scenario, slew_timeout_s, out, clock.n_ticks)
         # the loop's start drops the warm-up's saccade plans
-        ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
+        ran = plan.drive(
+            rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS, ready=ready
+        )
         watch.finish(ran.result)
         stats = _unit_stats(units, watch, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the

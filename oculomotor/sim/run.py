@@ -411,20 +411,26 @@ def run_rig(
     stop: Callable[[], str | None] | None = None,
     interrupts: tuple[type[BaseException], ...] = (),
     wall0: float | None = None,
+    ready: Callable[[], None] | None = None,
 ) -> RigRun:
     """Run a rig's loop over ``clock`` with the recording sinks the result is made of, then
     ``sinks``. Watched (``stop`` or ``interrupts`` given), each tick is timed, ``stop()`` after
     each tick may end the run (its text is the ending), and an exception of ``interrupts``
     ends it as "interrupted"; the sinks are told the run ended in either case. ``wall0``: the
-    ``perf_counter`` the result's wall time counts from (default: now)."""
+    ``perf_counter`` the result's wall time counts from (default: now). ``ready()`` is called
+    when everything else is set up, right before the clock's first tick: a real-time runner
+    brings its units to their start there, so that nothing lies between their t = 0 and the
+    first frame (what it raises, even one of ``interrupts``, propagates: no frame has run)."""
     wall0 = time.perf_counter() if wall0 is None else wall0
     trace, log, ranges = TraceSink(), TransitionLog(), RangeSink()
     loop = rig.loop((trace, log, ranges, *sinks))
-    if stop is None and not interrupts:
+    if stop is None and not interrupts and ready is None:
         loop.run(clock, rig.scenario.name)
         return RigRun(result_of(rig, trace, log, ranges, time.perf_counter() - wall0))
     ended, longest = COMPLETED, 0.0
     loop.begin(clock, rig.scenario.name)
+    if ready is not None:
+        ready()
     try:
         for k, t in clock:
             start = time.monotonic()
