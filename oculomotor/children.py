@@ -40,7 +40,7 @@ _PR_SET_PDEATHSIG = 1
 
 def _die_with_parent(parent: int) -> None:
     """A pool worker's initializer (see the module)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # it is born so (_start_all); kept so
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError, TypeError):
             libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
@@ -78,11 +78,35 @@ def worker_pool(
         initargs=(os.getpid(), init, initargs),
     )
     try:
+        _start_all(pool, workers)
         yield pool
     except BaseException:
         end_pool(pool)
         raise
     pool.shutdown(wait=True)
+
+
+def _start_all(pool: ProcessPoolExecutor, workers: int) -> None:
+    """Start every worker now, each born ignoring SIGINT: a spawned worker is a new
+    interpreter that takes a second or more to reach its initializer, and a Ctrl-C to the
+    process group in that second printed a KeyboardInterrupt traceback from it. An ignored
+    signal stays ignored across fork and exec (and Python then installs no handler for it),
+    so the workers are spawned while this process ignores SIGINT; it blocks the signal
+    meanwhile, so that a Ctrl-C of those milliseconds waits (Linux keeps a blocked signal
+    pending whatever its action) and reaches this process's own handler when it is
+    restored. Off the main thread, where the action cannot be changed, the workers start
+    as they come."""
+    main = threading.current_thread() is threading.main_thread()
+    if main:
+        old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        old_action = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        for _ in range(workers):  # a pool spawns a worker per submit while none is idle
+            pool.submit(int)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old_action)
+            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
 
 
 def end_pool(pool: ProcessPoolExecutor) -> None:

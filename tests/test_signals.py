@@ -159,3 +159,35 @@ def test_the_message_names_what_was_written_complete(tmp_path, monkeypatch, caps
     assert code == 130
     assert trace.is_file() and not png.exists()
     assert f"written complete before it: {trace}; nothing else was" in err, err
+
+
+_POOL_THEN_CTRL_C = """
+import os, signal, sys, time
+from oculomotor.children import worker_pool
+with worker_pool(2) as pool:
+    futures = [pool.submit(int) for _ in range(2)]  # both workers exist, starting up
+    time.sleep(float(sys.argv[1]))  # into their imports
+    try:
+        os.killpg(os.getpgid(0), signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+        time.sleep(5)
+    except KeyboardInterrupt:
+        time.sleep(1.5)  # what a worker does with it has time to show
+        os._exit(130)
+"""
+
+
+def test_a_ctrl_c_while_the_workers_start_up_prints_no_traceback():
+    """The group's Ctrl-C right as the pool has spawned its workers, while they are still
+    interpreters starting up (before any initializer of theirs runs): the workers were born
+    ignoring it, so none prints a KeyboardInterrupt traceback, and the parent takes it."""
+    for delay_s in ("0.05", "0.15", "0.3"):
+        done = subprocess.run(
+            [sys.executable, "-c", _POOL_THEN_CTRL_C, delay_s],
+            env=ENV,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            start_new_session=True,
+        )
+        assert done.returncode == 130, (done.returncode, done.stderr[-2000:])
+        assert "Traceback" not in done.stderr, done.stderr[-3000:]
