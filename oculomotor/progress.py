@@ -9,6 +9,10 @@ of them). :func:`progress_bar` picks which.
 :data:`STDERR` means the process's ``sys.stderr`` *when the line is written*. A default of
 ``sys.stderr`` itself would be bound when the module is imported, so a stderr replaced later
 (pytest's capture, a notebook, a caller's redirect) would never see the lines.
+
+:func:`announce_compiles`: numba's kernels are compiled on their first call on a machine
+(``cache=True`` keeps them on disk after), which is silent and took 34 s before the first
+``oculomotor detect`` printed anything; one line now says so when a compile begins.
 """
 
 from __future__ import annotations
@@ -34,6 +38,45 @@ def resolve(stream: Stream) -> TextIO | None:
 
 
 LOG_INTERVAL_S = 5.0
+
+
+COMPILE_NOTICE = (
+    "  compiling numba kernels ({name}) for their first use on this machine: seconds to a "
+    "minute, once (numba's disk cache keeps them)"
+)
+_compiles: list[Any] = []  # the listener, once registered in this process
+
+
+def announce_compiles(stream: Stream = STDERR) -> None:
+    """Write :data:`COMPILE_NOTICE` on ``stream`` when the first of the package's numba
+    kernels is compiled in this process (a kernel loaded from numba's disk cache is no compile:
+    nothing is written). Called by the modules that define kernels, after ``import numba``;
+    idempotent."""
+    if _compiles:
+        return
+    from numba.core import event
+
+    class _Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev: Any) -> None:
+            py_func: Any = getattr(ev.data.get("dispatcher"), "py_func", None)
+            module = getattr(py_func, "__module__", "") or ""
+            if self.said or py_func is None or not module.startswith("oculomotor."):
+                return
+            self.said = True
+            out = resolve(stream)
+            if out is not None:
+                with contextlib.suppress(OSError, ValueError):
+                    out.write(COMPILE_NOTICE.format(name=f"{module}.{py_func.__name__}") + "\n")
+                    out.flush()
+
+        def on_end(self, ev: Any) -> None:
+            pass
+
+    listener = _Notice()
+    event.register("numba:compile", listener)
+    _compiles.append(listener)
 
 
 def is_terminal(stream: Any) -> bool:

@@ -92,3 +92,34 @@ def test_the_pool_bar_gives_no_estimate_from_a_law_count():
     clock.t = 10.0
     bar.update(2)
     assert "left" not in out.getvalue()
+
+
+_COMPILE_ONE_KERNEL = """
+import numpy as np
+from oculomotor.control.explicit import _fastloc
+H = np.eye(2); h = np.ones(2)
+assert _fastloc._holds(H, h, 0, 2, np.zeros(2), 0.0)
+assert _fastloc._holds(H, h, 0, 2, np.zeros(2), 0.0)  # compiled once: no second line
+"""
+
+
+def test_a_first_numba_compile_says_so_once_and_a_cached_kernel_says_nothing(tmp_path):
+    """A fresh machine compiles the kernels on their first call (34 s before the first
+    ``oculomotor detect`` printed anything): one line says so; the same kernel loaded from
+    numba's disk cache next time writes nothing."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT), NUMBA_CACHE_DIR=str(tmp_path))
+
+    def stderr() -> str:
+        done = subprocess.run(
+            [sys.executable, "-c", _COMPILE_ONE_KERNEL], env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr
+        return done.stderr
+
+    first = stderr().splitlines()
+    notices = [line for line in first if "compiling numba kernels" in line]
+    assert notices == [
+        "  compiling numba kernels (oculomotor.control.explicit._fastloc._holds) for their "
+        "first use on this machine: seconds to a minute, once (numba's disk cache keeps them)"
+    ], first
+    assert "compiling" not in stderr()  # from the cache now

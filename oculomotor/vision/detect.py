@@ -50,6 +50,9 @@ from numpy.typing import NDArray
 from oculomotor.errors import ConfigError
 from oculomotor.models import kinematics as kin
 from oculomotor.models.kinematics import Pinhole
+from oculomotor.progress import announce_compiles
+
+announce_compiles()  # one line on stderr when a kernel below is compiled, not loaded
 
 _PAD_PX = 6  # window margin around a blob (the background ring reaches 5 px out)
 _INNER_KERNEL = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))  # weights: blob + 2 px

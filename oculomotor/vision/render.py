@@ -67,6 +67,9 @@ from numpy.typing import NDArray
 from oculomotor import values as v
 from oculomotor.errors import ConfigError
 from oculomotor.models.kinematics import Pinhole
+from oculomotor.progress import announce_compiles
+
+announce_compiles()  # one line on stderr when a kernel below is compiled, not loaded
 
 DISC_KINDS = ("target", "distractor")
 DISC_SHAPES = ("disc", "square", "ring")

@@ -25,6 +25,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from oculomotor.progress import announce_compiles
+
+announce_compiles()  # one line on stderr when a kernel below is compiled, not loaded
+
 _F64 = np.dtype(np.float64)
 # What the kernel says besides a law index k >= 0 (the law that holds p).
 NONE = -1  # no law holds p

@@ -46,6 +46,9 @@ from oculomotor.control.planner._feasible import CondensedHorizon
 from oculomotor.control.problems._daqp import daqp_available
 from oculomotor.control.tuning import SaccadeTuning
 from oculomotor.models.plant import AxisKind, TrackingModel
+from oculomotor.progress import announce_compiles
+
+announce_compiles()  # one line on stderr when a kernel below is compiled, not loaded
 
 INF = math.inf
 # A planned state matches the state the law is asked about when every component agrees to this
