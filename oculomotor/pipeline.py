@@ -80,22 +80,88 @@ class Outputs:
 
 def check_display(environ: Mapping[str, str] | None = None, platform: str | None = None) -> None:
     """``--spawn`` needs a display to show its viewer: on Linux and the BSDs, ``$DISPLAY`` or
-    ``$WAYLAND_DISPLAY``. Without one the viewer cannot start and the run used to end after
-    its whole length in a gRPC timeout reported as a bug (exit 4); now it is refused before any
-    work, as the environment it is (ConfigError, exit 2, one line)."""
+    ``$WAYLAND_DISPLAY``, with a server answering on it. Without one the viewer cannot start
+    and the run used to end after its whole length in a gRPC timeout reported as a bug (exit
+    4); a display set but dead (an X server gone, a stale ``$DISPLAY`` from another session)
+    did the same. Both are refused before any work, as the environment they are (ConfigError,
+    exit 2, one line)."""
     import sys
 
     env = os.environ if environ is None else environ
     plat = sys.platform if platform is None else platform
     if not plat.startswith(("linux", "freebsd", "openbsd", "netbsd")):
         return  # macOS and Windows always have their window server
+    hint = "write the recording with --rrd FILE and open it with `rerun FILE` where there is one"
     if not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")):
         raise ConfigError(
-            "expected a display to show the viewer in ($DISPLAY or $WAYLAND_DISPLAY), got "
-            "none; write the recording with --rrd FILE and open it with `rerun FILE` where "
-            "there is one",
+            f"expected a display to show the viewer in ($DISPLAY or $WAYLAND_DISPLAY), got "
+            f"none; {hint}",
             key="--spawn",
         )
+    dead = [why for why in (_x_display_dead(env), _wayland_display_dead(env)) if why]
+    if len(dead) == bool(env.get("DISPLAY")) + bool(env.get("WAYLAND_DISPLAY")):
+        raise ConfigError(
+            f"expected a display server answering to show the viewer in, got {'; '.join(dead)}; "
+            f"{hint}",
+            key="--spawn",
+        )
+
+
+def _connects(family: int, address: Any) -> str | None:
+    """None when a server accepts a connection at ``address``, else why not (at most 1 s)."""
+    import socket
+
+    try:
+        with socket.socket(family, socket.SOCK_STREAM) as sock:
+            sock.settimeout(1.0)
+            sock.connect(address)
+        return None
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+
+
+def _x_display_dead(env: Mapping[str, str]) -> str | None:
+    """Why ``$DISPLAY`` has no X server answering (None: one answers, or it is not set).
+    ``[host]:N[.screen]``: no host is the local socket ``/tmp/.X11-unix/XN`` (also in Linux's
+    abstract namespace), a host its TCP port 6000 + N (an ssh-forwarded ``localhost:10``)."""
+    import socket
+
+    display = env.get("DISPLAY", "")
+    if not display:
+        return None
+    host, sep, rest = display.rpartition(":")
+    number = rest.split(".")[0]
+    if not sep or not number.isdigit():
+        return f"$DISPLAY={display!r}, which names no display (expected [host]:N[.screen])"
+    if host.startswith("/"):  # a launchd-style socket path (XQuartz)
+        why = _connects(socket.AF_UNIX, display.rsplit(":", 1)[0])
+        return None if why is None else f"$DISPLAY={display!r} ({host}: {why})"
+    if host in ("", "unix"):
+        path = f"/tmp/.X11-unix/X{number}"
+        if _connects(socket.AF_UNIX, "\0" + path) is None:
+            return None
+        why = _connects(socket.AF_UNIX, path)
+        return None if why is None else f"$DISPLAY={display!r} ({path}: {why})"
+    why = _connects(socket.AF_INET, (host, 6000 + int(number)))
+    return None if why is None else f"$DISPLAY={display!r} ({host}:{6000 + int(number)}: {why})"
+
+
+def _wayland_display_dead(env: Mapping[str, str]) -> str | None:
+    """Why ``$WAYLAND_DISPLAY`` has no compositor answering (None: one answers, or it is not
+    set): its socket, an absolute path or one in ``$XDG_RUNTIME_DIR``."""
+    import socket
+
+    name = env.get("WAYLAND_DISPLAY", "")
+    if not name:
+        return None
+    if name.startswith("/"):
+        path = name
+    elif env.get("XDG_RUNTIME_DIR"):
+        path = os.path.join(env["XDG_RUNTIME_DIR"], name)
+    else:
+        return f"$WAYLAND_DISPLAY={name!r} without $XDG_RUNTIME_DIR to find its socket in"
+    why = _connects(socket.AF_UNIX, path)
+    return None if why is None else f"$WAYLAND_DISPLAY={name!r} ({path}: {why})"
 
 
 @dataclass(frozen=True)

@@ -96,8 +96,7 @@ def test_the_readme_lists_every_option_of_every_command():
 def test_a_missing_display_is_bad_input(capsys):
     with pytest.raises(ConfigError, match="--spawn"):
         check_display({}, "linux")
-    check_display({"DISPLAY": ":0"}, "linux")
-    check_display({}, "darwin")
+    check_display({}, "darwin")  # (a display set and answering: the test below)
     import os
 
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
@@ -106,6 +105,42 @@ def test_a_missing_display_is_bad_input(capsys):
     assert main(["run", str(scenario), "--spawn"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "display" in err
+
+
+def test_a_display_set_but_dead_is_bad_input_at_once(tmp_path, monkeypatch, capsys):
+    """A $DISPLAY or $WAYLAND_DISPLAY with no server answering (an X server gone, a stale
+    variable) fails fast with exit 2 and one line naming it, not after the run in a gRPC
+    timeout; one that answers passes."""
+    import socket
+    import time
+
+    free = next(n for n in range(90, 200) if not Path(f"/tmp/.X11-unix/X{n}").exists())
+    for env in ({"DISPLAY": f":{free}"}, {"DISPLAY": f"unix:{free}.0"}, {"DISPLAY": "nohost"},
+                {"WAYLAND_DISPLAY": "wayland-x", "XDG_RUNTIME_DIR": str(tmp_path)},
+                {"WAYLAND_DISPLAY": "wayland-x"}):  # fmt: skip
+        with pytest.raises(ConfigError, match=r"--spawn.*DISPLAY"):
+            check_display(env, "linux")
+    with socket.socket(socket.AF_UNIX) as server:  # a compositor that answers
+        server.bind(str(tmp_path / "wayland-1"))
+        server.listen()
+        check_display({"WAYLAND_DISPLAY": "wayland-1", "XDG_RUNTIME_DIR": str(tmp_path)}, "linux")
+        check_display({"WAYLAND_DISPLAY": str(tmp_path / "wayland-1"), "DISPLAY": f":{free}"},
+                      "linux")  # fmt: skip
+    with socket.socket() as server:  # an X server over TCP (ssh's forwarding: localhost:10)
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        port = server.getsockname()[1]
+        if port > 6000:
+            check_display({"DISPLAY": f"127.0.0.1:{port - 6000}"}, "linux")
+    monkeypatch.setattr("sys.platform", "linux")
+    monkeypatch.setenv("DISPLAY", f":{free}")
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    scenario = ROOT / "scenarios" / "paper" / "accel-60.toml"
+    t0 = time.monotonic()
+    assert main(["run", str(scenario), "--spawn"]) == 2
+    assert time.monotonic() - t0 < 10.0
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"$DISPLAY=':{free}'" in err, err
 
 
 def test_hw_writes_the_figure_and_the_trace_a_run_writes(tmp_path, capsys):
