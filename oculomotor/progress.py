@@ -87,6 +87,20 @@ def is_terminal(stream: Any) -> bool:
         return False
 
 
+UNSIZED_COLUMNS, UNSIZED_ROWS = 80, 24  # a bar's room on a terminal that gives none
+
+
+def terminal_columns(stream: Any) -> int:
+    """The width of the terminal ``stream`` writes to; 0 when it says none (a pty whose
+    window size was never set reports 0 x 0) or cannot be asked."""
+    import os
+
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, ValueError, OSError):
+        return 0
+
+
 class LogBar:
     """A progress bar as plain log lines (the part of tqdm's interface the package uses:
     ``update``, ``n``, ``set_postfix_str``, ``write``, ``close``, a context manager)."""
@@ -205,7 +219,12 @@ def progress_bar(
 
         if not eta:
             kwargs["bar_format"] = "{desc}: {n_fmt}/{total_fmt}{unit} [{elapsed}{postfix}]"
-        return tqdm(desc=desc, file=stream, dynamic_ncols=True, **kwargs)
+        if terminal_columns(stream) > 0:
+            return tqdm(desc=desc, file=stream, dynamic_ncols=True, **kwargs)
+        # a pty with no window size (a container's `exec -t`, `script`, some CI runners): tqdm
+        # would size its bar to 0 columns, and on sys.stderr take -1 rows, room for no bar:
+        # it drew nothing at all (110 s of a first build)
+        return tqdm(desc=desc, file=stream, ncols=UNSIZED_COLUMNS, nrows=UNSIZED_ROWS, **kwargs)
     keep = {k: kwargs[k] for k in ("total", "unit", "initial") if k in kwargs}
     return LogBar(stream, desc, eta=eta, **keep)
 

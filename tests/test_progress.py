@@ -123,3 +123,50 @@ def test_a_first_numba_compile_says_so_once_and_a_cached_kernel_says_nothing(tmp
         "first use on this machine: seconds to a minute, once (numba's disk cache keeps them)"
     ], first
     assert "compiling" not in stderr()  # from the cache now
+
+
+def _on_a_pty_without_a_size(argv: list[str]) -> tuple[int, str]:
+    """Run ``argv`` with stdin, stdout and stderr on a new pty whose window size is never set
+    (0 x 0, as ``docker exec -t`` and some CI runners give); its exit code and all it wrote."""
+    import fcntl
+    import pty
+    import select
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    assert struct.unpack("HHHH", fcntl.ioctl(slave, termios.TIOCGWINSZ, b"\0" * 8))[:2] == (0, 0)
+    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
+    env["PYTHONPATH"] = str(ROOT)
+    proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, env=env)
+    os.close(slave)
+    chunks = []
+    while True:
+        ready, _, _ = select.select([master], [], [], 0.2)
+        if ready:
+            try:
+                data = os.read(master, 65536)
+            except OSError:  # the other end closed
+                break
+            if not data:
+                break
+            chunks.append(data)
+        elif proc.poll() is not None:
+            break
+    os.close(master)
+    return proc.wait(), b"".join(chunks).decode("utf-8", "replace")
+
+
+def test_a_pty_without_a_window_size_draws_the_bar_and_the_table():
+    """tqdm sizes its bar from the terminal: on a pty that gives 0 columns it drew nothing (a
+    first build showed nothing for 110 s). The bar is now drawn 80 wide, and the summary
+    table whole."""
+    scenario = ROOT / "scenarios" / "paper" / "accel-60.toml"
+    code, text = _on_a_pty_without_a_size([sys.executable, "-m", "oculomotor.cli", "run",
+                                           str(scenario)])  # fmt: skip
+    assert code == 0, text
+    redraws = [part for line in text.split("\n") for part in line.split("\r") if part.strip()]
+    bars = [part for part in redraws if "simulating" in part]
+    assert bars and "68/68" in bars[-1], text
+    assert all(len(part) <= 80 for part in bars), bars
+    assert "PASSED" in text and "accel-60" in text, text  # the summary, after the bar
