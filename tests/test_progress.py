@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from oculomotor.progress import LOG_INTERVAL_S, LogBar, progress_bar
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,8 +84,64 @@ def test_a_law_built_in_a_worker_reports_its_regions(tmp_path, monkeypatch):
         == "saccade-N1-pan"
     )
     got = [q.get_nowait() for _ in range(q.qsize())]
-    assert got and all(label == "saccade-N1-pan" for label, _ in got)
-    assert got[-1][1] == 28  # the N1 law's regions
+    assert got and all(label == "saccade-N1-pan" for label, _, _ in got)
+    assert got[0] == ("saccade-N1-pan", "regions", 1)  # its first region at once
+    assert got[-1] == ("saccade-N1-pan", "tree", 28)  # all its regions found
+
+
+def _replayed(processes: int | None = None) -> tuple[float, dict[float, float]]:
+    """The recorded build (tests/data/build_events.json) fed again to a BuildEstimate on its
+    own clock: its length, and the total it said at 25, 50 and 75 % of it."""
+    import json
+
+    from oculomotor.control.build_eta import BuildEstimate
+
+    rec = json.loads((ROOT / "tests" / "data" / "build_events.json").read_text())
+    clock = Clock()
+    est = BuildEstimate([tuple(x) for x in rec["laws"]], processes or rec["processes"], clock)
+    total, said, marks = rec["total_s"], {}, [0.25, 0.5, 0.75]
+    for t, call, *args in rec["events"]:
+        while marks and t > marks[0] * total:
+            clock.t = marks[0] * total
+            left = est.seconds_left()
+            assert left is not None
+            said[marks.pop(0)] = clock.t + left
+        clock.t = t
+        getattr(est, call)(*args)
+    assert est.regions_found == est.regions_expected == 7240 and est.seconds_left() == 0.0
+    return total, said
+
+
+def test_the_first_builds_estimate_is_within_2x_from_a_quarter_of_the_way():
+    """The default tuning's first build, as recorded on 2 busy cores (155 s): the total the
+    estimate says at 25, 50 and 75 % of the way (measured: 1.18x, 1.10x, 1.06x). The law
+    count's estimate was 12x off a quarter of the way."""
+    total, said = _replayed()
+    for mark, told in said.items():
+        assert total / 1.5 <= told <= total * 1.5, (mark, told, total)
+    assert said[0.75] <= said[0.25]  # it converges
+
+
+def test_the_estimate_lays_the_work_left_out_on_the_processes():
+    """One process left at work is not two: with one law running and none waiting, the time
+    left is that law's, whatever the processes; laws waiting go to the first one free."""
+    from oculomotor.control.build_eta import BuildEstimate
+
+    clock = Clock()
+    laws = [("big", "saccade", 3), ("small", "saccade", 1)]
+    two = BuildEstimate(laws, 2, clock)
+    one = BuildEstimate(laws, 1, clock)
+    for est in (two, one):
+        est.report("big", "regions", 1)
+        est.report("small", "regions", 1)
+    clock.t = 10.0
+    for est in (two, one):
+        est.report("big", "regions", 1147)  # half its expected 2294
+        est.report("small", "tree", 28)
+        est.ended("small")
+    a, b = two.seconds_left(), one.seconds_left()
+    assert a is not None and b is not None and a == pytest.approx(b)
+    assert two.regions_expected == 2294 + 28 and two.regions_found == 1147 + 28
 
 
 def test_the_pool_bar_gives_no_estimate_from_a_law_count():

@@ -33,6 +33,7 @@ import dataclasses
 import enum
 import functools
 import logging
+import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -42,6 +43,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from oculomotor.arguments import expect_instance, expect_stream
+from oculomotor.control.build_eta import BuildEstimate
 from oculomotor.control.cache import DiskCache
 from oculomotor.control.explicit import (
     CompiledLP,
@@ -377,18 +379,20 @@ def _build_in_worker(
     folder: str,
     regions: Any = None,
 ) -> str:
-    """A worker process: build one law (and its tree) into the cache folder; the regions
-    found so far go to the ``regions`` queue (default: the pool's) as (label, count), at
-    most twice a second."""
+    """A worker process: build one law (and its tree) into the cache folder; what it does
+    goes to the ``regions`` queue (default: the pool's) as ``(label, stage, regions)``: its
+    first region at once (the solver has begun: the set-up before it is no measure of the
+    law), the regions found so far at most twice a second, and ``("tree", n)`` when its ``n``
+    regions are all found (:class:`~oculomotor.control.build_eta.BuildEstimate` reads them)."""
     jobs = {j.label: j for j in compile_jobs(plant, pursuit, saccade)}
-    last = [0.0]
+    last = [-math.inf]
     regions = _REGIONS if regions is None else regions
 
     def report(n: int, pending: int) -> None:
         now = time.monotonic()
-        if regions is not None and now - last[0] >= 0.5:
+        if regions is not None and (now - last[0] >= 0.5 or pending == 0):
             last[0] = now
-            regions.put((label, n))
+            regions.put((label, "tree" if pending == 0 else "regions", n))
 
     _explicit(jobs[label], DiskCache(Path(folder)), None, on_regions=report)
     return label
@@ -446,8 +450,8 @@ def _pool_bar(out: TextIO | None, n_laws: int, n: int) -> Any:
         return None
     from oculomotor.progress import progress_bar
 
-    # no estimate of the time left: laws differ 100-fold in cost (1,900 regions against 28),
-    # so one from the laws done was 12x off a quarter of the way (measured: 278 s for 22 s)
+    # no estimate from the count of laws (they differ 100-fold in cost: one from the laws done
+    # was 12x off a quarter of the way); the postfix has build_eta's, from the regions
     return progress_bar(
         out,
         total=n_laws,
@@ -494,7 +498,12 @@ def _build_in_pool(
     from oculomotor.children import worker_pool
 
     done: list[str] = []
-    found: dict[str, int] = {}  # label -> regions found so far (the work done, shown)
+    horizons = {LawKind.PURSUIT: pursuit.horizon, LawKind.FALLBACK: saccade.fallback_n}
+    estimate = BuildEstimate(
+        [(j.label, j.kind.value, j.horizon or horizons[j.kind]) for j in missing],
+        n,
+        time.monotonic,
+    )
     queue = multiprocessing.get_context("spawn").Queue()
     # its builders end with this process; each reports its regions on the queue
     with worker_pool(n, _set_regions_queue, (queue,)) as pool:
@@ -509,16 +518,23 @@ def _build_in_pool(
             ready, pending = concurrent.futures.wait(
                 pending, timeout=1.0, return_when=concurrent.futures.FIRST_COMPLETED
             )
-            for f in ready:
-                done.append(f.result())
             with contextlib.suppress(queues.Empty):
                 while True:
-                    label, count = queue.get_nowait()
-                    found[label] = max(found.get(label, 0), count)
+                    estimate.report(*queue.get_nowait())
+            for f in ready:
+                done.append(f.result())
+                estimate.ended(done[-1])
             if bar is not None:
-                bar.set_postfix_str(f"{sum(found.values())} regions found", refresh=False)
+                bar.set_postfix_str(_estimate_text(estimate), refresh=False)
                 bar.update(len(ready))
     return done
+
+
+def _estimate_text(estimate: BuildEstimate) -> str:
+    """The bar's postfix: the regions found of those expected, and the time left."""
+    left = estimate.seconds_left()
+    text = f"{estimate.regions_found} of about {estimate.regions_expected} regions"
+    return text if left is None else f"{text}, about {left:.0f} s left"
 
 
 def compile_explicit(
