@@ -183,14 +183,19 @@ def test_a_first_numba_compile_says_so_once_and_a_cached_kernel_says_nothing(tmp
     assert "compiling" not in stderr()  # from the cache now
 
 
-def _on_a_pty_without_a_size(argv: list[str]) -> tuple[int, str]:
+def _on_a_pty_without_a_size(
+    argv: list[str], until: str | None = None, within_s: float = 120.0
+) -> tuple[int, str]:
     """Run ``argv`` with stdin, stdout and stderr on a new pty whose window size is never set
-    (0 x 0, as ``docker exec -t`` and some CI runners give); its exit code and all it wrote."""
+    (0 x 0, as ``docker exec -t`` and some CI runners give); its exit code and all it wrote
+    (``until``: ended by SIGTERM once it has written this, or ``within_s`` have passed)."""
     import fcntl
     import pty
     import select
+    import signal
     import struct
     import termios
+    import time
 
     master, slave = pty.openpty()
     assert struct.unpack("HHHH", fcntl.ioctl(slave, termios.TIOCGWINSZ, b"\0" * 8))[:2] == (0, 0)
@@ -198,9 +203,14 @@ def _on_a_pty_without_a_size(argv: list[str]) -> tuple[int, str]:
     env["PYTHONPATH"] = str(ROOT)
     proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, env=env)
     os.close(slave)
-    chunks = []
+    chunks: list[bytes] = []
+    t0 = time.monotonic()
     while True:
-        ready, _, _ = select.select([master], [], [], 0.2)
+        text = b"".join(chunks).decode("utf-8", "replace")
+        if until is not None and (until in text or time.monotonic() - t0 > within_s):
+            proc.send_signal(signal.SIGTERM)
+            until = None
+        ready, _, _ = select.select([master], [], [], 0.05)
         if ready:
             try:
                 data = os.read(master, 65536)
@@ -228,3 +238,32 @@ def test_a_pty_without_a_window_size_draws_the_bar_and_the_table():
     assert bars and "68/68" in bars[-1], text
     assert all(len(part) <= 80 for part in bars), bars
     assert "PASSED" in text and "accel-60" in text, text  # the summary, after the bar
+
+
+def test_the_first_builds_bar_is_up_before_any_law_is_built_in_a_file_and_on_a_pty(tmp_path):
+    """From an empty cache, the build's bar is written as the pool starts, before any law has
+    a region, redirected into a file and on a pty without a size (on a pty it once showed
+    nothing for 110 s, and a law count sat at 0/7 for 51 s). Measured: up 3.6 s after the
+    command started at a load of 5 on 2 cores (imports and the LPs' set-up before it); the
+    time is not asserted here, where other work's share of the cores sets it (imports alone
+    took 21 s at a load of 10)."""
+    import signal
+    import time
+
+    scenario = ROOT / "scenarios" / "paper" / "sinusoid-0.60hz.toml"
+    argv = [sys.executable, "-m", "oculomotor.cli", "compile", str(scenario), "--workers", "2"]
+    log = tmp_path / "err.log"
+    with log.open("w") as err:
+        t0 = time.monotonic()
+        proc = subprocess.Popen([*argv, "--cache", str(tmp_path / "file")], stdout=err,
+                                stderr=err, env=dict(os.environ, PYTHONPATH=str(ROOT)))  # fmt: skip
+        while "building 7 laws on 2 processes" not in log.read_text():
+            assert time.monotonic() - t0 < 120.0, log.read_text()  # a hang, not a slow start
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait() == 143
+    bar = next(line for line in log.read_text().splitlines() if "building 7 laws" in line)
+    assert bar == "  building 7 laws on 2 processes: 0/7 laws (0 %), 0.0 s", bar
+    code, text = _on_a_pty_without_a_size([*argv, "--cache", str(tmp_path / "pty")],
+                                          until="building 7 laws")  # fmt: skip
+    assert "building 7 laws on 2 processes: 0/7 laws [00:00]" in text and code == 143, text
