@@ -105,8 +105,11 @@ class BuildEstimate:
     def report(self, label: str, stage: str, regions: int) -> None:
         """A worker's report: ``stage`` ``"regions"`` (still finding them; the first report
         starts the law) or ``"tree"`` (its ``regions`` are all found, its tree is being
-        built)."""
-        law = self._laws[label]
+        built). A label not in the build is no part of the estimate (its bar must not end
+        a build)."""
+        law = self._laws.get(label)
+        if law is None:
+            return
         now = self.clock()
         if law.started_s is None:
             law.started_s = now
@@ -119,7 +122,9 @@ class BuildEstimate:
             law.expected = law.found / OUTGROWN
 
     def ended(self, label: str) -> None:
-        law = self._laws[label]
+        law = self._laws.get(label)
+        if law is None:
+            return
         now = self.clock()
         law.started_s = now if law.started_s is None else law.started_s
         law.ended_s = now
