@@ -89,14 +89,14 @@ def test_a_law_built_in_a_worker_reports_its_regions(tmp_path, monkeypatch):
     assert got[-1] == ("saccade-N1-pan", "tree", 28)  # all its regions found
 
 
-def _replayed(processes: int | None = None) -> tuple[float, dict[float, float]]:
-    """The recorded build (tests/data/build_events.json) fed again to a BuildEstimate on its
-    own clock: its length, and the total it said at 25, 50 and 75 % of it."""
+def _replayed(name: str, processes: int | None = None) -> tuple[float, dict[float, float]]:
+    """A recorded build (tests/data/NAME) fed again to a BuildEstimate on its own clock: its
+    length, and the total it said at 25, 50 and 75 % of it."""
     import json
 
     from oculomotor.control.build_eta import BuildEstimate
 
-    rec = json.loads((ROOT / "tests" / "data" / "build_events.json").read_text())
+    rec = json.loads((ROOT / "tests" / "data" / name).read_text())
     clock = Clock()
     est = BuildEstimate([tuple(x) for x in rec["laws"]], processes or rec["processes"], clock)
     total, said, marks = rec["total_s"], {}, [0.25, 0.5, 0.75]
@@ -112,14 +112,16 @@ def _replayed(processes: int | None = None) -> tuple[float, dict[float, float]]:
     return total, said
 
 
-def test_the_first_builds_estimate_is_within_2x_from_a_quarter_of_the_way():
-    """The default tuning's first build, as recorded on 2 busy cores (155 s): the total the
-    estimate says at 25, 50 and 75 % of the way (measured: 1.18x, 1.10x, 1.06x). The law
-    count's estimate was 12x off a quarter of the way."""
-    total, said = _replayed()
+@pytest.mark.parametrize("name", ["build_events.json", "build_events_2.json"])
+def test_the_first_builds_estimate_is_within_2x_from_a_quarter_of_the_way(name):
+    """The default tuning's first build, as recorded twice on 2 busy cores (155 s, 146 s; the
+    estimate's constants were set from the first): the total the estimate says at 25, 50 and
+    75 % of the way (1.18x, 1.10x, 1.06x; 0.98x, 1.10x, 1.00x). The law count's estimate was
+    12x off a quarter of the way."""
+    total, said = _replayed(name)
     for mark, told in said.items():
         assert total / 1.5 <= told <= total * 1.5, (mark, told, total)
-    assert said[0.75] <= said[0.25]  # it converges
+    assert abs(said[0.75] - total) <= abs(said[0.25] - total)  # it converges
 
 
 def test_the_estimate_lays_the_work_left_out_on_the_processes():
