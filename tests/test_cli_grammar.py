@@ -154,5 +154,7 @@ def test_hw_writes_the_figure_and_the_trace_a_run_writes(tmp_path, capsys):
                  "--trace", str(trace), "--figure", str(figure)])  # fmt: skip
     out = json.loads(capsys.readouterr().out)
     assert code in (0, 1) and out["trace"] == str(trace) and out["figure"] == str(figure)
-    assert pq.read_table(trace).num_rows == 30
+    # a row per tick run (a loaded machine may drop a frame it cannot run on time)
+    ticks = out["hardware"]["ticks"]
+    assert pq.read_table(trace).num_rows == ticks and ticks + out["hardware"]["dropped_frames"] == 30
     assert figure.read_bytes()[:5] in (b"<?xml", b"<svg ")
