@@ -15,7 +15,14 @@ import numpy as np
 
 from oculomotor.control.cache import DiskCache, cache_key
 from oculomotor.control.explicit._compiled import CompiledLP
-from oculomotor.control.explicit._fastloc import LANDED, LawPart, LawTable, TreeArrays
+from oculomotor.control.explicit._fastloc import (
+    _F64,
+    LANDED,
+    LawPart,
+    LawTable,
+    TreeArrays,
+    evaluate_flat,
+)
 from oculomotor.control.explicit._pointloc import TREE_VERSION, HyperplaneTree, hull_rows
 from oculomotor.control.law import LawInfo, LawStatus
 from oculomotor.control.polytope import Polytope
@@ -174,6 +181,7 @@ class ExplicitLaw:
         )
         self.table = LawTable([self.part], tol=self.locator.tol)
         self._fast = self.table.kernel_call
+        self._kernel_args = self.table.kernel_args
 
     def _pin(self, p: np.ndarray) -> np.ndarray:
         """A copy of ``p`` with the parameters the LP ignores set to the box centre (and,
@@ -199,7 +207,12 @@ class ExplicitLaw:
         return self(p)[1].status is LawStatus.OPTIMAL
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        k, u, cost = self._fast(p)
+        # the table's kernel_call written in: a frame less on the per-tick path
+        F, J, shape = self._kernel_args
+        if type(p) is np.ndarray and p.dtype is _F64 and p.shape == shape:
+            k, _, u, cost = evaluate_flat(p, F, J)
+        else:
+            k, u, cost = self._fast(p)
         if k >= 0:
             return u, LawInfo(_OPTIMAL, self.horizon, cost)
         if self.backstop is not None:
@@ -269,8 +282,13 @@ class ExplicitMinTimeSaccadeLaw:
         return None
 
     def __call__(self, p: np.ndarray) -> tuple[float, LawInfo]:
-        if self.table is not None:
-            k, u, cost = self.table.kernel_call(p)
+        table = self.table
+        if table is not None:
+            F, J, shape = table.kernel_args
+            if type(p) is np.ndarray and p.dtype is _F64 and p.shape == shape:
+                k, _, u, cost = evaluate_flat(p, F, J)
+            else:
+                k, u, cost = table.kernel_call(p)
             if k >= 0:
                 if k < len(self._horizon_of):
                     return u, LawInfo(LawStatus.OPTIMAL, self._horizon_of[k], cost)

@@ -33,6 +33,10 @@ LANDED = -2  # p[:n_landing] is in the landing set (checked before any law)
 # tolerance and the hull rows' own (1e-7), so the hull never rejects a point that some
 # region would hold.
 HULL_MARGIN = 1e-6
+# The float arrays of a LawTable (see evaluate_flat) and the entries of their offsets, which
+# open the int buffer.
+N_FLOAT_ARRAYS = 17
+N_FLOAT_OFFSETS = 3 * N_FLOAT_ARRAYS
 
 
 @numba.njit(cache=True, nogil=True)
@@ -79,9 +83,7 @@ def locate_kernel(q: np.ndarray, root: int, forest: tuple, tol: float) -> int:
 # the buffers and the working point q, which helpers would each take as arguments.
 # long: the per-tick compiled kernel, its steps sharing the buffer offsets (see above)
 @numba.njit(cache=True, nogil=True)
-def evaluate_flat(
-    p: np.ndarray, F: np.ndarray, J: np.ndarray, fo: np.ndarray, io: np.ndarray, tol: float
-) -> tuple[int, int, float, float]:
+def evaluate_flat(p: np.ndarray, F: np.ndarray, J: np.ndarray) -> tuple[int, int, float, float]:
     """``(k, region, u, cost)``: the first law ``k`` of a :class:`LawTable` whose region holds
     ``p``, or ``k`` = :data:`NONE` / :data:`LANDED` (then region -1 and u = 0).
 
@@ -93,10 +95,13 @@ def evaluate_flat(
     not there); then the law's tree is descended and the leaf's candidates, lowest index
     first, are tested. A parameter with a NaN entry is held by no law.
 
-    The table is one float buffer ``F`` and one int buffer ``J`` (``fo``/``io`` hold
-    ``(start, rows, cols)`` per array), indexed in place: a compiled call's dispatch costs
-    ~0.1 us per argument, and the 28 separate arrays this replaced cost 3 us of a 3.2 us call
-    (views cut from a buffer inside the kernel would cost as much again).
+    The table is one float buffer ``F`` and one int buffer ``J``, indexed in place: a compiled
+    call's dispatch costs ~0.1-0.2 us per argument, and the 28 separate arrays this replaced
+    cost 3 us of a 3.2 us call (views cut from a buffer inside the kernel would cost as much
+    again). ``J`` opens with the offsets, ``(start, rows, cols)`` per array: the float
+    arrays' (:data:`N_FLOAT_OFFSETS` entries, ``fo``), then the int arrays' (``io``, starts
+    counted from the start of ``J``); ``F[0]`` is the region test's tolerance. Carrying them in
+    the buffers instead of as three more arguments takes ~0.4 us off a ~2.4 us call.
 
     Float arrays: 0 landing rows, 1 landing bounds, 2/3 domain lower/upper, 4/5/6 per-law box
     lower/upper/mid, 7/8 hull rows/bounds, 9/10 node normals/offsets, 11/12 region rows/bounds,
@@ -107,6 +112,9 @@ def evaluate_flat(
     for j in range(d):
         if p[j] != p[j]:  # NaN would slip through every comparison below
             return NONE, -1, 0.0, 0.0
+    fo = J[:N_FLOAT_OFFSETS]
+    io = J[N_FLOAT_OFFSETS:]
+    tol = F[0]
     la, n_land, land_cols, lb = fo[0], fo[1], fo[2], fo[3]
     if n_land > 0:
         landed = True
@@ -176,9 +184,12 @@ def evaluate_flat(
     return NONE, -1, 0.0, 0.0
 
 
-def _pack(arrays: Sequence[np.ndarray], dtype: type) -> tuple[np.ndarray, np.ndarray]:
-    """One contiguous buffer of ``arrays`` (1-D or 2-D) and their ``(start, rows, cols)``."""
-    flat, offsets, start = [], [], 0
+def _pack(
+    arrays: Sequence[np.ndarray], dtype: type, start: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """One contiguous buffer of ``arrays`` (1-D or 2-D) and their ``(start, rows, cols)``,
+    the starts counted from ``start`` (the entries that will precede the buffer)."""
+    flat, offsets = [], []
     for a in arrays:
         a = np.asarray(a, dtype=dtype)
         rows, cols = (a.shape[0], 1) if a.ndim == 1 else a.shape
@@ -345,32 +356,34 @@ class LawTable:
         hull_b = np.concatenate([np.asarray(p.hull_b, dtype=float) for p in parts])
         lo = np.array([p.lower for p in parts], dtype=float)
         hi = np.array([p.upper for p in parts], dtype=float)
-        # the order evaluate_flat reads them in (see its docstring)
-        self._F, self._fo = _pack(
-            [
-                *(landing_a, landing_b, dom[0], dom[1], lo, hi, 0.5 * (lo + hi), hull_a, hull_b),
-                *st.floats(),
-            ],
-            np.float64,
-        )
-        self._I, self._io = _pack(
-            [
-                st.roots,
-                np.array([p.clip for p in parts], dtype=np.int64),
-                pinned.astype(np.int64),
-                hull_ptr,
-                *st.ints(),
-            ],
-            np.int64,
-        )
+        # the order evaluate_flat reads them in (see its docstring): F opens with the
+        # tolerance, J with the offsets of both buffers
+        floats = [
+            *(landing_a, landing_b, dom[0], dom[1], lo, hi, 0.5 * (lo + hi), hull_a, hull_b),
+            *st.floats(),
+        ]
+        ints = [
+            st.roots,
+            np.array([p.clip for p in parts], dtype=np.int64),
+            pinned.astype(np.int64),
+            hull_ptr,
+            *st.ints(),
+        ]
+        assert len(floats) == N_FLOAT_ARRAYS
         self._tol = float(tol)
+        fbuf, fo = _pack(floats, np.float64, start=1)
+        ibuf, io = _pack(ints, np.int64, start=N_FLOAT_OFFSETS + 3 * len(ints))
+        self._F = np.concatenate([[self._tol], fbuf])
+        self._I = np.concatenate([fo, io, ibuf])
+        # what a caller that writes kernel_call in needs: the buffers and p's shape
+        self.kernel_args = (self._F, self._I, self._shape)
 
     def kernel_call(self, p: np.ndarray) -> tuple[int, float, float]:
         """``(k, u, cost)`` of :func:`evaluate_flat`: the per-tick path. A float64 array of
         the right shape goes straight to the kernel (the checks of :meth:`evaluate` cost as
         much as the search); anything else through :meth:`evaluate`."""
         if type(p) is np.ndarray and p.dtype is _F64 and p.shape == self._shape:
-            k, _, u, cost = evaluate_flat(p, self._F, self._I, self._fo, self._io, self._tol)
+            k, _, u, cost = evaluate_flat(p, self._F, self._I)
             return k, u, cost
         k, _, u, cost = self.evaluate(p)
         return k, u, cost
@@ -380,7 +393,7 @@ class LawTable:
         p = np.asarray(p, dtype=np.float64)
         if p.shape != (self.n_params,):
             raise ValueError(f"expected a parameter of shape ({self.n_params},), got {p.shape}")
-        k, r, u, cost = evaluate_flat(p, self._F, self._I, self._fo, self._io, self._tol)
+        k, r, u, cost = evaluate_flat(p, self._F, self._I)
         if k >= 0:
             r -= int(self.region_base[k])
         return int(k), int(r), float(u), float(cost)
