@@ -69,10 +69,13 @@ class HeadCoordinator:
         self.region = Region.INDEPENDENT
         self.chart_class = head_chart(tuple(e.name for e in self.eyes))
         table = self.chart_class.coordination_table()
-        self._guards = {
-            region: tuple((ev, getattr(self, f"_guard_{ev.value}"), tgt) for ev, tgt in row)
-            for region, row in table.items()
-        }
+        # indexed by the region (an int: a dict keyed by an enum hashes it in Python)
+        self._guards = tuple(
+            tuple((ev, getattr(self, f"_guard_{ev.value}"), tgt) for ev, tgt in table[region])
+            if region in table
+            else ()
+            for region in sorted(Region)
+        )
         # mirror_chart: every eye and coordination transition is also sent to an instance of
         # the head chart, which refuses any the chart does not have (tests, LIBRARY engine)
         self.chart = self.chart_class() if mirror_chart else None
@@ -91,6 +94,11 @@ class HeadCoordinator:
         self._range_m: float | None = None
         self._range_pending: list[tuple[Any, Any]] = []
         self._index = {e.name: i for i, e in enumerate(self.eyes)}
+        # read every frame: each eye's memory (its mode) and the hand-over's retry period
+        self._memories = tuple(e.memory for e in self.eyes)
+        self._retry_every = tuple(
+            max(1, round(tuning.handover_retry_s / e.period_s)) for e in self.eyes
+        )
         for eye in self.eyes:
             eye.subscribe(self._on_eye)
 
@@ -113,9 +121,11 @@ class HeadCoordinator:
         # eye's own landing test no longer holds on a later frame (it keeps moving while it
         # waits): otherwise two eyes that land a frame apart could take turns being ready and
         # never be ready together
-        for eye in self.eyes:
-            if eye.mode is not Mode.SACCADE:
-                self._ready.pop(eye.name, None)
+        ready = self._ready
+        if ready:
+            for eye in self.eyes:
+                if eye.mode is not Mode.SACCADE:
+                    ready.pop(eye.name, None)
         self._started.clear()
         for eye, state, obs in zip(self.eyes, states, observations, strict=True):
             eye.update(tick, time_s, state, obs, hooks=self)
@@ -196,13 +206,20 @@ class HeadCoordinator:
             self._update_range(states)
         self._hand_over(states)
 
+    def _all_in(self, mode: Mode) -> bool:
+        # a loop, not all() over a generator: asked on every frame
+        for m in self._memories:  # noqa: SIM110
+            if m.mode is not mode:
+                return False
+        return True
+
     def _guard_both_tracking(self) -> dict | None:
-        if all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes):
+        if self._all_in(Mode.SMOOTH_PURSUIT):
             return {"eyes": len(self.eyes)}
         return None
 
     def _guard_both_lost(self) -> dict | None:
-        if all(e.mode is Mode.SCAN for e in self.eyes):
+        if self._all_in(Mode.SCAN):
             return {"eyes": len(self.eyes)}
         return None
 
@@ -230,16 +247,25 @@ class HeadCoordinator:
         mount = self.mounts[i]
         return Ray(mount.position_m, gaze(mount, est[0].angle_rad, est[1].angle_rad))
 
+    def _ray_of_track(self, i: int, kf: Any) -> Ray:
+        """Eye ``i``'s line of sight along its track's filter states ``kf`` (pan, tilt)."""
+        mount = self.mounts[i]
+        return Ray(mount.position_m, gaze(mount, kf[0].angle, kf[1].angle))
+
     def _update_range(self, states: Sequence[EyeState]) -> None:
         """Keep the first two eyes' estimates of a frame on which both pursue (their range
         is triangulated only when :attr:`range_m` is read, which a hand-over alone does)."""
-        if not all(e.mode is Mode.SMOOTH_PURSUIT for e in self.eyes[:2]):
+        m0, m1 = self._memories[0], self._memories[1]
+        if m0.mode is not Mode.SMOOTH_PURSUIT or m1.mode is not Mode.SMOOTH_PURSUIT:
             return
-        a, b = self.eyes[0].target_estimate(), self.eyes[1].target_estimate()
-        if a is None or b is None:
+        # each eye's (pan, tilt) filter states (immutable; the track's list is not: it may be
+        # updated in place), read in range_m
+        a0, a1 = m0.track.kf
+        b0, b1 = m1.track.kf
+        if a0 is None or a1 is None or b0 is None or b1 is None:
             return
         pending = self._range_pending
-        pending.append((a, b))
+        pending.append(((a0, a1), (b0, b1)))
         if len(pending) >= RANGE_PENDING:
             _ = self.range_m
 
@@ -250,7 +276,7 @@ class HeadCoordinator:
         pending = self._range_pending
         if pending:
             for a, b in reversed(pending):  # the latest that triangulates
-                tri = triangulate(self._ray_of(0, a), self._ray_of(1, b))
+                tri = triangulate(self._ray_of_track(0, a), self._ray_of_track(1, b))
                 if tri is not None:
                     self._range_m = tri.range_m
                     break
@@ -267,13 +293,13 @@ class HeadCoordinator:
         return unit_angles(self.mounts[j], point_at_range(ray, r))
 
     def _hand_over(self, states: Sequence[EyeState]) -> None:
-        tracking = [i for i, e in enumerate(self.eyes) if e.mode is Mode.SMOOTH_PURSUIT]
-        if not tracking:
+        memories = self._memories
+        i = next((k for k, m in enumerate(memories) if m.mode is Mode.SMOOTH_PURSUIT), -1)
+        if i < 0:
             return
-        i = tracking[0]
-        every = max(1, round(self.tuning.handover_retry_s / self.eyes[i].period_s))
+        every = self._retry_every[i]
         for j, eye in enumerate(self.eyes):
-            if eye.mode is not Mode.SCAN or self._retry_at.get(eye.name, -1) > self._tick:
+            if memories[j].mode is not Mode.SCAN or self._retry_at.get(eye.name, -1) > self._tick:
                 continue
             self._retry_at[eye.name] = self._tick + every
             goal = self._target_for(j, i, states)

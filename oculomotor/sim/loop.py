@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,6 +36,19 @@ from oculomotor.sim.parts import (
 )
 
 _TWO_PI = 2.0 * math.pi
+
+
+def _reader(source: MeasurementSource) -> Callable[[SceneAt, EyePose], Any]:
+    """How the loop asks ``source`` for a frame: its observation now, or, for a source that
+    processes images (``lazy``), a function the eye calls only if it takes the frame in. A
+    source that must see every frame (``capture``: a camera with latency,
+    :mod:`oculomotor.sim.camera`) is given it and answers either way."""
+    capture = getattr(source, "capture", None)
+    if capture is not None:
+        return capture
+    if getattr(source, "lazy", False):
+        return functools.partial(functools.partial, source.observe)
+    return source.observe
 
 
 @dataclass
@@ -73,6 +86,9 @@ class HeadLoop:
         self.sinks = tuple(sinks)
         self.coordinator = coordinator
         self._truth: list[tuple[float, float] | None] = [None] * len(self.slots)
+        # how each slot's source is asked, decided once (two attribute misses per eye and
+        # frame, each an AttributeError raised and caught, were ~1 us of a tick)
+        self._reads = tuple(_reader(slot.source) for slot in self.slots)
         for slot in self.slots:
             slot.eye.subscribe(self._forward)
         if coordinator is not None:
@@ -105,19 +121,9 @@ class HeadLoop:
         self._truth[j] = out
         return out
 
-    @staticmethod
-    def _observe(slot: EyeSlot, scene: SceneAt, state: EyeState) -> Any:
-        """The source's observation now, or, for a source that processes images (``lazy``),
-        a function the eye calls only if it takes the frame in. A source that must see every
-        frame (``capture``: a camera with latency, :mod:`oculomotor.sim.camera`) is given it
-        and answers either way."""
-        pose = EyePose(slot.mount, state[0][0], state[1][0])
-        capture = getattr(slot.source, "capture", None)
-        if capture is not None:
-            return capture(scene, pose)
-        if getattr(slot.source, "lazy", False):
-            return functools.partial(slot.source.observe, scene, pose)
-        return slot.source.observe(scene, pose)
+    def _observe(self, j: int, scene: SceneAt, state: EyeState) -> Any:
+        """Slot ``j``'s observation now (see :func:`_reader`)."""
+        return self._reads[j](scene, EyePose(self.slots[j].mount, state[0][0], state[1][0]))
 
     def step(self, tick: int, time_s: float) -> Tick:
         if self.coordinator is not None:
@@ -126,7 +132,7 @@ class HeadLoop:
         eyes = []
         for j, slot in enumerate(self.slots):
             state = slot.actuator.state()
-            obs = self._observe(slot, scene, state)
+            obs = self._observe(j, scene, state)
             rec = slot.eye.advance(tick, time_s, state, obs)
             if callable(obs):  # a lazy source: the frame the eye took in, if any
                 obs = rec.observation
@@ -145,7 +151,7 @@ class HeadLoop:
         assert coord is not None
         scene = self.scene.at(time_s)
         states = [slot.actuator.state() for slot in self.slots]
-        obs = [self._observe(slot, scene, st) for slot, st in zip(self.slots, states, strict=True)]
+        obs = [self._observe(j, scene, st) for j, st in enumerate(states)]
         records = coord.step(tick, time_s, states, obs)
         eyes = []
         for j, slot in enumerate(self.slots):

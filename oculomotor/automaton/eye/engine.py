@@ -19,13 +19,17 @@ from collections.abc import Callable, Mapping
 
 from oculomotor.automaton.chart import Event, EyeChart, Mode, Transition
 from oculomotor.automaton.eye import actions
-from oculomotor.automaton.eye.guards import Guard, bind_guards
+from oculomotor.automaton.eye.guards import Guard, bind_guards, cued
 from oculomotor.automaton.eye.memory import EyeMemory
 from oculomotor.automaton.eye.parts import EyeParts
 from oculomotor.automaton.eye.records import EyeHooks, EyeState, EyeStep, Observation
 from oculomotor.errors import SimulationError
 
 MAX_MICROSTEPS = 4
+# Each mode's label, indexed by the mode (an int): a frame counts its frames by label, and
+# ``Mode.label`` is two Python-level enum lookups.
+LABELS = tuple(m.label for m in sorted(Mode))
+assert [int(m) for m in sorted(Mode)] == list(range(len(LABELS)))  # modes index tuples
 STARTS_SACCADE = frozenset((Event.DETECTED_FAR, Event.PURSUIT_FAILED, Event.SEEN_FAR, Event.CUED))
 ENDS_SACCADE = frozenset((Event.LANDED, Event.SACCADE_TIMEOUT))
 
@@ -61,6 +65,13 @@ class EyeEngine:
         self.chart = EyeChart(self._on_change, start=memory.mode)
         table = EyeChart.guard_table()
         self.guards = bind_guards(table, guards)
+        # what a frame tries, indexed by the mode (an int: a dict keyed by an enum hashes it
+        # in Python on every frame): each mode's guards without the coordinator's own event,
+        # whose guard never holds (GUARDS' ``cued``; a replacement for it is kept)
+        self.frame_guards = tuple(
+            tuple((ev, g) for ev, g in self.guards.get(mode, ()) if g is not cued)
+            for mode in sorted(Mode)
+        )
         self.targets = {(mode, ev): target for mode, row in table.items() for ev, target in row}
         self.listeners: list[Callable[[Transition], None]] = []
         # the unit's states of the last frames: an image reaches the eye the camera's latency
@@ -173,12 +184,12 @@ class EyeEngine:
                 if f.pending is not None:  # the frame is processed now, and only now
                     f.obs = f.pending()
                     f.pending = None
-                m.frames_processed[mode.label] += 1
+                m.frames_processed[LABELS[mode]] += 1
                 f.taken = f.obs
                 self.estimate(state, f.obs)
                 f.estimated = True
             seen = None if blind else f.obs
-            for event, guard in self.guards[mode]:
+            for event, guard in self.frame_guards[mode]:
                 numbers = guard(self.parts, m, state, seen)
                 if numbers is not None:
                     if (

@@ -12,12 +12,13 @@ import math
 import numpy as np
 
 from oculomotor.automaton.eye.records import EyeState
-from oculomotor.control.law import AxisLaws, Law, LawInfo
+from oculomotor.control.law import AxisLaws, Law, LawInfo, LawStatus
 from oculomotor.errors import SimulationError
 from oculomotor.models.estimator import KalmanState
 from oculomotor.models.plant import AxisKind
 
 PURSUIT, SACCADE = 0, 1
+_OPTIMAL, _LANDED, _FALLBACK = LawStatus.OPTIMAL, LawStatus.LANDED, LawStatus.FALLBACK
 
 
 class LawBank:
@@ -64,7 +65,8 @@ class LawBank:
             if hit is None or hit[0] != p:
                 hit = (p, self.pursuit[i](np.array(p)))
                 memo[i] = hit
-            if not hit[1][1].feasible:
+            s = hit[1][1].status  # LawInfo.feasible written in
+            if not (s is _OPTIMAL or s is _LANDED or s is _FALLBACK):
                 return False
         return True
 

@@ -65,19 +65,19 @@ class UnitPredictor:
         )
 
     def _error(self, prev: EyeState, now: EyeState, u: tuple[float, float]) -> float:
-        e = 0.0
-        for i in (0, 1):
-            r = self.sims[i].step(prev[i][0], prev[i][1], u[i])[1]
-            e += (now[i][1] - r) ** 2
-        return e
+        pan, tilt = self.sims
+        r0 = pan.step(prev[0][0], prev[0][1], u[0])[1]
+        r1 = tilt.step(prev[1][0], prev[1][1], u[1])[1]
+        return (0.0 + (now[0][1] - r0) ** 2) + (now[1][1] - r1) ** 2
 
     def observe(self, state: EyeState) -> EyeState:
         """Take in the state the unit reports now; the state the next command will meet."""
         prev = self.prev
         self.prev = state
-        if prev is not None and self.history:
+        h = self.history
+        if prev is not None and h:
             errs = self.errors
-            e0 = self._error(prev, state, self._command(0, prev))
+            e0 = self._error(prev, state, h[-1])  # _command(0, prev): the last one given
             # every candidate judged on the same frames, each explained by commands given
             if (e0 > 0.0 or self.delay) and len(self.history) > MAX_DELAY_FRAMES:
                 for d in range(len(errs)):
@@ -90,7 +90,7 @@ class UnitPredictor:
                 bar = SWITCH_RATIO * min(cur, self.signal)
                 if best != self.delay and cur > NOISE_FLOOR and errs[best] < bar:
                     self.delay = best
-        return self.ahead(state)
+        return self.ahead(state) if self.delay else state
 
     def ahead(self, state: EyeState) -> EyeState:
         """``state`` carried over the commands still pending (the measured delay)."""
