@@ -220,11 +220,23 @@ class AxisSim:
     def step(self, angle: float, rate: float, u: float) -> tuple[float, float, float]:
         """Advance one period. Returns ``(angle, rate, applied_u)``."""
         a00, a01, a10, a11, b0, b1, bound, du, rmax, lo, hi = self._c
-        u = min(max(u, -bound), bound)
-        u = min(max(u, rate - du), rate + du)
+        # min(max(x, a), b) written out (it runs four times per eye and frame, and each
+        # builtin call costs more than its comparison): max(x, a) is a only when a > x, min(x,
+        # b) is b only when b < x, so NaN and signed zeros come out as the builtins give them
+        if -bound > u:
+            u = -bound
+        if bound < u:
+            u = bound
+        if rate - du > u:
+            u = rate - du
+        if rate + du < u:
+            u = rate + du
         angle_n = a00 * angle + a01 * rate + b0 * u
         rate_n = a10 * angle + a11 * rate + b1 * u
-        rate_n = min(max(rate_n, -rmax), rmax)
+        if -rmax > rate_n:
+            rate_n = -rmax
+        if rmax < rate_n:
+            rate_n = rmax
         if angle_n > hi:
             angle_n, rate_n = hi, 0.0
         elif angle_n < lo:
