@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 # The QP's Hessian eps * I: any feasible point answers; a strictly convex QP keeps DAQP's
@@ -28,6 +29,48 @@ EPS = 1e-6
 # A row is violated when beyond its bound by more than this: HiGHS's default primal
 # feasibility tolerance, so that both solvers draw the boundary of feasibility alike.
 PRIMAL_TOL = 1e-7
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_bounds(
+    free: np.ndarray, bl: np.ndarray, bu: np.ndarray, U: float, R: float, amin: float,
+    amax: float, du: float, servo: bool, r0: float, plo: float, phi_hi: float, vlo: float,
+    vhi: float,
+) -> bool:  # fmt: skip
+    """The rows' bounds ``bl``/``bu`` of a start with the input-free states ``free`` (N, 2)
+    and the terminal box; False when no input can meet them (the first input's step is
+    empty) or one is not finite. One compiled pass: as NumPy calls on slices these were
+    ~15 calls and three quarters of an answer's time. The same operations on the same floats
+    as those calls, element by element (a bound is a single subtraction or addition)."""
+    N = free.shape[0]
+    for j in range(N):
+        bl[j] = -U
+        bu[j] = U
+    if servo:  # u_0 - r_0 within the step (a bound on u_0); max/min as Python's builtins
+        lo0 = r0 - du
+        hi0 = r0 + du
+        bl[0] = lo0 if lo0 > -U else -U
+        bu[0] = hi0 if hi0 < U else U
+        if bl[0] > bu[0]:
+            return False
+    a, r = N, 2 * N
+    for k in range(N):
+        phi, rho = free[k, 0], free[k, 1]
+        bl[a + k] = amin - phi
+        bu[a + k] = amax - phi
+        bl[r + k] = -R - rho
+        bu[r + k] = R - rho
+    bl[r - 1], bu[r - 1] = plo - free[N - 1, 0], phi_hi - free[N - 1, 0]
+    bl[r + N - 1], bu[r + N - 1] = vlo - free[N - 1, 1], vhi - free[N - 1, 1]
+    if servo and N > 1:
+        for k in range(N - 1):
+            bl[r + N + k] = -du + free[k, 1]
+            bu[r + N + k] = du + free[k, 1]
+    # a start or box that is not finite answers no (a compiled loop: no generators)
+    for j in range(bl.shape[0]):  # noqa: SIM110
+        if not (math.isfinite(bl[j]) and math.isfinite(bu[j])):
+            return False
+    return True
 
 
 class CondensedHorizon:
@@ -87,28 +130,13 @@ class CondensedHorizon:
     def feasible(self, psi0: float, r0: float, terminal: tuple[float, float, float, float]) -> bool:
         """Whether some inputs take the camera from ``(psi0, r0)`` into the terminal box
         ``(psi_lo, psi_hi, r_lo, r_hi)`` after ``N`` frames within every limit."""
-        N = self.N
         free = self._powers @ np.array([psi0, r0])  # (N, 2): the states with no input
-        phi, rho = free[:, 0], free[:, 1]
         bl, bu = self._bl, self._bu
-        bl[:N], bu[:N] = -self._U, self._U
-        if self.servo:  # u_0 - r_0 within the step (a bound on u_0)
-            bl[0] = max(-self._U, r0 - self.du)
-            bu[0] = min(self._U, r0 + self.du)
-            if bl[0] > bu[0]:
-                return False
-        a, r, s = N, 2 * N, 3 * N - 1
-        np.subtract(self._amin, phi, out=bl[a:r])
-        np.subtract(self._amax, phi, out=bu[a:r])
-        np.subtract(-self._R, rho, out=bl[r : r + N])
-        np.subtract(self._R, rho, out=bu[r : r + N])
         plo, phi_hi, vlo, vhi = terminal
-        bl[r - 1], bu[r - 1] = plo - phi[-1], phi_hi - phi[-1]
-        bl[r + N - 1], bu[r + N - 1] = vlo - rho[-1], vhi - rho[-1]
-        if self.servo and N > 1:
-            np.add(-self.du, rho[:-1], out=bl[r + N : s + N])
-            np.add(self.du, rho[:-1], out=bu[r + N : s + N])
-        if not math.isfinite(float(bl.sum() + bu.sum())):
+        if not _fill_bounds(
+            free, bl, bu, self._U, self._R, self._amin, self._amax, self.du, self.servo,
+            r0, plo, phi_hi, vlo, vhi,
+        ):  # fmt: skip
             return False
         self._model.update(bupper=bu, blower=bl, sense=self._sense)
         _, _, flag, _ = self._model.solve()

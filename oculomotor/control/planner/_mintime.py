@@ -239,6 +239,48 @@ def _reach(psi0, r0, n, a00, a01, a10, a11, b0, b1, U, R, du, servo):
     return out_lo, out_hi
 
 
+@numba.njit(cache=True, nogil=True)
+def _candidates(
+    targets, psi0, r0, a00, a01, a10, a11, b0, b1, U, R, du, servo, amin, amax, w, ew, rb
+):  # fmt: skip
+    """``(boxes, stretches)``: the landing box ``(psi_lo, psi_hi, r_lo, r_hi)`` on each target
+    row (as :meth:`MinTimePlanner.terminal_boxes` with the camera-rate bound ``rb``), and
+    the runs ``(first, last)`` of frames ``k >= 1`` at which landing is not excluded: a
+    non-empty box, and the target's angle within ``w`` of where the axis can get in ``k``
+    frames (as :func:`_reach`). The same operations on the same floats as the NumPy calls
+    they replace (``np.maximum``/``np.minimum`` keep their first argument on a tie); as those
+    ~25 calls they were a third of a plan's search."""
+    n = targets.shape[0]
+    lo_reach, hi_reach = _reach(psi0, r0, n - 1, a00, a01, a10, a11, b0, b1, U, R, du, servo)
+    boxes = np.empty((n, 4))
+    runs = np.empty((n, 2), dtype=np.int64)
+    m = 0
+    open_run = False
+    for k in range(n):
+        t, s = targets[k, 0], targets[k, 1]
+        v = t - w
+        plo = amin if amin >= v else v
+        v = t + w
+        phi = amax if amax <= v else v
+        v = s - ew
+        vlo = -rb if -rb >= v else v
+        v = s + ew
+        vhi = rb if rb <= v else v
+        boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3] = plo, phi, vlo, vhi
+        ok = k > 0 and plo <= phi and vlo <= vhi and lo_reach[k] <= t + w and hi_reach[k] >= t - w
+        if ok and not open_run:
+            runs[m, 0] = k
+            open_run = True
+        elif not ok and open_run:
+            runs[m, 1] = k - 1
+            m += 1
+            open_run = False
+    if open_run:
+        runs[m, 1] = n - 1
+        m += 1
+    return boxes, runs[:m]
+
+
 class MinTimePlanner:
     """The smallest-``N`` saccade LP of one axis, for any ``N`` up to :attr:`n_cap`."""
 
@@ -362,20 +404,16 @@ class MinTimePlanner:
             return None, 0
         n = self.n_cap
         targets = self.targets(p, n)
-        boxes = self.terminal_boxes(targets, catch_up)
         psi0, r0 = self._state(p)
-        lo_reach, hi_reach = self.reach(psi0, r0, n)
-        w = self.tuning.landing_window_rad
+        ax, tu = self.axis, self.tuning
+        rb = ax.max_rate_rad_s if catch_up else min(ax.max_rate_rad_s, tu.landing_rate_rad_s)
         # frames at which landing is not excluded by the terminal box or by how far the axis
-        # can get: only these need an LP
-        possible = (
-            (boxes[:, 0] <= boxes[:, 1])
-            & (boxes[:, 2] <= boxes[:, 3])
-            & (lo_reach <= targets[:, 0] + w)
-            & (hi_reach >= targets[:, 0] - w)
-        )
-        possible[0] = False
-        ks = np.flatnonzero(possible)
+        # can get: only these need an LP (terminal_boxes and reach, in one compiled pass)
+        boxes, stretches = _candidates(
+            targets, psi0, r0, *self.cam, ax.input_bound, ax.max_rate_rad_s, self.du,
+            ax.kind is AxisKind.VELOCITY_SERVO, ax.angle_min_rad, ax.angle_max_rad,
+            tu.landing_window_rad, tu.landing_error_rate_rad_s, rb,
+        )  # fmt: skip
         solves = 0
 
         def feas(k: int) -> bool:
@@ -388,8 +426,7 @@ class MinTimePlanner:
         # Search each stretch of possible frames in order: a frame at a time for the first
         # three, then doubling, then bisection between the last infeasible and the first
         # feasible frame (feasibility is monotone inside a stretch, see the module text).
-        for st in np.split(ks, np.flatnonzero(np.diff(ks) > 1) + 1) if ks.size else []:
-            first, last = int(st[0]), int(st[-1])
+        for first, last in stretches.tolist():
             bad, good = first - 1, None
             k, step = first, 1
             while True:
@@ -463,18 +500,25 @@ class MinTimePlanner:
         ax = self.axis
         U, R, du = ax.input_bound, ax.max_rate_rad_s, self.du
         N = u_lp.size
-        u = np.empty(N)
-        x = np.empty((N + 1, 5))
+        integrator = ax.kind is AxisKind.DOUBLE_INTEGRATOR
+        # on Python floats, then into the arrays at once (an array's item access costs more
+        # than the arithmetic)
+        us: list[float] = []
+        psis, rs = [psi0], [r0]
         psi, r = psi0, r0
-        x[0, 0], x[0, 1] = psi, r
-        for k in range(N):
-            uk = min(max(float(u_lp[k]), -U), U)
+        for uk in u_lp.tolist():
+            uk = min(max(uk, -U), U)
             uk = min(max(uk, r - du), r + du)
-            if ax.kind is AxisKind.DOUBLE_INTEGRATOR:
+            if integrator:
                 uk = min(max(uk, (-R - r) / b1), (R - r) / b1)
-            u[k] = uk
+            us.append(uk)
             psi, r = a00 * psi + a01 * r + b0 * uk, a10 * psi + a11 * r + b1 * uk
-            x[k + 1, 0], x[k + 1, 1] = psi, r
+            psis.append(psi)
+            rs.append(r)
+        u = np.array(us, dtype=float)
+        x = np.empty((N + 1, 5))
+        x[:, 0] = psis
+        x[:, 1] = rs
         x[:, 2] = targets[: N + 1, 0] - x[:, 0]
         x[:, 3] = targets[: N + 1, 1] - x[:, 1]
         x[:, 4] = p[4]
