@@ -96,7 +96,13 @@ class SaccadePlan:
 
 
 def _close(a: Sequence[float], b: Sequence[float]) -> bool:
-    return all(abs(x - y) <= MATCH_TOL * (1.0 + abs(y)) for x, y in zip(a, b, strict=True))
+    # a loop, not all() over a generator: a saccade's every frame asks it of each kept plan
+    if len(a) != len(b):
+        raise ValueError(f"expected states of one length, got {len(a)} and {len(b)}")
+    for x, y in zip(a, b):  # noqa: B905, SIM110  (lengths checked above)
+        if not abs(x - y) <= MATCH_TOL * (1.0 + abs(y)):
+            return False
+    return True
 
 
 class _HorizonLP:
@@ -157,6 +163,7 @@ class _HorizonLP:
         self._cols = np.array([3 * N - 2, 3 * N - 1], dtype=np.int32)
         self._first = np.array([0, 1, 2] if servo else [0, 1], dtype=np.int32)
         self._psi = ip.astype(np.int32)
+        self._lo_psi, self._hi_psi = lo[ip], hi[ip]  # the range's angle bounds (copies)
         self._tight = False  # angle bounds other than the range's are set on the model
 
     def reset(self) -> None:
@@ -193,11 +200,12 @@ class _HorizonLP:
             lo1 = hi1 = np.array([d1, d2])
         h.changeRowsBounds(len(lo1), self._first, lo1, hi1)  # type: ignore[attr-defined]
         plo, phi, vlo, vhi = terminal
+        if psi_bounds is not None:
+            lo = np.maximum(self._lo_psi, psi_bounds[0])
+            hi = np.minimum(self._hi_psi, psi_bounds[1])
+        elif self._tight:
+            lo, hi = self._lo_psi.copy(), self._hi_psi.copy()
         if psi_bounds is not None or self._tight:
-            lo, hi = self.lo[self._psi].copy(), self.hi[self._psi].copy()
-            if psi_bounds is not None:
-                lo = np.maximum(lo, psi_bounds[0])
-                hi = np.minimum(hi, psi_bounds[1])
             lo[-1], hi[-1] = max(lo[-1], plo), min(hi[-1], phi)
             if np.any(lo > hi):
                 self._tight = True
@@ -585,7 +593,7 @@ class PlannedSaccadeLaw(StatefulLaw):
             if left > self._n_max and (not plan.catch_up or k + self._n_max <= self.planner.n_cap):
                 plan.next_index[0] = k + 1
                 return float(plan.u[k]), LawInfo(LawStatus.OPTIMAL, left, 0.0)
-        if all(lo <= v <= hi for lo, v, hi in zip(self._lo_t, q, self._hi_t, strict=True)):
+        if self._in_domain(q):
             u, info = self.near(p)
             status = info.status
             if status is LawStatus.OPTIMAL or status is LawStatus.LANDED:
@@ -610,6 +618,13 @@ class PlannedSaccadeLaw(StatefulLaw):
         self._plans.insert(0, new)
         del self._plans[KEPT_PLANS:]
         return float(new.u[0]), LawInfo(LawStatus.OPTIMAL, new.horizon, 0.0)
+
+    def _in_domain(self, q: Sequence[float]) -> bool:
+        """Whether ``q`` is inside the near laws' domain (a loop: asked on every frame)."""
+        for lo, v, hi in zip(self._lo_t, q, self._hi_t, strict=True):  # noqa: SIM110
+            if not lo <= v <= hi:
+                return False
+        return True
 
     def _landed(self, q: Sequence[float]) -> bool:
         tu = self.planner.tuning
