@@ -33,12 +33,19 @@ class TickTimer(BaseSink):
     def __init__(self, laws: tuple[Any, ...] = ()) -> None:
         self.intervals: list[float] = []
         self.planned: list[bool] = []
-        self._laws = laws
+        # only the laws that count their plans (the timer's own work is inside the interval
+        # it measures: no attribute misses, no generator)
+        self._laws = tuple(
+            w for w in laws if hasattr(w, "plans_made") and hasattr(w, "unreachable")
+        )
         self._last: float | None = None
         self._count = self._plans()
 
     def _plans(self) -> int:
-        return sum(getattr(w, "plans_made", 0) + getattr(w, "unreachable", 0) for w in self._laws)
+        n = 0
+        for w in self._laws:
+            n += w.plans_made + w.unreachable
+        return n
 
     def on_tick(self, tick: Tick) -> None:
         now = time.perf_counter()
