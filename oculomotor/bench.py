@@ -60,6 +60,11 @@ class TickTimer(BaseSink):
         """The intervals in which no saccade was planned."""
         return [t for t, p in zip(self.intervals, self.planned, strict=True) if not p]
 
+    def onset_intervals(self) -> list[float]:
+        """The intervals in which a saccade was planned (in a synchronous head, every
+        pursuing eye's plan on the same tick)."""
+        return [t for t, p in zip(self.intervals, self.planned, strict=True) if p]
+
 
 @dataclass
 class Recording:
@@ -375,20 +380,32 @@ def head_with_eyes(scenario: Scenario, n: int) -> Scenario:
 
 
 def _head_runs(scenario: Scenario, laws: UnitLaws, runs: int) -> dict[str, float]:
-    """Per-tick p50/p99 (all ticks, and without those that planned a saccade) and simulated
-    seconds per wall second, each the best of ``runs`` runs (timeit's convention: the
-    machine's noise only ever adds time)."""
+    """Per-tick p50/p99 (all ticks, without those that planned a saccade, and of those
+    alone: ``o50``/``o99``, NaN without any) and simulated seconds per wall second, each the
+    best of ``runs`` runs (timeit's convention: the machine's noise only ever adds time)."""
     simulate(scenario, laws=laws)  # warm-up: compiled kernels and caches loaded
     best = {"factor": 0.0, "p50": math.inf, "p99": math.inf, "w50": math.inf, "w99": math.inf}
+    best |= {"o50": math.inf, "o99": math.inf}
     for _ in range(runs):
         timer = TickTimer(tuple(a.saccade for a in laws.axes))
         result = simulate(scenario, laws=laws, sinks=(timer,))
         best["factor"] = max(best["factor"], result.sim_time_s / result.wall_time_s)
         q50, q99 = percentiles_us(timer.intervals)
         r50, r99 = percentiles_us(timer.frame_intervals() or timer.intervals)
-        for key, value in (("p50", q50), ("p99", q99), ("w50", r50), ("w99", r99)):
-            best[key] = min(best[key], value)
+        onsets = timer.onset_intervals()
+        o50, o99 = percentiles_us(onsets) if onsets else (math.nan, math.nan)
+        pairs = (("p50", q50), ("p99", q99), ("w50", r50), ("w99", r99), ("o50", o50))
+        for key, value in (*pairs, ("o99", o99)):
+            best[key] = min(best[key], value)  # NaN never wins (min keeps the first)
+    for key in ("o50", "o99"):
+        if math.isinf(best[key]):
+            best[key] = math.nan
     return best
+
+
+def _us(value: float) -> float | None:
+    """A figure in microseconds for the JSON (None: nothing was timed)."""
+    return None if math.isnan(value) else round(value, 1)
 
 
 def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> dict[str, Any]:
@@ -406,6 +423,8 @@ def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> d
                 "p50_us": round(b["p50"], 1),
                 "p99_us": round(b["p99"], 1),
                 "without_onset_p99_us": round(b["w99"], 1),
+                "onset_p50_us": _us(b["o50"]),
+                "onset_p99_us": _us(b["o99"]),
                 "realtime_factor": round(b["factor"], 1),
             }
         )
@@ -417,6 +436,8 @@ def _head_bench(scenario: Scenario, cache: DiskCache | None, runs: int = 5) -> d
             "p99_us": round(own["p99"], 1),
             "without_onset_p50_us": round(own["w50"], 1),
             "without_onset_p99_us": round(own["w99"], 1),
+            "onset_p50_us": _us(own["o50"]),
+            "onset_p99_us": _us(own["o99"]),
         },
         "head_realtime_factor": round(own["factor"], 1),
         "head_ticks": sizes,
@@ -545,6 +566,13 @@ def _format_laws(res: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _onset_text(h: dict[str, Any]) -> str:
+    """``"; ticks that planned p50 .. us, p99 .. us"`` of a head entry (empty without any)."""
+    if h.get("onset_p99_us") is None:
+        return ""
+    return f"; ticks that planned p50 {h['onset_p50_us']:.0f} us, p99 {h['onset_p99_us']:.0f} us"
+
+
 def format_bench(res: dict[str, Any]) -> str:
     lines = [f"bench on scenario {res['scenario']}", *_format_laws(res)]
     for o in res.get("daqp_overhead", ()):
@@ -571,15 +599,16 @@ def format_bench(res: dict[str, Any]) -> str:
     lines.append(
         f"  head tick, {h['eyes']} eyes ({res['head_scenario']}, control only): p50 "
         f"{h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without onsets p99 "
-        f"{h['without_onset_p99_us']:.0f} us); {res['head_realtime_factor']:.0f}x real time"
+        f"{h['without_onset_p99_us']:.0f} us{_onset_text(h)}); "
+        f"{res['head_realtime_factor']:.0f}x real time"
     )
     one = next((h for h in res.get("head_ticks", ()) if h["eyes"] == 1), None)
     for h in res.get("head_ticks", ()):
         per_eye = f", {h['p50_us'] / one['p50_us']:.2f}x one eye's p50" if one else ""
         lines.append(
             f"    {h['eyes']} eyes: p50 {h['p50_us']:.0f} us, p99 {h['p99_us']:.0f} us (without "
-            f"onsets {h['without_onset_p99_us']:.0f} us), {h['realtime_factor']:.0f}x real time"
-            + per_eye
+            f"onsets {h['without_onset_p99_us']:.0f} us{_onset_text(h)}), "
+            f"{h['realtime_factor']:.0f}x real time" + per_eye
         )
     lines += _format_extras(res)
     return "\n".join(lines)

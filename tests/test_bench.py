@@ -63,6 +63,9 @@ def test_bench_json_shape_and_clean_stdout(tmp_path, default_law_cache):
         assert {"eyes", "p50_us", "p99_us", "realtime_factor"} <= set(h), h
         assert 0 < h["p50_us"] <= h["p99_us"] and h["realtime_factor"] > 0, h
     assert sizes[1]["p50_us"] == head["p50_us"]
+    # the ticks that planned a saccade, on their own (the head's synchronous onsets)
+    assert head["onset_p99_us"] is not None and 0 < head["onset_p50_us"] <= head["onset_p99_us"]
+    assert all({"onset_p50_us", "onset_p99_us"} <= set(h) for h in sizes)
     # the online DAQP laws' calls against DAQP's own share of them
     over = {o["law"]: o for o in out["daqp_overhead"]}
     for law in ("pursuit-pan", "pursuit-tilt", "saccade-pan"):
