@@ -24,7 +24,7 @@ _OPTIMAL, _LANDED, _FALLBACK = LawStatus.OPTIMAL, LawStatus.LANDED, LawStatus.FA
 class LawBank:
     """The pursuit and saccade laws of both axes of one eye, memoised per frame."""
 
-    __slots__ = ("memo", "name", "pursuit", "saccade", "servo")
+    __slots__ = ("memo", "name", "plausible", "pursuit", "saccade", "servo")
 
     def __init__(self, name: str, axes: tuple[AxisLaws, AxisLaws]):
         self.name = name
@@ -33,11 +33,16 @@ class LawBank:
         self.servo = tuple(a.axis.kind is AxisKind.VELOCITY_SERVO for a in axes)
         # per slot 2 * kind + axis: (parameters, (u, info)) of the frame's last call
         self.memo: list[tuple[tuple[float, ...], tuple[float, LawInfo]] | None] = [None] * 4
+        # the frame's last pursuit_plausible answer, keyed by the very objects it was asked
+        # about (filter states and unit state are immutable): a pursuing frame asks it in its
+        # guard and again in its action. Any write to a pursuit slot of the memo forgets it.
+        self.plausible: tuple[object, object, object, float, bool] | None = None
 
     def clear(self) -> None:
         """A new frame: forget the last frame's calls."""
         memo = self.memo
         memo[0] = memo[1] = memo[2] = memo[3] = None
+        self.plausible = None
 
     def call(self, kind: int, i: int, p: tuple[float, ...]) -> tuple[float, LawInfo]:
         """Law ``kind`` (:data:`PURSUIT` or :data:`SACCADE`) of axis ``i`` at ``p``, once per
@@ -49,6 +54,8 @@ class LawBank:
         law = self.pursuit[i] if kind == PURSUIT else self.saccade[i]
         out = law(np.array(p))
         self.memo[slot] = (p, out)
+        if kind == PURSUIT:
+            self.plausible = None
         return out
 
     def pursuit_feasible(self, kf: list[KalmanState | None], state: EyeState) -> bool:
@@ -65,6 +72,7 @@ class LawBank:
             if hit is None or hit[0] != p:
                 hit = (p, self.pursuit[i](np.array(p)))
                 memo[i] = hit
+                self.plausible = None
             s = hit[1][1].status  # LawInfo.feasible written in
             if not (s is _OPTIMAL or s is _LANDED or s is _FALLBACK):
                 return False
@@ -81,6 +89,20 @@ class LawBank:
         toward zero error by up to ``k_sigma`` of its own standard deviations in the error and
         its rate (:meth:`pursuit_input` is then the law's input there). ``k_sigma = 0`` is
         :meth:`pursuit_feasible`."""
+        key = self.plausible
+        if (
+            key is not None
+            and key[0] is kf[0]
+            and key[1] is kf[1]
+            and key[2] is state
+            and key[3] == k_sigma
+        ):
+            return key[4]  # asked already this frame, nothing written since
+        answer = self._plausible(kf, state, k_sigma)
+        self.plausible = (kf[0], kf[1], state, k_sigma, answer)
+        return answer
+
+    def _plausible(self, kf: list[KalmanState | None], state: EyeState, k_sigma: float) -> bool:
         if self.pursuit_feasible(kf, state):
             return True
         if k_sigma <= 0.0:
