@@ -1,8 +1,8 @@
 """The saccade planner's compiled passes against the NumPy statements they replace.
 
-The planner's search (:meth:`MinTimePlanner.minimum_horizon`) and DAQP's feasibility answers
-(:class:`~oculomotor.control.planner._feasible.CondensedHorizon`) set up their bounds in
-compiled loops. Each must give the very floats the NumPy calls gave (a plan's inputs, and so
+The planner's search (:meth:`MinTimePlanner.minimum_horizon`), DAQP's feasibility answers
+(:class:`~oculomotor.control.planner._feasible.CondensedHorizon`) and a plan's HiGHS column
+bounds set up their bounds in compiled loops. Each must give the very floats the NumPy calls gave (a plan's inputs, and so
 every golden trace, follow from them): here the NumPy statements are the reference, on random
 starts, targets, boxes and horizons of a servo axis and a double integrator, and the answers
 must be equal, not close.
@@ -19,7 +19,7 @@ import pytest
 import oculomotor
 from oculomotor.control.planner import MinTimePlanner
 from oculomotor.control.planner._feasible import _fill_bounds
-from oculomotor.control.planner._mintime import _candidates
+from oculomotor.control.planner._mintime import _angle_bounds, _candidates
 from oculomotor.models.plant import AxisKind, tracking_model
 from tests.test_mintime import ROOT
 
@@ -134,3 +134,35 @@ def test_candidate_frames_are_the_numpy_ones(axis):
         assert got_runs.tolist() == runs, p
         runs_seen.add(len(runs))
     assert {0, 1} <= runs_seen  # unreachable starts and one stretch both occur
+
+
+def test_plan_column_bounds_are_the_numpy_ones():
+    planner = _planner(SERVO)
+    rng = np.random.default_rng(26)
+    lo_r, hi_r = SERVO.angle_min_rad, SERVO.angle_max_rad
+    empty = 0
+    for N in (1, 2, 5, 30):
+        lp = planner._lp(N)
+        for _ in range(200):
+            t = rng.uniform(lo_r, hi_r, N)
+            side = rng.choice((-1.0, 1.0))
+            pb = (t - 0.01, lp.unbounded[1]) if side < 0 else (lp.unbounded[0], t + 0.01)
+            if rng.random() < 0.2:
+                pb = lp.unbounded
+            c = rng.uniform(lo_r, hi_r)
+            terminal = (c - 0.02, c + 0.02, -0.1, 0.1)
+            # the statements the kernel replaced
+            lo = np.maximum(lp._lo_psi, pb[0])
+            hi = np.minimum(lp._hi_psi, pb[1])
+            lo[-1], hi[-1] = max(lo[-1], terminal[0]), min(hi[-1], terminal[1])
+            ok = not np.any(lo > hi)
+            got_lo, got_hi = np.full(N + 1, 7.0), np.full(N + 1, 7.0)
+            assert (
+                _angle_bounds(lp._lo_psi, lp._hi_psi, pb[0], pb[1], terminal, got_lo, got_hi) == ok
+            )
+            if ok:
+                np.testing.assert_array_equal(got_lo, [*lo, terminal[2]])
+                np.testing.assert_array_equal(got_hi, [*hi, terminal[3]])
+            else:
+                empty += 1
+    assert 0 < empty < 800

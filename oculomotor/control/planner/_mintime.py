@@ -164,6 +164,12 @@ class _HorizonLP:
         self._first = np.array([0, 1, 2] if servo else [0, 1], dtype=np.int32)
         self._psi = ip.astype(np.int32)
         self._lo_psi, self._hi_psi = lo[ip], hi[ip]  # the range's angle bounds (copies)
+        # a plan's solve sets every angle's bounds and the last rate's in one call, from
+        # these buffers (HiGHS copies what it is given); no bound of its own: +-inf
+        self._bound_cols = np.append(ip, 3 * N - 1).astype(np.int32)
+        self._bound_lo, self._bound_hi = np.empty(N + 1), np.empty(N + 1)
+        self.unbounded = (np.full(N, -INF), np.full(N, INF))
+        self._zeros = np.zeros(N)
         self._tight = False  # angle bounds other than the range's are set on the model
 
     def reset(self) -> None:
@@ -200,18 +206,13 @@ class _HorizonLP:
             lo1 = hi1 = np.array([d1, d2])
         h.changeRowsBounds(len(lo1), self._first, lo1, hi1)  # type: ignore[attr-defined]
         plo, phi, vlo, vhi = terminal
-        if psi_bounds is not None:
-            lo = np.maximum(self._lo_psi, psi_bounds[0])
-            hi = np.minimum(self._hi_psi, psi_bounds[1])
-        elif self._tight:
-            lo, hi = self._lo_psi.copy(), self._hi_psi.copy()
         if psi_bounds is not None or self._tight:
-            lo[-1], hi[-1] = max(lo[-1], plo), min(hi[-1], phi)
-            if np.any(lo > hi):
+            pb = self.unbounded if psi_bounds is None else psi_bounds
+            lo, hi = self._bound_lo, self._bound_hi
+            if not _angle_bounds(self._lo_psi, self._hi_psi, pb[0], pb[1], terminal, lo, hi):
                 self._tight = True
                 return None
-            h.changeColsBounds(self.N, self._psi, lo, hi)
-            h.changeColsBounds(1, self._cols[1:], np.array([vlo]), np.array([vhi]))
+            h.changeColsBounds(self.N + 1, self._bound_cols, lo, hi)
             self._tight = psi_bounds is not None
         else:
             h.changeColsBounds(2, self._cols, np.array([plo, vlo]), np.array([phi, vhi]))
@@ -221,8 +222,33 @@ class _HorizonLP:
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value, dtype=float) if ok else None
         if cost is not None:
-            h.changeColsCost(self.N, self._psi, np.zeros(self.N))
+            h.changeColsCost(self.N, self._psi, self._zeros)
         return z
+
+
+@numba.njit(cache=True, nogil=True)
+def _angle_bounds(lo_psi, hi_psi, pb_lo, pb_hi, terminal, lo, hi):
+    """A plan's column bounds into ``lo``/``hi`` (N + 1,): each step's angle within the range
+    and ``pb_lo``/``pb_hi`` (``np.maximum``/``np.minimum``: the first argument on a tie), the
+    last angle also within the terminal box ``(psi_lo, psi_hi, r_lo, r_hi)`` (as Python's
+    ``max``/``min``), then the last rate's box. False when an angle's bounds are empty. One
+    compiled pass for what were five NumPy calls and a second bound call into HiGHS."""
+    N = lo_psi.shape[0]
+    for j in range(N):
+        a, b = lo_psi[j], pb_lo[j]
+        lo[j] = a if a >= b else b
+        c, d = hi_psi[j], pb_hi[j]
+        hi[j] = c if c <= d else d
+    plo, phi, vlo, vhi = terminal
+    if plo > lo[N - 1]:
+        lo[N - 1] = plo
+    if phi < hi[N - 1]:
+        hi[N - 1] = phi
+    for j in range(N):
+        if lo[j] > hi[j]:
+            return False
+    lo[N], hi[N] = vlo, vhi
+    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -484,8 +510,9 @@ class MinTimePlanner:
         w = self.tuning.landing_window_rad
         t = targets[1:, 0]
         z = None
+        free_lo, free_hi = lp.unbounded
         for margin in (0.0, w):
-            bounds = (t - margin, np.full(N, INF)) if side < 0 else (np.full(N, -INF), t + margin)
+            bounds = (t - margin, free_hi) if side < 0 else (free_lo, t + margin)
             z = lp.solve(psi0, r0, box, self, psi_bounds=bounds, cost=np.full(N, -side))
             solves += 1
             if z is not None:
