@@ -99,7 +99,13 @@ class SaccadePlan:
 
 
 def _close(a: Sequence[float], b: Sequence[float]) -> bool:
-    return all(abs(x - y) <= MATCH_TOL * (1.0 + abs(y)) for x, y in zip(a, b, strict=True))
+    # a loop, not all() over a generator: a saccade's every frame asks it of each kept plan
+    if len(a) != len(b):
+        raise ValueError(f"expected states of one length, got {len(a)} and {len(b)}")
+    for x, y in zip(a, b):  # noqa: B905, SIM110  (lengths checked above)
+        if not abs(x - y) <= MATCH_TOL * (1.0 + abs(y)):
+            return False
+    return True
 
 
 class _HorizonLP:
@@ -160,6 +166,13 @@ class _HorizonLP:
         self._cols = np.array([3 * N - 2, 3 * N - 1], dtype=np.int32)
         self._first = np.array([0, 1, 2] if servo else [0, 1], dtype=np.int32)
         self._psi = ip.astype(np.int32)
+        self._lo_psi, self._hi_psi = lo[ip], hi[ip]  # the range's angle bounds (copies)
+        # a plan's solve sets every angle's bounds and the last rate's in one call, from
+        # these buffers (HiGHS copies what it is given); no bound of its own: +-inf
+        self._bound_cols = np.append(ip, 3 * N - 1).astype(np.int32)
+        self._bound_lo, self._bound_hi = np.empty(N + 1), np.empty(N + 1)
+        self.unbounded = (np.full(N, -INF), np.full(N, INF))
+        self._zeros = np.zeros(N)
         self._tight = False  # angle bounds other than the range's are set on the model
 
     def reset(self) -> None:
@@ -197,16 +210,12 @@ class _HorizonLP:
         h.changeRowsBounds(len(lo1), self._first, lo1, hi1)  # type: ignore[attr-defined]
         plo, phi, vlo, vhi = terminal
         if psi_bounds is not None or self._tight:
-            lo, hi = self.lo[self._psi].copy(), self.hi[self._psi].copy()
-            if psi_bounds is not None:
-                lo = np.maximum(lo, psi_bounds[0])
-                hi = np.minimum(hi, psi_bounds[1])
-            lo[-1], hi[-1] = max(lo[-1], plo), min(hi[-1], phi)
-            if np.any(lo > hi):
+            pb = self.unbounded if psi_bounds is None else psi_bounds
+            lo, hi = self._bound_lo, self._bound_hi
+            if not _angle_bounds(self._lo_psi, self._hi_psi, pb[0], pb[1], terminal, lo, hi):
                 self._tight = True
                 return None
-            h.changeColsBounds(self.N, self._psi, lo, hi)
-            h.changeColsBounds(1, self._cols[1:], np.array([vlo]), np.array([vhi]))
+            h.changeColsBounds(self.N + 1, self._bound_cols, lo, hi)
             self._tight = psi_bounds is not None
         else:
             h.changeColsBounds(2, self._cols, np.array([plo, vlo]), np.array([phi, vhi]))
@@ -216,8 +225,33 @@ class _HorizonLP:
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value, dtype=float) if ok else None
         if cost is not None:
-            h.changeColsCost(self.N, self._psi, np.zeros(self.N))
+            h.changeColsCost(self.N, self._psi, self._zeros)
         return z
+
+
+@numba.njit(cache=True, nogil=True)
+def _angle_bounds(lo_psi, hi_psi, pb_lo, pb_hi, terminal, lo, hi):
+    """A plan's column bounds into ``lo``/``hi`` (N + 1,): each step's angle within the range
+    and ``pb_lo``/``pb_hi`` (``np.maximum``/``np.minimum``: the first argument on a tie), the
+    last angle also within the terminal box ``(psi_lo, psi_hi, r_lo, r_hi)`` (as Python's
+    ``max``/``min``), then the last rate's box. False when an angle's bounds are empty. One
+    compiled pass for what were five NumPy calls and a second bound call into HiGHS."""
+    N = lo_psi.shape[0]
+    for j in range(N):
+        a, b = lo_psi[j], pb_lo[j]
+        lo[j] = a if a >= b else b
+        c, d = hi_psi[j], pb_hi[j]
+        hi[j] = c if c <= d else d
+    plo, phi, vlo, vhi = terminal
+    if plo > lo[N - 1]:
+        lo[N - 1] = plo
+    if phi < hi[N - 1]:
+        hi[N - 1] = phi
+    for j in range(N):
+        if lo[j] > hi[j]:
+            return False
+    lo[N], hi[N] = vlo, vhi
+    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -240,6 +274,48 @@ def _reach(psi0, r0, n, a00, a01, a10, a11, b0, b1, U, R, du, servo):
             r = min(max(r, -R), R)
             out[k] = psi
     return out_lo, out_hi
+
+
+@numba.njit(cache=True, nogil=True)
+def _candidates(
+    targets, psi0, r0, a00, a01, a10, a11, b0, b1, U, R, du, servo, amin, amax, w, ew, rb
+):  # fmt: skip
+    """``(boxes, stretches)``: the landing box ``(psi_lo, psi_hi, r_lo, r_hi)`` on each target
+    row (as :meth:`MinTimePlanner.terminal_boxes` with the camera-rate bound ``rb``), and
+    the runs ``(first, last)`` of frames ``k >= 1`` at which landing is not excluded: a
+    non-empty box, and the target's angle within ``w`` of where the axis can get in ``k``
+    frames (as :func:`_reach`). The same operations on the same floats as the NumPy calls
+    they replace (``np.maximum``/``np.minimum`` keep their first argument on a tie); as those
+    ~25 calls they were a third of a plan's search."""
+    n = targets.shape[0]
+    lo_reach, hi_reach = _reach(psi0, r0, n - 1, a00, a01, a10, a11, b0, b1, U, R, du, servo)
+    boxes = np.empty((n, 4))
+    runs = np.empty((n, 2), dtype=np.int64)
+    m = 0
+    open_run = False
+    for k in range(n):
+        t, s = targets[k, 0], targets[k, 1]
+        v = t - w
+        plo = amin if amin >= v else v
+        v = t + w
+        phi = amax if amax <= v else v
+        v = s - ew
+        vlo = -rb if -rb >= v else v
+        v = s + ew
+        vhi = rb if rb <= v else v
+        boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3] = plo, phi, vlo, vhi
+        ok = k > 0 and plo <= phi and vlo <= vhi and lo_reach[k] <= t + w and hi_reach[k] >= t - w
+        if ok and not open_run:
+            runs[m, 0] = k
+            open_run = True
+        elif not ok and open_run:
+            runs[m, 1] = k - 1
+            m += 1
+            open_run = False
+    if open_run:
+        runs[m, 1] = n - 1
+        m += 1
+    return boxes, runs[:m]
 
 
 class MinTimePlanner:
@@ -365,20 +441,16 @@ class MinTimePlanner:
             return None, 0
         n = self.n_cap
         targets = self.targets(p, n)
-        boxes = self.terminal_boxes(targets, catch_up)
         psi0, r0 = self._state(p)
-        lo_reach, hi_reach = self.reach(psi0, r0, n)
-        w = self.tuning.landing_window_rad
+        ax, tu = self.axis, self.tuning
+        rb = ax.max_rate_rad_s if catch_up else min(ax.max_rate_rad_s, tu.landing_rate_rad_s)
         # frames at which landing is not excluded by the terminal box or by how far the axis
-        # can get: only these need an LP
-        possible = (
-            (boxes[:, 0] <= boxes[:, 1])
-            & (boxes[:, 2] <= boxes[:, 3])
-            & (lo_reach <= targets[:, 0] + w)
-            & (hi_reach >= targets[:, 0] - w)
-        )
-        possible[0] = False
-        ks = np.flatnonzero(possible)
+        # can get: only these need an LP (terminal_boxes and reach, in one compiled pass)
+        boxes, stretches = _candidates(
+            targets, psi0, r0, *self.cam, ax.input_bound, ax.max_rate_rad_s, self.du,
+            ax.kind is AxisKind.VELOCITY_SERVO, ax.angle_min_rad, ax.angle_max_rad,
+            tu.landing_window_rad, tu.landing_error_rate_rad_s, rb,
+        )  # fmt: skip
         solves = 0
 
         def feas(k: int) -> bool:
@@ -391,8 +463,7 @@ class MinTimePlanner:
         # Search each stretch of possible frames in order: a frame at a time for the first
         # three, then doubling, then bisection between the last infeasible and the first
         # feasible frame (feasibility is monotone inside a stretch, see the module text).
-        for st in np.split(ks, np.flatnonzero(np.diff(ks) > 1) + 1) if ks.size else []:
-            first, last = int(st[0]), int(st[-1])
+        for first, last in stretches.tolist():
             bad, good = first - 1, None
             k, step = first, 1
             while True:
@@ -442,8 +513,9 @@ class MinTimePlanner:
         w = self.tuning.landing_window_rad
         t = targets[1:, 0]
         z = None
+        free_lo, free_hi = lp.unbounded
         for margin in (0.0, w):
-            bounds = (t - margin, np.full(N, INF)) if side < 0 else (np.full(N, -INF), t + margin)
+            bounds = (t - margin, free_hi) if side < 0 else (free_lo, t + margin)
             z = lp.solve(psi0, r0, box, self, psi_bounds=bounds, cost=np.full(N, -side))
             solves += 1
             if z is not None:
@@ -466,18 +538,25 @@ class MinTimePlanner:
         ax = self.axis
         U, R, du = ax.input_bound, ax.max_rate_rad_s, self.du
         N = u_lp.size
-        u = np.empty(N)
-        x = np.empty((N + 1, 5))
+        integrator = ax.kind is AxisKind.DOUBLE_INTEGRATOR
+        # on Python floats, then into the arrays at once (an array's item access costs more
+        # than the arithmetic)
+        us: list[float] = []
+        psis, rs = [psi0], [r0]
         psi, r = psi0, r0
-        x[0, 0], x[0, 1] = psi, r
-        for k in range(N):
-            uk = min(max(float(u_lp[k]), -U), U)
+        for uk in u_lp.tolist():
+            uk = min(max(uk, -U), U)
             uk = min(max(uk, r - du), r + du)
-            if ax.kind is AxisKind.DOUBLE_INTEGRATOR:
+            if integrator:
                 uk = min(max(uk, (-R - r) / b1), (R - r) / b1)
-            u[k] = uk
+            us.append(uk)
             psi, r = a00 * psi + a01 * r + b0 * uk, a10 * psi + a11 * r + b1 * uk
-            x[k + 1, 0], x[k + 1, 1] = psi, r
+            psis.append(psi)
+            rs.append(r)
+        u = np.array(us, dtype=float)
+        x = np.empty((N + 1, 5))
+        x[:, 0] = psis
+        x[:, 1] = rs
         x[:, 2] = targets[: N + 1, 0] - x[:, 0]
         x[:, 3] = targets[: N + 1, 1] - x[:, 1]
         x[:, 4] = p[4]
@@ -544,7 +623,7 @@ class PlannedSaccadeLaw(StatefulLaw):
             if left > self._n_max and (not plan.catch_up or k + self._n_max <= self.planner.n_cap):
                 plan.next_index[0] = k + 1
                 return float(plan.u[k]), LawInfo(LawStatus.OPTIMAL, left, 0.0)
-        if all(lo <= v <= hi for lo, v, hi in zip(self._lo_t, q, self._hi_t, strict=True)):
+        if self._in_domain(q):
             u, info = self.near(p)
             status = info.status
             if status is LawStatus.OPTIMAL or status is LawStatus.LANDED:
@@ -569,6 +648,13 @@ class PlannedSaccadeLaw(StatefulLaw):
         self._plans.insert(0, new)
         del self._plans[KEPT_PLANS:]
         return float(new.u[0]), LawInfo(LawStatus.OPTIMAL, new.horizon, 0.0)
+
+    def _in_domain(self, q: Sequence[float]) -> bool:
+        """Whether ``q`` is inside the near laws' domain (a loop: asked on every frame)."""
+        for lo, v, hi in zip(self._lo_t, q, self._hi_t, strict=True):  # noqa: SIM110
+            if not lo <= v <= hi:
+                return False
+        return True
 
     def _landed(self, q: Sequence[float]) -> bool:
         tu = self.planner.tuning
