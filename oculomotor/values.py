@@ -445,13 +445,28 @@ REACQUIRE_RADIUS = Value("reacquire.radius_deg", FLT, DEG, **POS)
 SACCADE_TIMEOUT = Value("saccade.timeout_s", FLT, **POS)
 
 # [scan]
-SCAN_POLICIES = ("fixations", "cover", "chameleon", "human", "owl")
+SCAN_POLICIES = ("fixations", "cover", "chameleon", "human", "owl", "belief")
 SCAN_POLICY = Value("scan.policy", STR, choices=SCAN_POLICIES)
 SCAN_DWELL = Value("scan.dwell_s", FLT, **NONNEG)
 SCAN_FIXATIONS = Value("scan.fixations_deg", ROWS, width=2, min_items=1, column_units=(DEG, DEG))
 SCAN_OVERLAP = Value("scan.overlap", FLT, minimum=0.0, maximum=0.9)
 SCAN_OPPOSITE = Value("scan.opposite_probability", FLT, **FRACTION)
 SCAN_DISTANCE = Value("scan.distance_m", FLT, **POS)
+# policy = "belief" (oculomotor.automaton.belief_scan): the belief's model and the horizon
+SCAN_HORIZON = Value("scan.horizon", INT, minimum=1, maximum=4, why="fixations looked ahead")
+SCAN_CELL = Value("scan.cell_deg", FLT, DEG, minimum=0.5, maximum=30.0)
+SCAN_DETECTION = Value("scan.detection_probability", FLT, minimum=0.0, maximum=1.0, exclusive=True)
+SCAN_EDGE = Value("scan.edge_fraction", FLT, **FRACTION)
+SCAN_APPEARANCE = Value("scan.appearance_rate_hz", FLT, **NONNEG)
+SCAN_PRESENT = Value("scan.present_probability", FLT, **FRACTION)
+SCAN_DIFFUSION = Value("scan.diffusion_deg_s", FLT, DEG, **NONNEG)
+SCAN_DRIFT = Value("scan.drift_deg_s", FLT, DEG)
+SCAN_PRIOR_AZIMUTH = Value(
+    "scan.prior_azimuth_deg", NUMS, DEG, minimum=-180.0, maximum=180.0, length=2, ordered=True
+)
+SCAN_PRIOR_ELEVATION = Value(
+    "scan.prior_elevation_deg", NUMS, DEG, minimum=-90.0, maximum=90.0, length=2, ordered=True
+)
 
 # [coordination]
 HANDOVER_RANGE = Value("coordination.handover_range_m", FLT, **POS)

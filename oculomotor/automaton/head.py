@@ -91,6 +91,7 @@ class HeadCoordinator:
         self._range_m: float | None = None
         self._range_pending: list[tuple[Any, Any]] = []
         self._index = {e.name: i for i, e in enumerate(self.eyes)}
+        self._frames_taken: dict[str, int] = {}  # frames each eye had taken in (see policies)
         for eye in self.eyes:
             eye.subscribe(self._on_eye)
 
@@ -124,7 +125,25 @@ class HeadCoordinator:
                 self._join_onsets()
                 self._join_exits()
             self._coordinate(states)
-        return [eye.finish(state) for eye, state in zip(self.eyes, states, strict=True)]
+        records = [eye.finish(state) for eye, state in zip(self.eyes, states, strict=True)]
+        self._report_frames(time_s, states, records)
+        return records
+
+    def _report_frames(
+        self, time_s: float, states: Sequence[EyeState], records: Sequence[EyeStep]
+    ) -> None:
+        """Tell a scan policy that learns from frames (one with ``see``: the belief scan)
+        each eye's frame: its pose when the image was taken, whether the eye took the frame
+        in (not in a saccade or a scan move) and what it saw. Other policies are not asked."""
+        for eye, state, rec in zip(self.eyes, states, records, strict=True):
+            see = getattr(eye.scan, "see", None)
+            if see is None:
+                continue
+            count = sum(eye.frames_processed.values())
+            taken = count != self._frames_taken.get(eye.name, 0)
+            self._frames_taken[eye.name] = count
+            capture = eye.memory.frame.capture
+            see(time_s, state if capture is None else capture, taken, rec.observation)
 
     # ------------------------------------------------------------------ eye hooks (EyeHooks)
     def _on_eye(self, tr: Transition) -> None:

@@ -52,11 +52,15 @@ SIDEWAYS = 0.05
 
 
 class HeadView(NamedTuple):
-    """What a head policy may know: each eye's name, mount and unit (ranges, field of view)."""
+    """What a head policy may know: each eye's name, mount and unit (ranges, field of view);
+    each unit's (pan, tilt) :class:`~oculomotor.models.plant.AxisPlant` s (a policy that
+    times its moves reads their bounds; empty when not known) and the camera's frame period."""
 
     eyes: tuple[str, ...]
     mounts: tuple[Mount, ...]
     units: tuple[UnitView, ...]
+    axes: tuple[tuple[Any, Any], ...] = ()
+    period_s: float = 1.0 / 30.0
 
 
 def _grid(unit: UnitView, overlap: float) -> list[tuple[float, float]]:
@@ -301,9 +305,14 @@ HEAD_POLICIES = {"chameleon": ChameleonScan, "human": ConjugateScan, "owl": Yoke
 
 
 def head_view(
-    eyes: Sequence[str], mounts: Sequence[Mount], axes: Sequence[Any], fov: tuple[float, float]
+    eyes: Sequence[str],
+    mounts: Sequence[Mount],
+    axes: Sequence[Any],
+    fov: tuple[float, float],
+    period_s: float = 1.0 / 30.0,
 ) -> HeadView:
-    """A :class:`HeadView` from eye names, mounts and each eye's pan/tilt axis plants."""
+    """A :class:`HeadView` from eye names, mounts, each eye's pan/tilt axis plants and the
+    camera's frame period."""
     units = tuple(
         UnitView(
             (a[0].angle_min_rad, a[0].angle_max_rad),
@@ -313,4 +322,5 @@ def head_view(
         )
         for a in axes
     )
-    return HeadView(tuple(eyes), tuple(mounts), units)
+    pairs = tuple((a[0], a[1]) for a in axes)
+    return HeadView(tuple(eyes), tuple(mounts), units, pairs, float(period_s))

@@ -86,7 +86,9 @@ def bind_policy(
         from oculomotor.automaton.head_scan import HeadView
         from oculomotor.models.head import Mount
 
-        return head(HeadView((eye,), (Mount(),), (view,)))[eye]
+        model = getattr(axes[0], "model", None)  # the laws' model has the frame period
+        period = float(model.period_s) if model is not None else 1.0 / 30.0
+        return head(HeadView((eye,), (Mount(),), (view,), ((pan, tilt),), period))[eye]
     assert bind is not None
     return bind(view)
 

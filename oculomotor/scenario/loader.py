@@ -87,6 +87,18 @@ quantities; an optional key left out takes the dataclass default::
     # policy = "human" -> ConjugateScan: both eyes on one fixation point, verging on it
     distance_m = 2.0               # optional, > 0, from the head's centre
     # policy = "owl" -> YokedScan: the same unit angles for every eye, moved as one
+    # policy = "belief" -> BeliefScan: fixations by expected detection over a shared belief
+    #   (oculomotor.automaton.belief_scan; every key optional, docs/design.md says what each is)
+    horizon = 2                    # fixations looked ahead, 1..4
+    cell_deg = 5.0                 # the belief's grid, at most a quarter of the field of view
+    detection_probability = 0.9    # per frame, at the image centre
+    edge_fraction = 0.1            # falls to 0 over this outer fraction of the image
+    appearance_rate_hz = 0.2       # an absent target appears at this rate
+    present_probability = 0.5      # a target is already there at the start
+    diffusion_deg_s = 2.0          # its random walk (per square root of a second)
+    drift_deg_s = 0.0              # its azimuthal drift
+    prior_azimuth_deg = [0, 90]    # optional: it appears within this box (head frame)
+    prior_elevation_deg = [-10, 10]
 
     [coordination]                 # optional -> CoordinationTuning (heads of two eyes or more)
     handover_range_m = 2.0         # where along one eye's line of sight the other is sent
@@ -198,6 +210,7 @@ from oculomotor.automaton.config import (
     FixationCycle,
     RangeCover,
 )
+from oculomotor.automaton.belief_scan import BeliefScan
 from oculomotor.automaton.head_scan import HEAD_POLICIES
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError
@@ -245,7 +258,12 @@ PROFILES: dict[str, type[Any]] = {
     cls.kind: cls for cls in (Still, Sinusoid, Accelerate, Piecewise, Step, StepRamp, Staircase)
 }
 # scan policies by name: the declared names (oculomotor.values.SCAN_POLICIES) and no other
-POLICIES: dict[str, type[Any]] = {"cover": RangeCover, "fixations": FixationCycle, **HEAD_POLICIES}
+POLICIES: dict[str, type[Any]] = {
+    "cover": RangeCover,
+    "fixations": FixationCycle,
+    **HEAD_POLICIES,
+    "belief": BeliefScan,
+}
 if set(PROFILES) != set(PROFILE_KINDS) or set(POLICIES) != set(SCAN_POLICIES):
     raise RuntimeError("the loader's profiles and scan policies must be the schema's")
 

@@ -418,6 +418,18 @@ SCAN = Table(
             "chameleon": (_OVERLAP, of(v.SCAN_OPPOSITE, "opposite_probability")),
             "human": (_OVERLAP, of(v.SCAN_DISTANCE, "distance_m")),
             "owl": (_OVERLAP,),
+            "belief": (
+                of(v.SCAN_HORIZON, "horizon"),
+                of(v.SCAN_CELL, "cell_rad"),
+                of(v.SCAN_DETECTION, "detection_probability"),
+                of(v.SCAN_EDGE, "edge_fraction"),
+                of(v.SCAN_APPEARANCE, "appearance_rate_hz"),
+                of(v.SCAN_PRESENT, "present_probability"),
+                of(v.SCAN_DIFFUSION, "diffusion_rad_s"),
+                of(v.SCAN_DRIFT, "drift_rad_s"),
+                of(v.SCAN_PRIOR_AZIMUTH, "prior_azimuth_rad"),
+                of(v.SCAN_PRIOR_ELEVATION, "prior_elevation_rad"),
+            ),
         },
     ),
 )

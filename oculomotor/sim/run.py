@@ -236,7 +236,8 @@ def _scan_per_eye(scenario: Scenario, head: Head, policy: AnyScanPolicy | None) 
     plant = scenario.plant
     names = [e.name for e in scenario.eyes]
     axes = [(plant.pan, plant.tilt)] * len(head.eyes)
-    view = head_view(names, [e.mount for e in head.eyes], axes, plant.camera.field_of_view_rad)
+    mounts = [e.mount for e in head.eyes]
+    view = head_view(names, mounts, axes, plant.camera.field_of_view_rad, plant.camera.period_s)
     return dict(for_head(view, scenario.seed))
 
 
