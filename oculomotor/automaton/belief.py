@@ -163,7 +163,9 @@ class SearchBelief:
         self.keep = seen  # (n_el * n_az,) the field of regard on the full grid
         self.az, self.el = A.ravel()[seen], E.ravel()[seen]
         self.dirs = dirs[seen]
-        self.footprints = [EyeFootprint(m, self.dirs, f, model) for m, f in zip(mounts, fovs, strict=True)]
+        self.footprints = [
+            EyeFootprint(m, self.dirs, f, model) for m, f in zip(mounts, fovs, strict=True)
+        ]
         self.prior = self._prior()
         p0 = model.present_probability
         self.mass = p0 * self.prior

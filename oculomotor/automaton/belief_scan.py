@@ -104,10 +104,7 @@ class BeliefEye:
         sh = self.shared
         if not self.reported and self.goal is not None and self.decisions > 0:
             self._assume_seen(self.goal)
-        mass = sh.belief.mass
-        for other in sh.eyes:  # the looks the other eyes are committed to
-            if other is not self and other.goal is not None:
-                mass = mass * (1.0 - other.looks[other.goal])
+        mass = self.others_looked(sh.belief.mass)
         best = self.choose(mass)
         self.goal = best
         self.reported = False
@@ -115,6 +112,22 @@ class BeliefEye:
         out = (float(self.cands[best, 0]), float(self.cands[best, 1]))
         self.chosen = {index: out}
         return out
+
+    def others_looked(self, mass: np.ndarray) -> np.ndarray:
+        """``mass`` as it will be once the other eyes have made the looks of the horizon
+        they are expected to: the fixation each is committed to, then the ``horizon - 1``
+        next each would choose from there by the same rule (jointly: no look is planned
+        on mass another eye will have taken)."""
+        dwell = max(self.dwell_s, self.period_s)
+        for other in self.shared.eyes:
+            if other is self or other.goal is None:
+                continue
+            at = other.goal
+            mass = mass * (1.0 - other.looks[at])
+            for _ in range(self.horizon - 1):
+                at = int(np.argmax((other.looks @ mass) / (other.moves[at] + dwell)))
+                mass = mass * (1.0 - other.looks[at])
+        return mass
 
     def move_from_pose(self) -> np.ndarray:
         """Blind seconds from the eye's pose to every candidate, (m,)."""

@@ -25,13 +25,17 @@ def add_arguments(st: argparse.ArgumentParser) -> None:
     st.add_argument(
         "study",
         choices=("search", "acceleration", "envelope"),
-        help="search: chameleon vs human vs owl scanning; acceleration: the largest "
-        "acceleration tracked vs v_max and the unit's acceleration bound; envelope: time in "
-        "window over a sinusoid's frequency x amplitude and the camera's noise x latency",
+        help="search: chameleon vs human vs owl vs belief scanning on two heads; "
+        "acceleration: the largest acceleration tracked vs v_max and the unit's acceleration "
+        "bound; envelope: time in window over a sinusoid's frequency x amplitude and the "
+        "camera's noise x latency",
     )
     st.add_argument("--out", type=path_arg, required=True, help="folder for the table, PNG, rows")
     st.add_argument(
-        "--directions", type=integer(1, 10_000), default=12, help="search: random target directions"
+        "--directions",
+        type=integer(1, 10_000),
+        default=48,
+        help="search: random target directions (stratified: no two closer than half a bin)",
     )
     add_repeat_option(st)
     add_backend_option(st, ("explicit", "online", "auto"), "auto")
@@ -65,9 +69,13 @@ def cmd_study(args: argparse.Namespace) -> int:
                           "parquet": str(res.parquet), "sweep": res.report.summary()}))  # fmt: skip
     else:
         print(res.markdown)
+    reports = res.reports or (res.report,)
+    rows = ", ".join(str(p) for p in (res.parquets or (res.parquet,)))
+    ran = sum(r.ran for r in reports)
+    took = sum(r.wall_time_s for r in reports)
+    done = sum(r.skipped for r in reports)
     print(
-        f"\nfigure {res.figure}, rows {res.parquet} ({res.report.ran} runs in "
-        f"{res.report.wall_time_s:.1f} s, {res.report.skipped} already done)",
+        f"\nfigure {res.figure}, rows {rows} ({ran} runs in {took:.1f} s, {done} already done)",
         file=sys.stderr,
     )
     return 0

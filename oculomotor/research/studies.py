@@ -3,9 +3,11 @@ sweep of a scenario in ``scenarios/studies/`` (:mod:`oculomotor.research.sweep`)
 aggregated from its rows, and a PNG. Both are plain sweeps: the README gives the equivalent
 ``oculomotor sweep`` command, and the Parquet table is in ``DIR`` for other questions.
 
-(a) **search**: chameleon vs human vs owl scanning on one random-target search task
-(``search-random.toml``): per policy, time to detection (median and mean over the random
-directions, and how many were found), visual-field coverage per second and binocular overlap.
+(a) **search**: chameleon vs human vs owl vs belief scanning on one random-target search task,
+on the paper's robot (``search-random.toml``) and on the chameleon head
+(``search-chameleon.toml``): per head and policy, time to detection (median, mean, 90 % and
+max over the random directions, and how many were found), visual-field coverage per second,
+binocular overlap and the forward/backward correlation while both eyes scan.
 
 (b) **acceleration**: the largest constant acceleration tracked without losing the target
 (``accel-track.toml``), against the pursuit law's ``v_max`` and the unit's acceleration bound:
@@ -24,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from oculomotor.errors import ConfigError
 from oculomotor.progress import STDERR, Stream, resolve
 from oculomotor.research.sweep import Param, SweepReport, plan_sweep, run_sweep
 from oculomotor.scenario.paths import shipped_dir
@@ -32,13 +35,22 @@ from oculomotor.viz.study_figures import plot_acceleration, plot_search
 __all__ = [
     "ACCELERATIONS_DEG_S2",
     "POLICIES",
+    "SEARCH_HEADS",
     "StudyResult",
     "acceleration_study",
     "random_directions",
     "search_study",
 ]
 
-POLICIES = ("paper-chameleon", "paper-human", "paper-owl")
+POLICIES = ("paper-chameleon", "paper-human", "paper-owl", "paper-belief")
+# study (a)'s heads: the scenario of each and the behaviours (scan policies) it compares
+SEARCH_HEADS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "paper": ("search-random.toml", POLICIES),
+    "chameleon": (
+        "search-chameleon.toml",
+        ("chameleon-head", "chameleon-head-human", "chameleon-head-owl", "chameleon-head-belief"),
+    ),
+}
 ACCELERATIONS_DEG_S2 = (20, 40, 50, 60, 70, 80, 90, 120, 160, 200, 250, 300, 400)
 V_MAX_DEG_S2 = (10.0, 20.0, 30.0, 45.0)
 UNIT_ACCEL_STEPS_S2 = (2000, 3889, 5833)  # ~103, 200, 300 deg/s^2 at 185.1428 arcsec/step
@@ -58,11 +70,16 @@ def run_duration_s(accel_deg_s2: float) -> float:
 
 @dataclass
 class StudyResult:
+    """A study's table, figure and rows; a study of several sweeps has them all in
+    ``parquets`` and ``reports`` (``parquet`` and ``report`` are the first)."""
+
     table: list[dict[str, Any]]  # the aggregated rows
     markdown: str
     figure: Path
     parquet: Path
     report: SweepReport
+    parquets: tuple[Path, ...] = ()
+    reports: tuple[SweepReport, ...] = ()
 
 
 def _scenario(name: str) -> Path:
@@ -116,17 +133,27 @@ def _stat(values: Sequence[float | None], fn: Any) -> float | None:
 
 
 # ---------------------------------------------------------------- (a) search
-def _search_row(policy: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Study (a)'s row of ``policy``: its runs' detections, coverage and overlap."""
+def policy_name(behavior: str) -> str:
+    """A search behaviour's policy as the table names it (``paper-owl`` -> ``owl``,
+    ``chameleon-head`` -> ``chameleon``)."""
+    if behavior == "chameleon-head":
+        return "chameleon"
+    return behavior.removeprefix("paper-").removeprefix("chameleon-head-")
+
+
+def _search_row(head: str, policy: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Study (a)'s row of ``policy`` on ``head``: its runs' detections, coverage and overlap."""
     mine = [r for r in rows if r["head.behavior"] == policy and r["status"] != "error"]
     lat = [r.get("research.detection_latency_s") for r in mine]
     found = sum(v is not None for v in lat)
     return {
-        "policy": policy.removeprefix("paper-"),
+        "head": head,
+        "policy": policy_name(policy),
         "runs": len(mine),
         "found": found,
         "latency_median_s": _stat(lat, np.median),
         "latency_mean_s": _stat(lat, np.mean),
+        "latency_p90_s": _stat(lat, lambda x: np.percentile(x, 90)),
         "latency_max_s": _stat(lat, np.max),
         "coverage_per_s": _stat([r.get("research.coverage_per_s_union") for r in mine], np.mean),
         "coverage_cumulative": _stat(
@@ -146,10 +173,28 @@ def _search_row(policy: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+SEARCH_COLUMNS = [
+    ("head", "head"),
+    ("policy", "policy"),
+    ("runs", "runs"),
+    ("found", "found"),
+    ("latency_median_s", "median time to detection (s)"),
+    ("latency_mean_s", "mean (s)"),
+    ("latency_p90_s", "90 % (s)"),
+    ("latency_max_s", "max (s)"),
+    ("coverage_per_s", "field covered per s"),
+    ("coverage_cumulative", "covered in the run"),
+    ("overlap_scan", "binocular overlap (scanning)"),
+    ("scan_correlation", "forward/backward correlation"),
+]
+
+
 def search_study(
     out: str | os.PathLike[str],
     *,
-    directions: int = 12,
+    directions: int = 48,
+    heads: Sequence[str] = tuple(SEARCH_HEADS),
+    duration_s: float | None = None,
     repeat: int = 1,
     backend: str = "explicit",
     cache: str | os.PathLike[str] | None = None,
@@ -158,35 +203,42 @@ def search_study(
     scheduler: str | None = None,
     stream: Stream = STDERR,
 ) -> StudyResult:
-    """Study (a) (see the module): ``directions`` random target azimuths x the three
-    policies x ``repeat`` noise seeds."""
+    """Study (a) (see the module): per head of :data:`SEARCH_HEADS`, ``directions`` random
+    target azimuths (stratified, no near-duplicates) x its policies x ``repeat`` noise seeds
+    (``duration_s``: the runs' length, default the scenarios')."""
     folder = _out_dir(out)
-    params = [
-        Param("head.behavior", POLICIES),
-        Param("targets[0].azimuth.center_deg", tuple(random_directions(directions))),
-    ]
-    plan = plan_sweep(_scenario("search-random.toml"), params, repeat, backend=backend, cache=cache)
-    parquet = folder / "search.parquet"
-    report = run_sweep(
-        plan, parquet, workers=workers, dask_local=dask_local, scheduler=scheduler, stream=stream
-    )
-    rows = _rows(parquet)
-    table = [_search_row(policy, rows) for policy in POLICIES]
-    md = _markdown(
-        table,
-        [
-            ("policy", "policy"),
-            ("runs", "runs"),
-            ("found", "found"),
-            ("latency_median_s", "median time to detection (s)"),
-            ("latency_mean_s", "mean (s)"),
-            ("latency_max_s", "max (s)"),
-            ("coverage_per_s", "field covered per s"),
-            ("coverage_cumulative", "covered in the run"),
-            ("overlap_scan", "binocular overlap (scanning)"),
-            ("scan_correlation", "forward/backward correlation"),
-        ],
-    )
+    unknown = [h for h in heads if h not in SEARCH_HEADS]
+    if unknown or not heads:
+        raise ConfigError(
+            f"expected heads among {list(SEARCH_HEADS)}, got {list(heads)}", key="heads"
+        )
+    table: list[dict[str, Any]] = []
+    reports = []
+    parquets = []
+    for head in heads:
+        scenario, policies = SEARCH_HEADS[head]
+        params = [
+            Param("head.behavior", policies),
+            Param("targets[0].azimuth.center_deg", tuple(random_directions(directions))),
+        ]
+        if duration_s is not None:
+            params.append(Param("scenario.duration_s", (float(duration_s),)))
+        plan = plan_sweep(_scenario(scenario), params, repeat, backend=backend, cache=cache)
+        parquet = folder / f"search-{head}.parquet"
+        reports.append(
+            run_sweep(
+                plan,
+                parquet,
+                workers=workers,
+                dask_local=dask_local,
+                scheduler=scheduler,
+                stream=stream,
+            )
+        )
+        parquets.append(parquet)
+        rows = _rows(parquet)
+        table += [_search_row(head, policy, rows) for policy in policies]
+    md = _markdown(table, SEARCH_COLUMNS)
     figure = folder / "search.png"
     plot_search(table, figure)
     _write(folder / "search.md", md, stream)
@@ -194,8 +246,10 @@ def search_study(
         [{k: v for k, v in r.items() if not k.startswith("_")} for r in table],
         md,
         figure,
-        parquet,
-        report,
+        parquets[0],
+        reports[0],
+        tuple(parquets),
+        tuple(reports),
     )
 
 

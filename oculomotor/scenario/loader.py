@@ -203,6 +203,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from oculomotor.automaton.belief_scan import BeliefScan
 from oculomotor.automaton.config import (
     Behavior,
     CoordinationTuning,
@@ -210,7 +211,6 @@ from oculomotor.automaton.config import (
     FixationCycle,
     RangeCover,
 )
-from oculomotor.automaton.belief_scan import BeliefScan
 from oculomotor.automaton.head_scan import HEAD_POLICIES
 from oculomotor.control.tuning import Norm, PursuitTuning, SaccadeTuning
 from oculomotor.errors import ConfigError

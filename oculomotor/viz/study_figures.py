@@ -20,7 +20,12 @@ from oculomotor.viz.figures import DPI, FIG_WIDTH_IN, _pyplot, save_figure
 
 __all__ = ["POLICY_COLOURS", "acceleration_figure", "search_figure"]
 
-POLICY_COLOURS = {"chameleon": "#238b45", "human": "#2171b5", "owl": "#d94801"}
+POLICY_COLOURS = {
+    "chameleon": "#238b45",
+    "human": "#2171b5",
+    "owl": "#d94801",
+    "belief": "#e7298a",
+}
 _OTHER = ("#6a51a3", "#969696", "#8c6d31")
 
 
@@ -52,8 +57,13 @@ def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
     with their per-run lists (``_latencies``, ``_coverage``, ``_overlap``)."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(FIG_WIDTH_IN, 3.0), dpi=dpi, layout="constrained")
-    names = [str(r["policy"]) for r in table]
-    colours = [_colour(n, k) for k, n in enumerate(names)]
+    policies = [str(r["policy"]) for r in table]
+    colours = [_colour(n, k) for k, n in enumerate(policies)]
+    heads = {r.get("head") for r in table}
+    names = [
+        p if len(heads) <= 1 else f"{r.get('head')}\n{p}"
+        for p, r in zip(policies, table, strict=True)
+    ]
     x = np.arange(len(names))
     ax = axes[0]
     lat = [list(r.get("_latencies", [])) for r in table]
@@ -78,7 +88,7 @@ def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
         ax.set_title(title, fontsize=8)
         ax.set_ylim(bottom=0)
     for ax in axes:
-        ax.set_xticks(x, names, fontsize=8)
+        ax.set_xticks(x, names, fontsize=8 if len(names) <= 4 else 6)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3, axis="y")
     fig.suptitle("Scanning policies on one search task (random target directions)", fontsize=9)
