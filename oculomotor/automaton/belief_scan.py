@@ -30,6 +30,7 @@ seen with nothing in it.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -58,7 +59,10 @@ class BeliefEye:
     """One eye of a :class:`BeliefScan`: its candidates, their looks and move times.
 
     ``cands`` : (m, 2) unit-frame poses; ``looks`` : (m, n) the probability that a dwell at
-    each detects a target in each cell; ``moves`` : (m, m) blind seconds between candidates.
+    each detects a target in each cell; ``moves`` : (m, m) blind seconds between candidates;
+    ``costs_s``: the CPU time each decision took (its cost; ``walls_s`` the wall time, which
+    on a busy machine adds the time the process was not running); ``history``: each
+    decision's time (the last frame's; None before any) and fixation.
     """
 
     name: str
@@ -76,8 +80,21 @@ class BeliefEye:
     reported: bool = False  # frames reported since the last decision
     chosen: dict[int, tuple[float, float]] = field(default_factory=dict)
     decisions: int = 0
+    sparse: Any = None  # ``looks`` as a CSR matrix (5 % of it is non-zero): the products
+    costs_s: list[float] = field(default_factory=list)  # CPU time of each decision
+    walls_s: list[float] = field(default_factory=list)  # its wall time (with preemption)
+    history: list[tuple[float | None, tuple[float, float]]] = field(default_factory=list)
 
     # ---------------------------------------------------------------- frames in
+    def __post_init__(self) -> None:
+        from scipy.sparse import csr_matrix
+
+        self.sparse = csr_matrix(self.looks)
+
+    def gains(self, mass: np.ndarray) -> np.ndarray:
+        """The probability that a dwell at each candidate finds the target, (m,)."""
+        return np.asarray(self.sparse @ mass)
+
     def see(self, time_s: float, state: EyeState, taken: bool, obs: Observation | None) -> None:
         """A frame of this eye: the belief advanced to ``time_s`` (once per frame for the
         head), then, if the eye took the frame in, updated by what it saw at ``state``."""
@@ -101,6 +118,7 @@ class BeliefEye:
         hit = self.chosen.get(index)
         if hit is not None:
             return hit
+        t0, c0 = time.perf_counter(), time.thread_time()
         sh = self.shared
         if not self.reported and self.goal is not None and self.decisions > 0:
             self._assume_seen(self.goal)
@@ -111,6 +129,9 @@ class BeliefEye:
         self.decisions += 1
         out = (float(self.cands[best, 0]), float(self.cands[best, 1]))
         self.chosen = {index: out}
+        self.history.append((sh.time_s, out))
+        self.costs_s.append(time.thread_time() - c0)
+        self.walls_s.append(time.perf_counter() - t0)
         return out
 
     def others_looked(self, mass: np.ndarray) -> np.ndarray:
@@ -125,7 +146,7 @@ class BeliefEye:
             at = other.goal
             mass = mass * (1.0 - other.looks[at])
             for _ in range(self.horizon - 1):
-                at = int(np.argmax((other.looks @ mass) / (other.moves[at] + dwell)))
+                at = int(np.argmax(other.gains(mass) / (other.moves[at] + dwell)))
                 mass = mass * (1.0 - other.looks[at])
         return mass
 
@@ -139,7 +160,7 @@ class BeliefEye:
     def choose(self, mass: np.ndarray) -> int:
         """The candidate whose horizon of looks expects the most detections per second."""
         dwell = max(self.dwell_s, self.period_s)
-        p1 = self.looks @ mass
+        p1 = self.gains(mass)
         t1 = self.move_from_pose() + dwell
         rate1 = p1 / t1
         if self.horizon <= 1:
@@ -157,7 +178,7 @@ class BeliefEye:
     ) -> float:
         """The best rate of a horizon that has made ``depth`` looks (the last at ``at``),
         found ``p`` expected detections in ``t`` seconds, and leaves ``mass``."""
-        gain = self.looks @ mass
+        gain = self.gains(mass)
         rates = (p + gain) / (t + self.moves[at] + dwell)
         if depth + 1 >= self.horizon:
             return float(rates.max())
