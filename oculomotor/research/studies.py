@@ -152,6 +152,7 @@ def _search_row(head: str, policy: str, rows: Sequence[dict[str, Any]]) -> dict[
         "runs": len(mine),
         "found": found,
         "latency_median_s": _stat(lat, np.median),
+        "latency_median_all_s": _median_all(lat),
         "latency_mean_s": _stat(lat, np.mean),
         "latency_p90_s": _stat(lat, lambda x: np.percentile(x, 90)),
         "latency_max_s": _stat(lat, np.max),
@@ -173,12 +174,25 @@ def _search_row(head: str, policy: str, rows: Sequence[dict[str, Any]]) -> dict[
     }
 
 
+def _median_all(values: Sequence[float | None]) -> float | None:
+    """The median over every run, a target never found counted as found never (after any
+    found one): None when half the runs or more never found it. The median over the found
+    runs alone rewards a policy for the targets it misses (the human's 29 of 48 on the paper
+    robot have a lower median than the belief's 48 of 48)."""
+    if not values:
+        return None
+    got = np.array([math.inf if v is None else float(v) for v in values])
+    med = float(np.median(got))
+    return med if math.isfinite(med) else None
+
+
 SEARCH_COLUMNS = [
     ("head", "head"),
     ("policy", "policy"),
     ("runs", "runs"),
     ("found", "found"),
-    ("latency_median_s", "median time to detection (s)"),
+    ("latency_median_all_s", "median time to detection, all runs (s)"),
+    ("latency_median_s", "median, found runs (s)"),
     ("latency_mean_s", "mean (s)"),
     ("latency_p90_s", "90 % (s)"),
     ("latency_max_s", "max (s)"),
@@ -241,6 +255,17 @@ def search_study(
     md = _markdown(table, SEARCH_COLUMNS)
     figure = folder / "search.png"
     plot_search(table, figure)
+    for head in heads:  # the belief itself, on one placement of each head
+        scenario, policies = SEARCH_HEADS[head]
+        belief_run(
+            _scenario(scenario),
+            policies[-1],
+            random_directions(directions)[0],
+            folder / f"belief-{head}.png",
+            folder / f"belief-{head}.rrd",
+            backend=backend,
+            cache=cache,
+        )
     _write(folder / "search.md", md, stream)
     return StudyResult(
         [{k: v for k, v in r.items() if not k.startswith("_")} for r in table],
@@ -251,6 +276,53 @@ def search_study(
         tuple(parquets),
         tuple(reports),
     )
+
+
+def belief_run(
+    scenario: str | os.PathLike[str],
+    behavior: str,
+    azimuth_deg: float,
+    figure: str | os.PathLike[str],
+    rrd: str | os.PathLike[str] | None = None,
+    *,
+    every_s: float = 0.5,
+    backend: str = "explicit",
+    cache: str | os.PathLike[str] | None = None,
+) -> Any:
+    """One search run of ``behavior`` (a belief scan) with the target at ``azimuth_deg``: its
+    belief every ``every_s`` seconds (a :class:`~oculomotor.viz.belief_view.BeliefSink`),
+    drawn to ``figure`` and, with ``rrd``, recorded with the run as a rerun image layer."""
+    from oculomotor.control.cache import DiskCache, default_cache_dir
+    from oculomotor.scenario.loader import load_scenario
+    from oculomotor.sim.parts import SimClock
+    from oculomotor.sim.run import build_rig, run_rig
+    from oculomotor.viz.belief_view import BeliefSink, log_belief, plot_belief
+
+    sc = load_scenario(
+        scenario, {"head.behavior": behavior, "targets[0].azimuth.center_deg": azimuth_deg}
+    )
+    disk = DiskCache(Path(cache) if cache is not None else default_cache_dir())
+    rig = build_rig(sc, backend=backend, cache=disk if backend == "explicit" else None, stream=None)
+    shared = getattr(rig.slots[0].eye.scan, "shared", None)
+    if shared is None:
+        raise ConfigError(
+            f"expected a behaviour with policy 'belief', got {behavior!r}", key="head.behavior"
+        )
+    sink = BeliefSink(shared.belief, tuple(s.mount for s in rig.slots), every_s)
+    sinks: list[Any] = [sink]
+    rec = None
+    if rrd is not None:
+        from oculomotor.viz.rerun_sink import RerunSink, recording
+
+        rec = recording(sc.name, tuple(s.name for s in rig.slots), path=str(rrd))
+        sinks.append(RerunSink(rec))
+    run_rig(rig, SimClock(rig.period_s, rig.n_ticks), sinks)
+    if rec is not None:
+        log_belief(rec, sink)
+        rec.flush()
+    title = f"{sc.name}, {behavior}, target at {azimuth_deg:g} deg from t = 1 s"
+    plot_belief(sink, figure, title)
+    return sink
 
 
 # ---------------------------------------------------------------- (b) acceleration
