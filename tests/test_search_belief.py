@@ -227,14 +227,69 @@ def test_chameleon_eyes_scan_apart_although_nothing_asks_for_it():
     assert h["time_to_first_detection_s"] is not None
 
 
-@pytest.mark.parametrize("head", ["paper", "chameleon"])
-def test_belief_search_is_30_percent_faster_than_the_best_heuristic(tmp_path, head):
-    from oculomotor.research.studies import search_study
+def _times_to_detection(path: Path, behaviors, placements: int, duration_s: float = 12.0):
+    """Per behaviour, the time to detection (None: never) at each of ``placements`` study
+    placements; each run stops at its first detection (what comes after is not measured)."""
+    import os
 
-    res = search_study(tmp_path, directions=8, heads=(head,), duration_s=12.0, workers=2,
-                       stream=None)  # fmt: skip
-    rows = {r["policy"]: r for r in res.table}
-    belief = rows.pop("belief")
-    best = min(rows.values(), key=lambda r: r["latency_median_s"])
-    assert belief["latency_median_s"] <= 0.7 * best["latency_median_s"], (belief, best)
-    assert belief["found"] >= max(r["found"] for r in rows.values())
+    from oculomotor.control.cache import DiskCache
+    from oculomotor.research.metrics import detection_times
+    from oculomotor.research.studies import random_directions
+    from oculomotor.sim.parts import BaseSink, SimClock
+    from oculomotor.sim.run import build_rig, run_rig, scenario_laws
+
+    class Found(BaseSink):
+        found = False
+
+        def on_transition(self, tr):
+            self.found |= tr.cause in ("detected_track", "detected_far")
+
+    cache = DiskCache(os.environ["OCULOMOTOR_CACHE"]) if "OCULOMOTOR_CACHE" in os.environ else None
+    laws = None
+    out: dict[str, list[float | None]] = {}
+    for behavior in behaviors:
+        out[behavior] = []
+        for az in random_directions(placements):
+            sc = load_scenario(path, {"head.behavior": behavior, "scenario.duration_s": duration_s,
+                                      "targets[0].azimuth.center_deg": az})  # fmt: skip
+            laws = laws or scenario_laws(sc, "explicit", cache, stream=None)
+            rig = build_rig(sc, laws, stream=None)
+            found = Found()
+            clock = SimClock(rig.period_s, rig.n_ticks)
+            res = run_rig(rig, clock, [found], stop=lambda f=found: "found" if f.found else None)
+            out[behavior].append(detection_times(sc, res.result)[0].latency_s)
+    return out
+
+
+def _median_all(times) -> float:
+    return float(np.median([math.inf if t is None else t for t in times]))
+
+
+@pytest.mark.parametrize(("path", "head", "placements"), [(PAPER, "paper", 16),
+                                                          (CHAMELEON, "chameleon", 8)])  # fmt: skip
+def test_belief_search_is_30_percent_faster_than_the_best_heuristic(
+    path, head, placements, monkeypatch
+):
+    """The median over every placement (a miss counted as never found) against the best
+    heuristic's; the found count no lower than any heuristic's. (48 placements: the README's
+    table, from ``oculomotor study search``.)"""
+    from oculomotor.automaton.head_scan import ConjugateScan
+    from oculomotor.research.studies import SEARCH_HEADS
+
+    # the human's fixation points take 6 s to choose on the paper robot, the same each run
+    memo: dict = {}
+    plain = ConjugateScan.fixation_points
+
+    def once(self, view):
+        if (self, view) not in memo:
+            memo[self, view] = plain(self, view)
+        return memo[self, view]
+
+    monkeypatch.setattr(ConjugateScan, "fixation_points", once)
+    policies = SEARCH_HEADS[head][1]
+    times = _times_to_detection(path, policies, placements)
+    belief = times.pop(policies[-1])
+    best = min(_median_all(t) for t in times.values())
+    assert _median_all(belief) <= 0.7 * best, (belief, times)
+    found = sum(t is not None for t in belief)
+    assert found >= max(sum(t is not None for t in ts) for ts in times.values()), times

@@ -53,13 +53,21 @@ def test_acceleration_study_on_a_small_grid(tmp_path):
 
 def test_search_study_on_two_directions(tmp_path):
     res = search_study(tmp_path, directions=2, workers=2, stream=None)
-    assert [r["policy"] for r in res.table] == [p.removeprefix("paper-") for p in POLICIES]
-    by = {r["policy"]: r for r in res.table}
+    want = [("paper", p.removeprefix("paper-")) for p in POLICIES]
+    want += [("chameleon", p) for p in ("chameleon", "human", "owl", "belief")]
+    assert [(r["head"], r["policy"]) for r in res.table] == want
+    by = {(r["head"], r["policy"]): r for r in res.table}
     for r in res.table:
         assert r["runs"] == 2
-        assert r["found"] >= 1 and r["latency_median_s"] is not None
+        if r["policy"] != "human":  # conjugate eyes see a narrow field (11 of 48 found)
+            assert r["found"] >= 1 and r["latency_median_s"] is not None
     # the owl's eyes look the same way, the chameleon's apart
-    assert by["owl"]["overlap_scan"] > by["chameleon"]["overlap_scan"]
-    assert by["owl"]["scan_correlation"] > 0.9
+    assert by["paper", "owl"]["overlap_scan"] > by["paper", "chameleon"]["overlap_scan"]
+    assert by["paper", "owl"]["scan_correlation"] > 0.9
     assert res.figure.stat().st_size > 10_000
-    assert (tmp_path / "search.md").read_text().startswith("| policy")
+    assert (tmp_path / "search.md").read_text().startswith("| head | policy")
+    # the belief itself over time, as a figure and a rerun recording, for each head
+    for head in ("paper", "chameleon"):
+        assert (tmp_path / f"belief-{head}.png").stat().st_size > 10_000
+        assert (tmp_path / f"belief-{head}.rrd").stat().st_size > 10_000
+    assert [p.name for p in res.parquets] == ["search-paper.parquet", "search-chameleon.parquet"]

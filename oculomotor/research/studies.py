@@ -209,6 +209,7 @@ def search_study(
     directions: int = 48,
     heads: Sequence[str] = tuple(SEARCH_HEADS),
     duration_s: float | None = None,
+    belief_figures: bool = True,
     repeat: int = 1,
     backend: str = "explicit",
     cache: str | os.PathLike[str] | None = None,
@@ -219,7 +220,9 @@ def search_study(
 ) -> StudyResult:
     """Study (a) (see the module): per head of :data:`SEARCH_HEADS`, ``directions`` random
     target azimuths (stratified, no near-duplicates) x its policies x ``repeat`` noise seeds
-    (``duration_s``: the runs' length, default the scenarios')."""
+    (``duration_s``: the runs' length, default the scenarios'). ``belief_figures``: also run
+    each head's belief scan once more at the first placement and draw its belief over time
+    (``belief-<head>.png``, and ``belief-<head>.rrd`` for rerun)."""
     folder = _out_dir(out)
     unknown = [h for h in heads if h not in SEARCH_HEADS]
     if unknown or not heads:
@@ -255,7 +258,7 @@ def search_study(
     md = _markdown(table, SEARCH_COLUMNS)
     figure = folder / "search.png"
     plot_search(table, figure)
-    for head in heads:  # the belief itself, on one placement of each head
+    for head in heads if belief_figures else ():  # the belief itself, on one placement
         scenario, policies = SEARCH_HEADS[head]
         belief_run(
             _scenario(scenario),
@@ -299,7 +302,7 @@ def belief_run(
     from oculomotor.viz.belief_view import BeliefSink, log_belief, plot_belief
 
     sc = load_scenario(
-        scenario, {"head.behavior": behavior, "targets[0].azimuth.center_deg": azimuth_deg}
+        Path(scenario), {"head.behavior": behavior, "targets[0].azimuth.center_deg": azimuth_deg}
     )
     disk = DiskCache(Path(cache) if cache is not None else default_cache_dir())
     rig = build_rig(sc, backend=backend, cache=disk if backend == "explicit" else None, stream=None)
@@ -321,7 +324,7 @@ def belief_run(
         log_belief(rec, sink)
         rec.flush()
     title = f"{sc.name}, {behavior}, target at {azimuth_deg:g} deg from t = 1 s"
-    plot_belief(sink, figure, title)
+    plot_belief(sink, Path(figure), title)
     return sink
 
 

@@ -62,7 +62,9 @@ def belief_figure(sink: BeliefSink, title: str = "", panels: int = 6, dpi: float
     mass per cell (brighter: more likely) with each eye's gaze marked."""
     plt = _pyplot()
     k = len(sink.times)
-    picks = np.unique(np.linspace(0, k - 1, min(panels, k)).round().astype(int)) if k else []
+    picks: list[int] = (
+        [int(i) for i in np.unique(np.linspace(0, k - 1, min(panels, k)).round())] if k else []
+    )
     cols = 3
     rows = max(1, math.ceil(len(picks) / cols))
     fig, axes = plt.subplots(
