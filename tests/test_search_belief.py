@@ -99,7 +99,7 @@ def test_seeing_nothing_moves_mass_out_of_the_view_and_seeing_the_target_into_it
 
 
 def test_mass_reappears_where_nothing_was_seen_at_the_appearance_rate():
-    _, per_eye = _policies(PAPER, "paper-belief")
+    _, per_eye = _policies(PAPER, "paper-belief", diffusion_rad_s=0.0)  # appearance alone
     eye = per_eye["left"]
     b = eye.shared.belief
     view = b.footprints[0].detection(0.0, 0.0) > 0.5
