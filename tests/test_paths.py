@@ -159,9 +159,11 @@ def test_an_unset_search_path_is_said(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=rf"\${ENV_VAR} is not set") as info:
         resolve_reference("behaviors", "nope", scenario_in(tmp_path))
     assert info.value.key == "head.behavior"
-    assert f"shipped behaviors: chameleon, chameleon-head, {BEHAVIOR}, paper-chameleon" in str(
-        info.value
+    shipped = (
+        "shipped behaviors: chameleon, chameleon-head, chameleon-head-belief, "
+        f"chameleon-head-human, chameleon-head-owl, {BEHAVIOR}, paper-belief, paper-chameleon"
     )
+    assert shipped in str(info.value)
 
 
 def test_shipped_files_are_the_checkouts_and_all_load() -> None:

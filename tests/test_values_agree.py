@@ -21,6 +21,7 @@ import pytest
 
 import oculomotor
 from oculomotor import values as decl
+from oculomotor.automaton.belief_scan import BeliefScan
 from oculomotor.automaton.config import CoordinationTuning, FixationCycle, RangeCover
 from oculomotor.automaton.head_scan import ChameleonScan, ConjugateScan
 from oculomotor.errors import ConfigError
@@ -71,6 +72,21 @@ SCAN = {
     "scan.fixations_deg": _scan(FixationCycle, "fixations"),
     "scan.opposite_probability": _scan(ChameleonScan, "chameleon"),
     "scan.distance_m": _scan(ConjugateScan, "human"),
+    **{
+        "scan." + k: _scan(BeliefScan, "belief")
+        for k in (
+            "horizon",
+            "cell_deg",
+            "detection_probability",
+            "edge_fraction",
+            "appearance_rate_hz",
+            "present_probability",
+            "diffusion_deg_s",
+            "drift_deg_s",
+            "prior_azimuth_deg",
+            "prior_elevation_deg",
+        )
+    },
 }
 # a good profile of each kind: (file table, the class, its keyword arguments)
 PROFILES: dict[str, tuple[dict[str, Any], type[Any], dict[str, Any]]] = {
@@ -98,6 +114,11 @@ PROFILES: dict[str, tuple[dict[str, Any], type[Any], dict[str, Any]]] = {
 }
 # the attribute of the object that holds each value (the file's key when not listed)
 ATTR = {
+    "scan.cell_deg": "cell_rad",
+    "scan.diffusion_deg_s": "diffusion_rad_s",
+    "scan.drift_deg_s": "drift_rad_s",
+    "scan.prior_azimuth_deg": "prior_azimuth_rad",
+    "scan.prior_elevation_deg": "prior_elevation_rad",
     "scenario.name": "name",
     "scenario.duration_s": "duration_s",
     "scenario.seed": "seed",
@@ -136,6 +157,11 @@ assert schema.AXIS.variant is not None
 AXIS_FIELDS = (*schema.AXIS.fields, *(f for c in schema.AXIS.variant.cases.values() for f in c))
 AXIS_KEYS = {f.name for f in AXIS_FIELDS}
 AXIS_ATTR = {
+    "scan.cell_deg": "cell_rad",
+    "scan.diffusion_deg_s": "diffusion_rad_s",
+    "scan.drift_deg_s": "drift_rad_s",
+    "scan.prior_azimuth_deg": "prior_azimuth_rad",
+    "scan.prior_elevation_deg": "prior_elevation_rad",
     "kind": "kind",
     "time_constant_s": "time_constant_s",
     "resolution_arcsec": "resolution_rad",

@@ -203,6 +203,30 @@ SEARCH_COLUMNS = [
 ]
 
 
+def _search_sweep(
+    head: str,
+    placements: Sequence[float],
+    parquet: Path,
+    duration_s: float | None,
+    repeat: int,
+    backend: str,
+    cache: str | os.PathLike[str] | None,
+    stream: Stream,
+    sweep: dict[str, Any],
+) -> tuple[list[dict[str, Any]], SweepReport]:
+    """One head's sweep of study (a): its policies x ``placements``; its rows and report."""
+    scenario, policies = SEARCH_HEADS[head]
+    params = [
+        Param("head.behavior", policies),
+        Param("targets[0].azimuth.center_deg", tuple(placements)),
+    ]
+    if duration_s is not None:
+        params.append(Param("scenario.duration_s", (float(duration_s),)))
+    plan = plan_sweep(_scenario(scenario), params, repeat, backend=backend, cache=cache)
+    report = run_sweep(plan, parquet, stream=stream, **sweep)
+    return _rows(parquet), report
+
+
 def search_study(
     out: str | os.PathLike[str],
     *,
@@ -224,37 +248,20 @@ def search_study(
     each head's belief scan once more at the first placement and draw its belief over time
     (``belief-<head>.png``, and ``belief-<head>.rrd`` for rerun)."""
     folder = _out_dir(out)
-    unknown = [h for h in heads if h not in SEARCH_HEADS]
-    if unknown or not heads:
-        raise ConfigError(
-            f"expected heads among {list(SEARCH_HEADS)}, got {list(heads)}", key="heads"
-        )
+    if not heads or any(h not in SEARCH_HEADS for h in heads):
+        raise ConfigError(f"expected heads among {list(SEARCH_HEADS)}, got {heads}", key="heads")
+    sweep = {"workers": workers, "dask_local": dask_local, "scheduler": scheduler}
     table: list[dict[str, Any]] = []
     reports = []
     parquets = []
     for head in heads:
-        scenario, policies = SEARCH_HEADS[head]
-        params = [
-            Param("head.behavior", policies),
-            Param("targets[0].azimuth.center_deg", tuple(random_directions(directions))),
-        ]
-        if duration_s is not None:
-            params.append(Param("scenario.duration_s", (float(duration_s),)))
-        plan = plan_sweep(_scenario(scenario), params, repeat, backend=backend, cache=cache)
         parquet = folder / f"search-{head}.parquet"
-        reports.append(
-            run_sweep(
-                plan,
-                parquet,
-                workers=workers,
-                dask_local=dask_local,
-                scheduler=scheduler,
-                stream=stream,
-            )
-        )
+        placements = random_directions(directions)
+        rows, report = _search_sweep(head, placements, parquet, duration_s, repeat, backend,
+                                     cache, stream, sweep)  # fmt: skip
+        reports.append(report)
         parquets.append(parquet)
-        rows = _rows(parquet)
-        table += [_search_row(head, policy, rows) for policy in policies]
+        table += [_search_row(head, policy, rows) for policy in SEARCH_HEADS[head][1]]
     md = _markdown(table, SEARCH_COLUMNS)
     figure = folder / "search.png"
     plot_search(table, figure)
