@@ -295,12 +295,14 @@ def belief_run(
     figure: str | os.PathLike[str],
     rrd: str | os.PathLike[str] | None = None,
     *,
-    every_s: float = 0.5,
+    duration_s: float = 6.0,
+    every_s: float = 0.25,
     backend: str = "explicit",
     cache: str | os.PathLike[str] | None = None,
 ) -> Any:
     """One search run of ``behavior`` (a belief scan) with the target at ``azimuth_deg``: its
-    belief every ``every_s`` seconds (a :class:`~oculomotor.viz.belief_view.BeliefSink`),
+    belief every ``every_s`` seconds of the first ``duration_s`` (the search, and the
+    tracking after it: a :class:`~oculomotor.viz.belief_view.BeliefSink`),
     drawn to ``figure`` and, with ``rrd``, recorded with the run as a rerun image layer."""
     from oculomotor.control.cache import DiskCache, default_cache_dir
     from oculomotor.scenario.loader import load_scenario
@@ -308,9 +310,12 @@ def belief_run(
     from oculomotor.sim.run import build_rig, run_rig
     from oculomotor.viz.belief_view import BeliefSink, log_belief, plot_belief
 
-    sc = load_scenario(
-        Path(scenario), {"head.behavior": behavior, "targets[0].azimuth.center_deg": azimuth_deg}
-    )
+    over = {
+        "head.behavior": behavior,
+        "targets[0].azimuth.center_deg": azimuth_deg,
+        "scenario.duration_s": duration_s,
+    }
+    sc = load_scenario(Path(scenario), over)
     disk = DiskCache(Path(cache) if cache is not None else default_cache_dir())
     rig = build_rig(sc, backend=backend, cache=disk if backend == "explicit" else None, stream=None)
     shared = getattr(rig.slots[0].eye.scan, "shared", None)

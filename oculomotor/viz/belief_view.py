@@ -59,7 +59,8 @@ class BeliefSink(BaseSink):
 
 def belief_figure(sink: BeliefSink, title: str = "", panels: int = 6, dpi: float = DPI) -> Any:
     """Up to ``panels`` of the sink's copies, evenly spread over the run, each the belief's
-    mass per cell (brighter: more likely) with each eye's gaze marked."""
+    mass per cell over the panel's largest (brighter: more likely) with each eye's gaze
+    marked."""
     plt = _pyplot()
     k = len(sink.times)
     picks: list[int] = (
@@ -71,11 +72,13 @@ def belief_figure(sink: BeliefSink, title: str = "", panels: int = 6, dpi: float
         rows, cols, figsize=(FIG_WIDTH_IN, 1.9 * rows + 0.5), dpi=dpi, layout="constrained"
     )
     axes = np.atleast_1d(axes).ravel()
-    top = max((float(np.nanmax(sink.images[i])) for i in picks), default=1.0) or 1.0
     im = None
     for ax, i in zip(axes, picks, strict=False):
-        im = ax.imshow(sink.images[i], origin="lower", extent=(-180, 180, -90, 90),
-                       aspect="auto", cmap="magma", vmin=0.0, vmax=top)  # fmt: skip
+        # each panel on its own scale: once found, the target's cells hold all the mass and
+        # would leave the search's panels black on a common one
+        top = float(np.nanmax(sink.images[i])) or 1.0
+        im = ax.imshow(sink.images[i] / top, origin="lower", extent=(-180, 180, -90, 90),
+                       aspect="auto", cmap="magma", vmin=0.0, vmax=1.0)  # fmt: skip
         ax.invert_xaxis()  # +azimuth is left in the head frame: +180 (left) drawn on the left
         for j, (az, el) in enumerate(sink.gazes[i]):
             ax.plot(az, el, "o", ms=5, mfc="none", mew=1.5, color=("#41b6c4", "#a1dab4")[j % 2])
@@ -86,7 +89,7 @@ def belief_figure(sink: BeliefSink, title: str = "", panels: int = 6, dpi: float
     for ax in axes[len(picks) :]:
         ax.axis("off")
     if im is not None:
-        fig.colorbar(im, ax=list(axes), shrink=0.8, label="probability per cell")
+        fig.colorbar(im, ax=list(axes), shrink=0.8, label="mass per cell / the panel's largest")
     fig.suptitle(title or "Search belief over time (circles: each eye's gaze)", fontsize=9)
     return fig
 

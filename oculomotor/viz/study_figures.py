@@ -88,7 +88,11 @@ def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
         ax.set_title(title, fontsize=8)
         ax.set_ylim(bottom=0)
     for ax in axes:
-        ax.set_xticks(x, names, fontsize=8 if len(names) <= 4 else 6)
+        if len(names) <= 4:
+            ax.set_xticks(x, names, fontsize=8)
+        else:  # two heads: slanted labels, "head policy"
+            flat = [n.replace("\n", " ") for n in names]
+            ax.set_xticks(x, flat, fontsize=6, rotation=50, ha="right", rotation_mode="anchor")
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3, axis="y")
     fig.suptitle("Scanning policies on one search task (random target directions)", fontsize=9)
