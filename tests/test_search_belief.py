@@ -293,3 +293,16 @@ def test_belief_search_is_30_percent_faster_than_the_best_heuristic(
     assert _median_all(belief) <= 0.7 * best, (belief, times)
     found = sum(t is not None for t in belief)
     assert found >= max(sum(t is not None for t in ts) for ts in times.values()), times
+
+
+def test_a_lone_eye_is_told_its_frames_by_the_loop():
+    """One eye, no coordinator: the loop reports its frames (a belief that heard nothing
+    would count each dwell as seen empty and say so by ``looks == 0``)."""
+    path = ROOT / "scenarios" / "paper" / "sinusoid-0.10hz.toml"
+    over = {"head.behavior": "paper-belief", "head.eyes[0].start": "scan",
+            "scenario.duration_s": 3.0, "targets[0].elevation.value_deg": -80.0}  # fmt: skip
+    _, rig, _ = _rig_run(path, over)
+    eye = rig.slots[0].eye
+    belief = eye.scan.shared.belief
+    assert belief.looks == sum(eye.frames_processed.values()) > 0
+    assert eye.scan.decisions >= 3

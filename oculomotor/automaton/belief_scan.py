@@ -5,9 +5,10 @@ The companion paper of the one this project follows (Avni et al., *Autonomous Ro
 scans "by stochastic MPC": a model of the environment and of the target's motion, and the
 next look chosen over a short horizon. Here:
 
-- every frame an eye takes in updates the one belief of the head (:meth:`BeliefEye.see`, called
-  by the head coordinator), seeing nothing included; frames during saccades and scan moves are
-  not taken in and say nothing;
+- every frame an eye takes in updates the one belief of the head (:meth:`BeliefEye.see`,
+  called by the head coordinator, or by the loop for a lone eye:
+  :func:`~oculomotor.automaton.head.report_frames`), seeing nothing included; frames during
+  saccades and scan moves are not taken in and say nothing;
 - when an eye's dwell ends it asks for its next fixation (:meth:`BeliefEye.fixation`), chosen
   among candidate poses on a grid a quarter of the field of view apart over its unit's range
   by the **expected detections per second over a receding horizon** of ``horizon`` fixations:
@@ -22,9 +23,9 @@ next look chosen over a short horizon. Here:
   forward leaves the front emptied, and the other eye's best look is elsewhere (the chameleon
   head's negative forward/backward correlation comes from this, no parameter asks for it).
 
-A runner that does not report frames (one eye without a coordinator) still works: at each
-decision an eye with no frames reported since its last counts its last fixation's dwell as
-seen with nothing in it.
+A runner that does not report frames (a loop of its own) still works: at each decision an eye
+with no frames reported since its last counts its last fixation's dwell as seen with nothing
+in it.
 """
 
 from __future__ import annotations

@@ -45,6 +45,28 @@ RANGE_PENDING = 256
 HEAD = "head"  # the ``eye`` of the coordinator's transition records
 
 
+def report_frames(
+    eyes: Sequence[Eye],
+    time_s: float,
+    states: Sequence[EyeState],
+    records: Sequence[EyeStep],
+    taken_so_far: dict[str, int],
+) -> None:
+    """Tell a scan policy that learns from frames (one with ``see``: the belief scan) each
+    eye's frame: its pose when the image was taken, whether the eye took the frame in (not in
+    a saccade or a scan move: its count of frames taken in moved; ``taken_so_far`` keeps the
+    counts between frames) and what it saw. Other policies are not asked."""
+    for eye, state, rec in zip(eyes, states, records, strict=True):
+        see = getattr(eye.scan, "see", None)
+        if see is None:
+            continue
+        count = sum(eye.frames_processed.values())
+        taken = count != taken_so_far.get(eye.name, 0)
+        taken_so_far[eye.name] = count
+        capture = eye.memory.frame.capture
+        see(time_s, state if capture is None else capture, taken, rec.observation)
+
+
 class HeadCoordinator:
     """Steps a head's eyes frame by frame and coordinates them (see the module)."""
 
@@ -126,24 +148,8 @@ class HeadCoordinator:
                 self._join_exits()
             self._coordinate(states)
         records = [eye.finish(state) for eye, state in zip(self.eyes, states, strict=True)]
-        self._report_frames(time_s, states, records)
+        report_frames(self.eyes, time_s, states, records, self._frames_taken)
         return records
-
-    def _report_frames(
-        self, time_s: float, states: Sequence[EyeState], records: Sequence[EyeStep]
-    ) -> None:
-        """Tell a scan policy that learns from frames (one with ``see``: the belief scan)
-        each eye's frame: its pose when the image was taken, whether the eye took the frame
-        in (not in a saccade or a scan move) and what it saw. Other policies are not asked."""
-        for eye, state, rec in zip(self.eyes, states, records, strict=True):
-            see = getattr(eye.scan, "see", None)
-            if see is None:
-                continue
-            count = sum(eye.frames_processed.values())
-            taken = count != self._frames_taken.get(eye.name, 0)
-            self._frames_taken[eye.name] = count
-            capture = eye.memory.frame.capture
-            see(time_s, state if capture is None else capture, taken, rec.observation)
 
     # ------------------------------------------------------------------ eye hooks (EyeHooks)
     def _on_eye(self, tr: Transition) -> None:

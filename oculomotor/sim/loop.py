@@ -17,7 +17,7 @@ from typing import Any
 
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye, EyeState
-from oculomotor.automaton.head import HeadCoordinator
+from oculomotor.automaton.head import HeadCoordinator, report_frames
 from oculomotor.control.law import reset_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models.geometry import unit_angles
@@ -73,6 +73,7 @@ class HeadLoop:
         self.sinks = tuple(sinks)
         self.coordinator = coordinator
         self._truth: list[tuple[float, float] | None] = [None] * len(self.slots)
+        self._taken: dict[str, int] = {}  # frames each eye took in (a policy that learns)
         for slot in self.slots:
             slot.eye.subscribe(self._forward)
         if coordinator is not None:
@@ -128,6 +129,7 @@ class HeadLoop:
             state = slot.actuator.state()
             obs = self._observe(slot, scene, state)
             rec = slot.eye.advance(tick, time_s, state, obs)
+            report_frames((slot.eye,), time_s, (state,), (rec,), self._taken)
             if callable(obs):  # a lazy source: the frame the eye took in, if any
                 obs = rec.observation
             applied = slot.actuator.apply(rec.command)
