@@ -17,7 +17,7 @@ from typing import Any
 
 from oculomotor.automaton.chart import Transition
 from oculomotor.automaton.eye import Eye, EyeState
-from oculomotor.automaton.head import HeadCoordinator
+from oculomotor.automaton.head import HeadCoordinator, report_frames
 from oculomotor.control.law import reset_laws
 from oculomotor.errors import ConfigError
 from oculomotor.models.geometry import unit_angles
@@ -89,6 +89,7 @@ class HeadLoop:
         # how each slot's source is asked, decided once (two attribute misses per eye and
         # frame, each an AttributeError raised and caught, were ~1 us of a tick)
         self._reads = tuple(_reader(slot.source) for slot in self.slots)
+        self._taken: dict[str, int] = {}  # frames each eye took in (a policy that learns)
         for slot in self.slots:
             slot.eye.subscribe(self._forward)
         if coordinator is not None:
@@ -134,6 +135,7 @@ class HeadLoop:
             state = slot.actuator.state()
             obs = self._observe(j, scene, state)
             rec = slot.eye.advance(tick, time_s, state, obs)
+            report_frames((slot.eye,), time_s, (state,), (rec,), self._taken)
             if callable(obs):  # a lazy source: the frame the eye took in, if any
                 obs = rec.observation
             applied = slot.actuator.apply(rec.command)
