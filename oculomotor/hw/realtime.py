@@ -127,20 +127,23 @@ class ModelFollowingUnit:
     largest rate changes. ``apply`` returns the law's input as the model clipped it.
     """
 
-    def __init__(self, unit: PtuUnit, plant: Any, period_s: float):
+    def __init__(self, unit: PtuUnit, plant: Any, period_s: float, clock: WallClock | None = None):
         from oculomotor.models.plant import AxisSim
 
         self.unit = unit
+        self.clock = clock
         self._pan = AxisSim(plant.pan, period_s)
         self._tilt = AxisSim(plant.tilt, period_s)
 
     def state(self) -> Any:
-        return self.unit.state()
+        """The unit's pose at the frame's time (``clock.due``), however late the loop is to
+        it: the target is where it is at the frame's time too."""
+        return self.unit.state(None if self.clock is None else self.clock.due)
 
     def apply(self, command: Any) -> tuple[float, float]:
         if not self.unit.healthy:  # halted while it recovers: nothing is sent, nothing applied
             return 0.0, 0.0
-        st = self.unit.state()
+        st = self.state()
         _, pan_rate, u_pan = self._pan.step(st.pan.angle_rad, st.pan.rate_rad_s, command.u_pan)
         _, tilt_rate, u_tilt = self._tilt.step(
             st.tilt.angle_rad, st.tilt.rate_rad_s, command.u_tilt
@@ -290,17 +293,24 @@ def _flying_starts(units: Mapping[str, PtuUnit], starts: Mapping[str, Any]) -> d
     return out
 
 
-def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s: float) -> None:
+def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s: float) -> float:
     """Run each moving unit up along its start line: the line's rate plus a proportional
-    correction toward it (on the pose the observer sees), so that at t = 0, when this
-    returns, every unit is on its start pose at its start rates whether its speed changes
-    ramp or are instant (the lag of a ramp decays by ``exp(-gain x RUN_UP_S)``)."""
+    correction toward it (on the pose the observer sees), so that at t = 0, the monotonic
+    time this returns, every unit is on its start pose at its start rates whether its speed
+    changes ramp or are instant (the lag of a ramp decays by ``exp(-gain x RUN_UP_S)``). The
+    units go on along the line at those rates until the run's first command. It is the
+    clock's lead-in (:class:`~oculomotor.sim.parts.WallClock`): run after the loop and its
+    sinks have started (a trace file's first import of pyarrow took 70 ms, the units 2.6 deg
+    past their start poses by the first frame, and the eye lost its target), it ends right
+    before the first frame. The run's prediction errors start here, not the slew's."""
     from oculomotor.automaton.chart import Mode
     from oculomotor.automaton.eye import Command
 
+    for unit in units.values():
+        unit.driver.clear_prediction_errors()
     moving = {n: r for n, r in ramps.items() if r.ramp_s > 0}
     if not moving:
-        return
+        return time.monotonic()
     t0 = time.monotonic()
     end = t0 + RUN_UP_S
     while (now := time.monotonic()) < end:
@@ -317,6 +327,7 @@ def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s:
                 Command(Mode.SMOOTH_PURSUIT, r.rates[0] + g * ep, r.rates[1] + g * et, -1, -1)
             )
         time.sleep(max(0.0, min(period_s, end - time.monotonic())))
+    return end
 
 
 @dataclass
@@ -477,6 +488,19 @@ _NO_OUTPUTS = Outputs()
 _INTERRUPTS = (KeyboardInterrupt, _TerminatedError)  # they end the run as "interrupted"
 
 
+class _LeadInInterruptedError(Exception):
+    """Ctrl-C or SIGTERM during the run-up, carried past the loop (which would take it for
+    the run's end, with no frame run) as its cause: it leaves ``run_hw`` as it came."""
+
+
+def _lead_in(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s: float) -> float:
+    """The clock's lead-in: the run-up (:func:`_run_up`), its t = 0."""
+    try:
+        return _run_up(units, ramps, period_s)
+    except _INTERRUPTS as exc:
+        raise _LeadInInterruptedError() from exc
+
+
 def _check_units(scenario: Any, ptus: Mapping[str, str], duration_s: float | None) -> None:
     names = [e.name for e in scenario.eyes]
     missing = [n for n in names if n not in ptus]
@@ -550,8 +574,11 @@ def _trap_sigterm(stack: contextlib.ExitStack) -> None:
     stack.callback(lambda: _restore(previous))
 
 
-def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out: Any) -> None:
-    """Slew every unit to where its run-up starts, then run them up to their start rates."""
+def _to_start(
+    units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out: Any
+) -> dict[str, _RunUp]:
+    """Slew every unit to where its run-up starts (the run-up itself is the clock's lead-in,
+    :func:`_run_up`)."""
     from oculomotor.sim.run import start_states
 
     if out is not None:
@@ -559,7 +586,7 @@ def _to_start(units: Mapping[str, PtuUnit], scenario: Any, timeout_s: float, out
     ramps = _flying_starts(units, start_states(scenario))
     period = scenario.plant.camera.period_s
     _slew(units, {n: r.pre_pose for n, r in ramps.items()}, period, timeout_s)
-    _run_up(units, ramps, period)
+    return ramps
 
 
 def _stopped(watch: UnitWatch, sources: Mapping[str, CameraSource]) -> str | None:
@@ -674,12 +701,8 @@ def run_hw(
         stack.callback(_shutdown, units, halted)
         _trap_sigterm(stack)
         _warm_up(scenario, laws)
-        _to_start(units, scenario, slew_timeout_s, out)
-        for unit in units.values():  # the run's prediction errors, not the slew's
-            unit.driver.clear_prediction_errors()
-        following = {n: ModelFollowingUnit(u, scenario.plant, period) for n, u in units.items()}
-        rig = plan.rig(sources=sources or None, actuators=following)
-        clock = WallClock(period, rig.n_ticks if duration_s is None else round(duration_s / period))
+        ramps = _to_start(units, scenario, slew_timeout_s, out)
+        rig, clock = _rig_and_clock(plan, units, ramps, sources, duration_s)
         if out is not None:
             print(
                 f"running {scenario.name} in real time: {clock.n_ticks} frames at "
@@ -690,7 +713,11 @@ def run_hw(
         watch = UnitWatch(units, [*files, *plan.sinks])
         stop = functools.partial(_stopped, watch, sources)
         # the loop's start drops the warm-up's saccade plans
-        ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
+        try:
+            ran = plan.drive(rig, clock, [*files, watch], stop=stop, interrupts=_INTERRUPTS)
+        except _LeadInInterruptedError as exc:
+            assert exc.__cause__ is not None
+            raise exc.__cause__ from None
         watch.finish(ran.result)
         stats = _unit_stats(units, watch, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
@@ -698,6 +725,25 @@ def run_hw(
     ran.result.wall_time_s = time.perf_counter() - wall0
     hardware = _hardware(ran, clock, stats, halted, emulated)
     return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, ran.max_tick_s or 0.0)
+
+
+def _rig_and_clock(
+    plan: RunPlan,
+    units: Mapping[str, PtuUnit],
+    ramps: Mapping[str, _RunUp],
+    sources: Mapping[str, CameraSource],
+    duration_s: float | None,
+) -> tuple[Any, WallClock]:
+    """The loop's parts on the units, and its clock: t = 0 is the run-up's end, run by the
+    clock once the loop has started (its lead-in); each unit's pose is taken at its frame's
+    time."""
+    scenario = plan.scenario
+    period = scenario.plant.camera.period_s
+    clock = WallClock(period, lead_in=functools.partial(_lead_in, units, ramps, period))
+    following = {n: ModelFollowingUnit(u, scenario.plant, period, clock) for n, u in units.items()}
+    rig = plan.rig(sources=sources or None, actuators=following)
+    clock.n_ticks = rig.n_ticks if duration_s is None else round(duration_s / period)
+    return rig, clock
 
 
 def _hardware(

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import time
+
 from oculomotor.automaton.eye import AxisState, Command, EyeState
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver, PtuError
@@ -10,7 +12,7 @@ from oculomotor.hw.driver import PtuDriver, PtuError
 
 class PtuUnit:
     """One pan-tilt unit in the loop: ``apply`` commands the rates (non-blocking), ``state``
-    is the driver's prediction now.
+    is the driver's prediction now (or at a frame's time).
 
     ``pan_axis_sign`` / ``tilt_axis_sign`` (+1 or -1) map the controller's frame onto the
     unit's step directions; ``pan_zero_rad`` / ``tilt_zero_rad`` is the controller's angle at
@@ -32,10 +34,17 @@ class PtuUnit:
         self.signs = {Axis.PAN: pan_axis_sign, Axis.TILT: tilt_axis_sign}
         self.zeros = {Axis.PAN: pan_zero_rad, Axis.TILT: tilt_zero_rad}
 
-    def state(self) -> EyeState:
-        pred = self.driver.predicted_rad()
+    def state(self, at: float | None = None) -> EyeState:
+        """The predicted pose now, or at ``at`` (monotonic, a frame's time the loop is late
+        to): the prediction now carried back at its rates over the lateness (a poll's
+        correction since is in it; a ramp's curvature is not, ``accel x lateness^2 / 2``:
+        0.03 deg for 15 ms at the plant's 300 deg/s^2, where the lateness itself would be
+        0.5 deg at 38 deg/s)."""
+        now = time.monotonic()
+        pred = self.driver.predicted_rad(now)
+        back = 0.0 if at is None else max(0.0, now - at)
         axes = [
-            AxisState(self.zeros[a] + self.signs[a] * p, self.signs[a] * v)
+            AxisState(self.zeros[a] + self.signs[a] * (p - v * back), self.signs[a] * v)
             for a, (p, v) in ((a, pred[a]) for a in (Axis.PAN, Axis.TILT))
         ]
         return EyeState(axes[0], axes[1])

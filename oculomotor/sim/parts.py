@@ -13,7 +13,7 @@ part implements.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
@@ -158,27 +158,40 @@ class SimClock:
 
 class WallClock:
     """Real time for real units: tick ``k`` at ``t0 + k * period_s`` on the monotonic clock
-    (``n_ticks`` None: until the loop stops).
+    (``n_ticks`` None: until the loop stops). ``t0`` is when the loop starts, or, with
+    ``lead_in``, the monotonic time it returns: it runs once the loop and its sinks have
+    started (a run-up that brings the units onto their start line by t0 then has nothing
+    between its end and the first frame). ``due`` is the monotonic time of the frame being
+    run: a loop late to its frame can still see each unit where it was at the frame's time
+    (the target is where it is at ``k * period_s``).
 
     A frame that is already past when the loop gets to it is dropped, not run late: ticks run
     back to back would tell the laws a period went by while the units moved for a few
     milliseconds. ``dropped`` counts them, and the tick numbers (and times ``k * period_s``)
     skip with the frames, so every tick's time is the wall time it ran at. ``late`` counts
-    the frames that ran, but more than a quarter period after their time."""
+    the frames that ran, but more than a quarter period after their time; frame 0 runs
+    however late (the run starts from it), the frames after it are dropped to catch up."""
 
-    def __init__(self, period_s: float, n_ticks: int | None = None):
+    def __init__(
+        self,
+        period_s: float,
+        n_ticks: int | None = None,
+        lead_in: Callable[[], float] | None = None,
+    ):
         self.period_s = period_s
         self.n_ticks = n_ticks
+        self.lead_in = lead_in
+        self.due: float | None = None
         self.dropped = 0
         self.late = 0
 
     def __iter__(self) -> Iterator[tuple[int, float]]:
-        t0 = time.monotonic()
+        t0 = time.monotonic() if self.lead_in is None else self.lead_in()
         k = 0
         while self.n_ticks is None or k < self.n_ticks:
             now = time.monotonic()
             due = t0 + k * self.period_s
-            if now > due + self.period_s:
+            if k > 0 and now > due + self.period_s:
                 skip = int((now - due) // self.period_s)
                 self.dropped += skip
                 k += skip
@@ -187,6 +200,7 @@ class WallClock:
                 time.sleep(due - now)
             elif now > due + 0.25 * self.period_s:
                 self.late += 1
+            self.due = due
             yield k, k * self.period_s
             k += 1
 
