@@ -78,6 +78,22 @@ def test_a_late_value_during_a_command_pays_its_own_query():
     assert link._stats.late_replies == 1 and link.owed == 0
 
 
+def test_a_late_refusal_is_not_the_next_querys():
+    """A refusal that comes after its exchange gave up (the factory unit's answer to PL0,
+    late on a loaded machine) was taken for the next query's reply: 'the unit refused PR',
+    and the unit was refused at init. The line is in order: it is the earlier command's."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    place(emu, 500)
+    emu.faults.reply_delay_s = 0.15
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])  # refused, 0.15 s late: owed
+    assert link.owed == 1
+    link.reply_timeout_s = 0.6
+    assert pan(link) == 500  # its '! Maximum allowable ...' pays the speed's, not this
+    assert link._stats.late_replies == 1 and link.owed == 0
+
+
 @settings(
     max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
 )

@@ -14,7 +14,8 @@ write time; a line that later comes (at once, or 1.5 s late, before or after the
 commands written since) pays the oldest owed reply of its own kind, so it is never taken for
 another command's: an acknowledgement may stand for another acknowledgement (they say the
 same), but no value query is written while a value reply is owed (:meth:`PtuLink.exchange`
-first waits for it or for its horizon), so a value is always its own query's. A line with
+first waits for it or for its horizon), so a value is always its own query's; a refusal
+(``! ...``, of no kind) pays the oldest reply an exchange gave up on. A line with
 nothing owed of its kind is stale (counted, dropped). An owed reply older than
 ``horizon_s`` is lost (counted); a reply later than that would be stale, never misread.
 
@@ -526,6 +527,11 @@ class PtuLink:
                 if r.kind is Kind.NOTICE:
                     give_up()
                     self._notice(r)
+                if r.kind is Kind.ERROR and any(o.given_up for o in self._owed):
+                    # a refusal of a command whose exchange gave up (the line is FIFO):
+                    # that command's, late, never this one's
+                    self._pay(None)
+                    continue
                 is_value = r.value is not None
                 other_kind = r.kind is Kind.SUCCESS and is_value != wanted[len(replies)]
                 if other_kind and self._pay(is_value) is not None:  # owed by another
