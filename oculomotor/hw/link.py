@@ -79,6 +79,7 @@ class LinkStats:
     protocol_errors: int = 0
     polls: int = 0
     polls_missed: int = 0
+    polls_untimed: int = 0  # answered late: when the unit read its position is not known
     last_poll_s: float = 0.0
     resyncs: int = 0
     clamps: int = 0

@@ -124,6 +124,16 @@ class MotionModel:
             step = max(-_DELAY_STEP_S, min(_DELAY_STEP_S, -err / dv))
             self.delay_s = max(0.0, min(_MAX_DELAY_S, self.delay_s + _DELAY_GAIN * step))
 
+    def explained_by_lag(self, a: Axis, t: float, measured: int, lag_s: float) -> bool:
+        """Whether axis ``a``'s reading ``measured``, asked at ``t`` and read up to ``lag_s``
+        later (its reply came that much later than the quickest), is off the pose seen by no
+        more than the unit's motion over that lag (and ``_INFORMATIVE`` steps, what a poll
+        on time may be off by and tell nothing): nothing to correct, since when it was read
+        is not known."""
+        p, v = self.seen(a).at(t + self.delay_s)
+        lo, hi = sorted((0.0, v * lag_s))  # read later: ahead along the motion, up to v x lag
+        return lo - _INFORMATIVE <= measured - p <= hi + _INFORMATIVE
+
     def correct(self, a: Axis, t: float, measured: int) -> float:
         """Axis ``a`` was read at ``measured`` at ``t``: score both hypotheses, take the
         better, and shift each when it is off by more than the reply's rounding. Returns the

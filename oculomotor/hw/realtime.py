@@ -208,7 +208,8 @@ class HwRun:
                 f"{st['lost_replies']} lost replies"
             )
             lines.append(
-                f"    pose: {st['polls']} polls, prediction error p50/p99/max pan "
+                f"    pose: {st['polls']} polls ({st['polls_untimed']} answered too late to "
+                f"use), prediction error p50/p99/max pan "
                 f"{err['pan']['p50']}/{err['pan']['p99']}/{err['pan']['max']} deg, tilt "
                 f"{err['tilt']['p50']}/{err['tilt']['p99']}/{err['tilt']['max']} deg; line "
                 f"budget per frame out {budget['out']['p50']}/{budget['out']['max']}, in "
@@ -302,17 +303,14 @@ def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s:
     clock's lead-in (:class:`~oculomotor.sim.parts.WallClock`): run after the loop and its
     sinks have started (a trace file's first import of pyarrow took 70 ms, the units 2.6 deg
     past their start poses by the first frame, and the eye lost its target), it ends right
-    before the first frame. The run's prediction errors start here, not the slew's."""
+    before the first frame. The run's prediction errors start at its end (not the slew's
+    nor the run-up's)."""
     from oculomotor.automaton.chart import Mode
     from oculomotor.automaton.eye import Command
 
-    for unit in units.values():
-        unit.driver.clear_prediction_errors()
     moving = {n: r for n, r in ramps.items() if r.ramp_s > 0}
-    if not moving:
-        return time.monotonic()
     t0 = time.monotonic()
-    end = t0 + RUN_UP_S
+    end = t0 + (RUN_UP_S if moving else 0.0)
     while (now := time.monotonic()) < end:
         for name, r in moving.items():
             unit = units[name]
@@ -327,6 +325,8 @@ def _run_up(units: Mapping[str, PtuUnit], ramps: Mapping[str, _RunUp], period_s:
                 Command(Mode.SMOOTH_PURSUIT, r.rates[0] + g * ep, r.rates[1] + g * et, -1, -1)
             )
         time.sleep(max(0.0, min(period_s, end - time.monotonic())))
+    for unit in units.values():
+        unit.driver.clear_prediction_errors()
     return end
 
 
@@ -653,6 +653,7 @@ def _unit_stats(
             "stale_lines": s.stale_lines,
             "polls": s.polls,
             "polls_missed": s.polls_missed,
+            "polls_untimed": s.polls_untimed,
             "url": unit.driver.url,
             "link_mean_ms": round(s.mean_link_s * 1e3, 2),
             "link_max_ms": round(s.max_link_s * 1e3, 2),

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
+import statistics
 import threading
 import time
 from collections import deque
@@ -32,6 +33,12 @@ from oculomotor.hw.recovery import Recovery
 
 T = TypeVar("T")
 _POLLS_MISSED = 5  # periodic polls in a row without an answer: the unit has stopped answering
+# A poll answered this much later than the recent ones was read at a time not known to
+# within it (a busy unit, or a busy machine for an emulator: 3-6 ms late gave 3-5 steps at
+# 730 steps/s, and the next poll as much the other way once corrected): where the reading is
+# off the pose by no more than the motion over that lag, it corrects nothing and is not
+# counted.
+POLL_LATE_S = 0.003
 
 
 # long: the jobs of the one thread that owns a unit's line, over the state they share
@@ -75,6 +82,7 @@ class PtuWorker:
         self._apply_period = 1.0 / 30.0
         self._next_poll = math.inf
         self.polls_missed = 0
+        self._poll_lags: deque[float] = deque(maxlen=15)
         self._last_listen = 0.0
         self._thread = threading.Thread(target=self._run, name=f"ptu-{self.name}", daemon=True)
 
@@ -305,12 +313,23 @@ class PtuWorker:
         r, eff = self.link.exchange_retry(
             [(Cmd.POSITION, Axis.PAN, None), (Cmd.POSITION, Axis.TILT, None)], tries=tries
         )
+        # from the last query's arrival to its reply's end, over the recent polls' median
+        # (what the learnt delay is made of): how much later than usual the unit may have
+        # read its position
+        lag = time.monotonic() - eff[-1]
+        self._poll_lags.append(lag)
+        late = lag - statistics.median(self._poll_lags)
         out = (reply_int(r[0], "PP"), reply_int(r[1], "TP"))
         with self.cv:
             self.stats.polls += 1
             self.stats.last_poll_s = time.monotonic() - t0
-            for i, a in enumerate(AXES):
-                err = self.motion.correct(a, eff[i], out[i])
+            m = self.motion
+            untimed = late > POLL_LATE_S and all(
+                m.explained_by_lag(a, eff[i], out[i], late) for i, a in enumerate(AXES)
+            )
+            self.stats.polls_untimed += untimed
+            for i, a in enumerate(() if untimed else AXES):
+                err = m.correct(a, eff[i], out[i])
                 self.stats.max_poll_error_steps = max(self.stats.max_poll_error_steps, abs(err))
             if self.poll_interval_s is not None:
                 self._next_poll = time.monotonic() + self.poll_interval_s
