@@ -70,3 +70,43 @@ def test_late_polls_are_not_counted_and_a_real_error_is_still_taken():
             assert abs(d.predicted(t)[Axis.PAN][0] - true) < 8
     finally:
         forget(name)
+
+
+def test_the_trace_carries_the_line_budget_and_the_pose_error(tmp_path):
+    """``hw --trace``: each eye's row of a frame has the share of the frame's line time its
+    unit's bytes took each way, and the pose's prediction error at a poll read in the frame
+    (null in the others), with their units in the file's metadata beside the others'."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    from oculomotor import load_scenario
+    from oculomotor.hw.emulator import emulator_for
+    from oculomotor.hw.realtime import run_hw
+    from oculomotor.pipeline import Outputs
+    from oculomotor.sim.frames import METADATA_KEY
+    from tests.test_hw_run import ONE_EYE
+
+    path = tmp_path / "hw.parquet"
+    emulator_for("pose-trace")
+    try:
+        ran = run_hw(
+            load_scenario(ONE_EYE),
+            {"left": "ptuemu://pose-trace"},
+            duration_s=2.0,
+            outputs=Outputs(trace=path),
+            stream=None,
+        )
+    finally:
+        forget("pose-trace")
+    table = pq.read_table(path)
+    units = json.loads(table.schema.metadata[METADATA_KEY])["units"]
+    assert units["line_out_fraction"] == "1" and units["pose_error_pan_deg"] == "deg"
+    rows = table.to_pylist()
+    assert len(rows) == len(ran.result.t)
+    budget = [r["line_out_fraction"] for r in rows if r["line_out_fraction"] is not None]
+    assert len(budget) >= len(rows) - 1 and all(0 <= b < 1 for b in budget), budget
+    assert sum(budget) > 0.1 * len(budget)  # a speed pair, 16 of 32 characters, most frames
+    errors = [r["pose_error_pan_deg"] for r in rows if r["pose_error_pan_deg"] is not None]
+    n = ran.summary["hardware"]["units"]["left"]["prediction_error_deg"]["pan"]["n"]
+    assert 5 <= len(errors) <= n and all(abs(e) < 0.5 for e in errors), (errors, n)

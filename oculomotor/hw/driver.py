@@ -193,10 +193,16 @@ class PtuDriver:
         with self._cv:
             return {a: list(e) for a, e in self._worker.motion.errors.items()}
 
+    def prediction_error_times(self) -> dict[Axis, list[float]]:
+        """When each of :meth:`prediction_errors` was read (its query's arrival, monotonic)."""
+        with self._cv:
+            return {a: list(t) for a, t in self._worker.motion.error_times.items()}
+
     def clear_prediction_errors(self) -> None:
         """Forget the errors so far (a run reports its own, not its slew's)."""
         with self._cv:
-            for e in self._worker.motion.errors.values():
+            motion = self._worker.motion
+            for e in (*motion.errors.values(), *motion.error_times.values()):
                 e.clear()
 
     @property

@@ -64,7 +64,8 @@ class MotionModel:
     """Both axes' predicted motion (steps, steps/s, monotonic seconds) and the speed last
     sent to each (``sent``, steps/s; 0 after a halt). ``axes`` is the ramped hypothesis (and
     every position move's), ``instant`` the one of instant speed changes; ``seen`` which one
-    each axis's pose is taken from; ``errors`` the pose's error at each poll (steps)."""
+    each axis's pose is taken from; ``errors`` the pose's error at each poll (steps), and
+    ``error_times`` when each poll's query reached the unit (monotonic)."""
 
     def __init__(self) -> None:
         self.axes: dict[Axis, AxisMotion] = {a: AxisMotion() for a in AXES}
@@ -73,6 +74,7 @@ class MotionModel:
         self.instant_seen: dict[Axis, bool] = {a: False for a in AXES}
         self._score = {a: [0.0, 0.0] for a in AXES}  # (ramped, instant) mean square error
         self.errors: dict[Axis, list[float]] = {a: [] for a in AXES}
+        self.error_times: dict[Axis, list[float]] = {a: [] for a in AXES}
         self.delay_s = 0.0  # learnt: from a command's arrival to its effect
         self._v_at_poll = {a: 0.0 for a in AXES}
 
@@ -138,6 +140,7 @@ class MotionModel:
         """Axis ``a`` was read at ``measured`` at ``t``: score both hypotheses, take the
         better, and shift each when it is off by more than the reply's rounding. Returns the
         error of the pose that was seen (measured less predicted)."""
+        self.error_times[a].append(t)
         t += self.delay_s  # the query too is read that much later
         seen_err = measured - self.seen(a).at(t)[0]
         self.errors[a].append(seen_err)

@@ -35,6 +35,7 @@ from oculomotor.errors import ConfigError, HardwareError, PtuDisconnected, PtuEr
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
 from oculomotor.hw.emulated import EMULATE, emulator_args, is_emulated
+from oculomotor.hw.trace import add_columns, frame_columns
 from oculomotor.hw.unit import PtuUnit
 from oculomotor.hw.watch import GIVE_UP_S, UnitWatch
 from oculomotor.models import kinematics as kin
@@ -705,12 +706,7 @@ def run_hw(
         ramps = _to_start(units, scenario, slew_timeout_s, out)
         rig, clock = _rig_and_clock(plan, units, ramps, sources, duration_s)
         if out is not None:
-            print(
-                f"running {scenario.name} in real time: {clock.n_ticks} frames at "
-                f"{1 / period:g} Hz (Ctrl-C stops and halts the units)",
-                file=out,
-                flush=True,
-            )
+            print(_running(scenario, clock), file=out, flush=True)
         watch = UnitWatch(units, [*files, *plan.sinks])
         stop = functools.partial(_stopped, watch, sources)
         # the loop's start drops the warm-up's saccade plans
@@ -721,11 +717,21 @@ def run_hw(
             raise exc.__cause__ from None
         watch.finish(ran.result)
         stats = _unit_stats(units, watch, baud, period)
+        rows = frame_columns(units, watch.frame_ticks, watch.frame_bytes, clock.t0, baud, period)
     # the ExitStack has halted and closed every unit here, whatever happened above; the
     # run's wall time counts the halts too
+    if outputs.trace is not None:  # written: the hardware's columns joined to it
+        add_columns(outputs.trace, rows)
     ran.result.wall_time_s = time.perf_counter() - wall0
     hardware = _hardware(ran, clock, stats, halted, emulated)
     return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, ran.max_tick_s or 0.0)
+
+
+def _running(scenario: Any, clock: WallClock) -> str:
+    return (
+        f"running {scenario.name} in real time: {clock.n_ticks} frames at "
+        f"{1 / clock.period_s:g} Hz (Ctrl-C stops and halts the units)"
+    )
 
 
 def _rig_and_clock(

@@ -49,6 +49,7 @@ class UnitWatch(BaseSink):
         self._modes: dict[str, str] = {}
         self._bytes: dict[str, tuple[int, int]] = {}
         self.frame_bytes: dict[str, list[tuple[int, int]]] = {n: [] for n in units}
+        self.frame_ticks: dict[str, list[int]] = {n: [] for n in units}  # each one's tick
 
     def on_tick(self, tick: Tick) -> None:
         self._tick, self._time_s = tick.tick, tick.time_s
@@ -59,6 +60,7 @@ class UnitWatch(BaseSink):
             now = (st.bytes_out, st.bytes_in)
             if last is not None:
                 self.frame_bytes[name].append((now[0] - last[0], now[1] - last[1]))
+                self.frame_ticks[name].append(tick.tick)
             self._bytes[name] = now
 
     def check(self) -> str | None:

@@ -181,12 +181,13 @@ class WallClock:
         self.period_s = period_s
         self.n_ticks = n_ticks
         self.lead_in = lead_in
+        self.t0: float | None = None  # the monotonic time of t = 0, once the loop started
         self.due: float | None = None
         self.dropped = 0
         self.late = 0
 
     def __iter__(self) -> Iterator[tuple[int, float]]:
-        t0 = time.monotonic() if self.lead_in is None else self.lead_in()
+        t0 = self.t0 = time.monotonic() if self.lead_in is None else self.lead_in()
         k = 0
         while self.n_ticks is None or k < self.n_ticks:
             now = time.monotonic()
