@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import threading
+import time
 
 import pytest
 import serial
@@ -92,6 +93,24 @@ def test_a_late_refusal_is_not_the_next_querys():
     link.reply_timeout_s = 0.6
     assert pan(link) == 500  # its '! Maximum allowable ...' pays the speed's, not this
     assert link._stats.late_replies == 1 and link.owed == 0
+
+
+def test_a_commands_own_refusal_is_its_own_with_an_earlier_trys_still_to_come():
+    """A command retried after its first try's reply is late (owed): the retry's refusal,
+    on time, is the retry's (the first try's comes later, out of order, and pays what is
+    owed), not a late one taken for the earlier try while the retry times out (which refused
+    factory units at init on a line with 10 % of its replies 1.5 s late)."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    emu.faults.reply_delay_s = 0.3
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    emu.faults.reply_delay_s = 0.0
+    with pytest.raises(PtuProtocolError, match="refused 'PS"):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    time.sleep(0.4)
+    link.drain()  # the first try's refusal, late: paid, not raised
+    assert link.owed == 0 and link._stats.late_replies == 1
 
 
 @settings(

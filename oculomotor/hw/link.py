@@ -15,7 +15,8 @@ commands written since) pays the oldest owed reply of its own kind, so it is nev
 another command's: an acknowledgement may stand for another acknowledgement (they say the
 same), but no value query is written while a value reply is owed (:meth:`PtuLink.exchange`
 first waits for it or for its horizon), so a value is always its own query's; a refusal
-(``! ...``, of no kind) pays the oldest reply an exchange gave up on. A line with
+(``! ...``, of no kind) read where a query's value is due pays the oldest reply an exchange
+gave up on (a command's refusal is the command's). A line with
 nothing owed of its kind is stale (counted, dropped). An owed reply older than
 ``horizon_s`` is lost (counted); a reply later than that would be stale, never misread.
 
@@ -528,9 +529,11 @@ class PtuLink:
                 if r.kind is Kind.NOTICE:
                     give_up()
                     self._notice(r)
-                if r.kind is Kind.ERROR and any(o.given_up for o in self._owed):
-                    # a refusal of a command whose exchange gave up (the line is FIFO):
-                    # that command's, late, never this one's
+                due_value = wanted[len(replies)]
+                if r.kind is Kind.ERROR and due_value and any(o.given_up for o in self._owed):
+                    # a refusal where a query's value is due: a command's whose exchange gave
+                    # up, late, never the query's (a command's own refusal is its, even when
+                    # an earlier try's is still to come: a late reply overtakes nothing)
                     self._pay(None)
                     continue
                 is_value = r.value is not None
