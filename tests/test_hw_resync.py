@@ -113,6 +113,25 @@ def test_a_commands_own_refusal_is_its_own_with_an_earlier_trys_still_to_come():
     assert link.owed == 0 and link._stats.late_replies == 1
 
 
+def test_an_acknowledgement_on_time_is_a_speeds_not_a_late_commands():
+    """A command given up on (its refusal 0.3 s late), then a speed sent without waiting and
+    acknowledged at once: the acknowledgement pays the speed's, so the late refusal pays the
+    given-up command's and is no refusal of the speed (which ended slews on factory units
+    with 10 % of replies 1.5 s late: 'the unit refused a command', PL0's late refusal)."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    emu.faults.reply_delay_s = 0.3
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    emu.faults.reply_delay_s = 0.0
+    link.send([(Cmd.SPEED, Axis.PAN, 100)])
+    time.sleep(0.05)
+    link.drain()  # the speed's '*'
+    time.sleep(0.35)
+    link.drain()  # the first command's refusal, late: paid, not raised
+    assert link.owed == 0 and link._stats.late_replies == 1
+
+
 @settings(
     max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
 )

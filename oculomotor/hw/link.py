@@ -241,7 +241,12 @@ class PtuLink:
                 with self._cv:
                     self._stats.late_replies += 1
                 return o
-        for i, o in enumerate(self._owed):
+        # of its kind, one not given up first: a reply on time is an unwaited command's (the
+        # replies given up on come later, out of order); taken by an acknowledgement, a
+        # given-up command's entry would leave its refusal, when it came, to an unwaited
+        # speed's, and a speed's refusal is raised
+        owed = sorted(enumerate(self._owed), key=lambda io: io[1].given_up)
+        for i, o in owed:
             if value is None or o.value == value:
                 del self._owed[i]
                 if o.given_up:
