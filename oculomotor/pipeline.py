@@ -321,21 +321,13 @@ class RunPlan:
         stop: Callable[[], str | None] | None = None,
         interrupts: tuple[type[BaseException], ...] = (),
         wall0: float | None = None,
-        ready: Callable[[], None] | None = None,
     ) -> RigRun:
         """Run ``rig`` on ``clock`` with ``sinks`` (from :meth:`writing`) and the plan's own
-        (:func:`oculomotor.sim.run.run_rig` says what ``stop``, ``interrupts`` and ``ready``
-        do)."""
+        (:func:`oculomotor.sim.run.run_rig` says what ``stop`` and ``interrupts`` do)."""
         from oculomotor.sim.run import run_rig
 
         return run_rig(
-            rig,
-            clock,
-            (*sinks, *self.sinks),
-            stop=stop,
-            interrupts=interrupts,
-            wall0=wall0,
-            ready=ready,
+            rig, clock, (*sinks, *self.sinks), stop=stop, interrupts=interrupts, wall0=wall0
         )
 
     @contextlib.contextmanager

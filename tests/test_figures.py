@@ -147,3 +147,19 @@ def test_study_figures_share_colours_show_spread_and_undetected_runs():
     fig = acceleration_figure(acc)
     assert text_overlaps(fig) == []
     assert all(ax.get_xlabel().endswith("(deg/s²)") for ax in fig.axes)
+
+
+def test_the_search_figure_of_two_heads_and_four_policies_has_no_overlapping_text():
+    """The study as shipped: eight rows (two heads, four policies), slanted labels, runs never
+    detected on two of them: the detection panel's title once ran into the next panel's axis
+    label."""
+    rng = np.random.default_rng(0)
+    table = [
+        {"head": head, "policy": policy, "runs": 48, "found": found,
+         "_latencies": list(rng.uniform(0.5, 12.0, found)),
+         "_coverage": list(rng.uniform(0.05, 0.25, 48)), "_overlap": list(rng.uniform(0, 1, 48))}
+        for head in ("paper", "chameleon")
+        for policy, found in (("chameleon", 48), ("human", 29), ("owl", 48), ("belief", 48))
+    ]  # fmt: skip
+    fig = search_figure(table)
+    assert text_overlaps(fig) == []

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import threading
+import time
 
 import pytest
 import serial
@@ -76,6 +77,59 @@ def test_a_late_value_during_a_command_pays_its_own_query():
     # the late '* 500' arrives while this acknowledgement is due: it is the query's, paid
     link.exchange([(Cmd.SPEED, Axis.PAN, 100)])
     assert link._stats.late_replies == 1 and link.owed == 0
+
+
+def test_a_late_refusal_is_not_the_next_querys():
+    """A refusal that comes after its exchange gave up (the factory unit's answer to PL0,
+    late on a loaded machine) was taken for the next query's reply: 'the unit refused PR',
+    and the unit was refused at init. The line is in order: it is the earlier command's."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    place(emu, 500)
+    emu.faults.reply_delay_s = 0.15
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])  # refused, 0.15 s late: owed
+    assert link.owed == 1
+    link.reply_timeout_s = 0.6
+    assert pan(link) == 500  # its '! Maximum allowable ...' pays the speed's, not this
+    assert link._stats.late_replies == 1 and link.owed == 0
+
+
+def test_a_commands_own_refusal_is_its_own_with_an_earlier_trys_still_to_come():
+    """A command retried after its first try's reply is late (owed): the retry's refusal,
+    on time, is the retry's (the first try's comes later, out of order, and pays what is
+    owed), not a late one taken for the earlier try while the retry times out (which refused
+    factory units at init on a line with 10 % of its replies 1.5 s late)."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    emu.faults.reply_delay_s = 0.3
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    emu.faults.reply_delay_s = 0.0
+    with pytest.raises(PtuProtocolError, match="refused 'PS"):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    time.sleep(0.4)
+    link.drain()  # the first try's refusal, late: paid, not raised
+    assert link.owed == 0 and link._stats.late_replies == 1
+
+
+def test_an_acknowledgement_on_time_is_a_speeds_not_a_late_commands():
+    """A command given up on (its refusal 0.3 s late), then a speed sent without waiting and
+    acknowledged at once: the acknowledgement pays the speed's, so the late refusal pays the
+    given-up command's and is no refusal of the speed (which ended slews on factory units
+    with 10 % of replies 1.5 s late: 'the unit refused a command', PL0's late refusal)."""
+    emu = Emulator(baud=BAUD)
+    link = link_to(emu)
+    emu.faults.reply_delay_s = 0.3
+    with pytest.raises(PtuTimeout):
+        link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
+    emu.faults.reply_delay_s = 0.0
+    link.send([(Cmd.SPEED, Axis.PAN, 100)])
+    time.sleep(0.05)
+    link.drain()  # the speed's '*'
+    time.sleep(0.35)
+    link.drain()  # the first command's refusal, late: paid, not raised
+    assert link.owed == 0 and link._stats.late_replies == 1
 
 
 @settings(

@@ -14,7 +14,9 @@ write time; a line that later comes (at once, or 1.5 s late, before or after the
 commands written since) pays the oldest owed reply of its own kind, so it is never taken for
 another command's: an acknowledgement may stand for another acknowledgement (they say the
 same), but no value query is written while a value reply is owed (:meth:`PtuLink.exchange`
-first waits for it or for its horizon), so a value is always its own query's. A line with
+first waits for it or for its horizon), so a value is always its own query's; a refusal
+(``! ...``, of no kind) read where a query's value is due pays the oldest reply an exchange
+gave up on (a command's refusal is the command's). A line with
 nothing owed of its kind is stale (counted, dropped). An owed reply older than
 ``horizon_s`` is lost (counted); a reply later than that would be stale, never misread.
 
@@ -78,6 +80,7 @@ class LinkStats:
     protocol_errors: int = 0
     polls: int = 0
     polls_missed: int = 0
+    polls_untimed: int = 0  # answered late: when the unit read its position is not known
     last_poll_s: float = 0.0
     resyncs: int = 0
     clamps: int = 0
@@ -238,7 +241,12 @@ class PtuLink:
                 with self._cv:
                     self._stats.late_replies += 1
                 return o
-        for i, o in enumerate(self._owed):
+        # of its kind, one not given up first: a reply on time is an unwaited command's (the
+        # replies given up on come later, out of order); taken by an acknowledgement, a
+        # given-up command's entry would leave its refusal, when it came, to an unwaited
+        # speed's, and a speed's refusal is raised
+        owed = sorted(enumerate(self._owed), key=lambda io: io[1].given_up)
+        for i, o in owed:
             if value is None or o.value == value:
                 del self._owed[i]
                 if o.given_up:
@@ -526,6 +534,13 @@ class PtuLink:
                 if r.kind is Kind.NOTICE:
                     give_up()
                     self._notice(r)
+                due_value = wanted[len(replies)]
+                if r.kind is Kind.ERROR and due_value and any(o.given_up for o in self._owed):
+                    # a refusal where a query's value is due: a command's whose exchange gave
+                    # up, late, never the query's (a command's own refusal is its, even when
+                    # an earlier try's is still to come: a late reply overtakes nothing)
+                    self._pay(None)
+                    continue
                 is_value = r.value is not None
                 other_kind = r.kind is Kind.SUCCESS and is_value != wanted[len(replies)]
                 if other_kind and self._pay(is_value) is not None:  # owed by another

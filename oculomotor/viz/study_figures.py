@@ -53,17 +53,37 @@ def _boxes(ax: Any, groups: Sequence[Sequence[float]], colours: Sequence[str]) -
 def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
     """Study (a): per policy, time to detection (box plot over the directions, the runs that
     never detected the target counted above), the field of regard covered per second and the
-    binocular overlap while scanning (box plots over the runs). ``table``: the study's rows
-    with their per-run lists (``_latencies``, ``_coverage``, ``_overlap``)."""
+    binocular overlap while scanning (box plots over the runs); a row of the three per head
+    when the table has several. ``table``: the study's rows with their per-run lists
+    (``_latencies``, ``_coverage``, ``_overlap``)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(FIG_WIDTH_IN, 3.0), dpi=dpi, layout="constrained")
-    policies = [str(r["policy"]) for r in table]
-    colours = [_colour(n, k) for k, n in enumerate(policies)]
-    heads = {r.get("head") for r in table}
-    names = [
-        p if len(heads) <= 1 else f"{r.get('head')}\n{p}"
-        for p, r in zip(policies, table, strict=True)
-    ]
+    heads: list[Any] = []
+    for r in table:
+        if r.get("head") not in heads:
+            heads.append(r.get("head"))
+    fig, axes = plt.subplots(
+        len(heads), 3, figsize=(FIG_WIDTH_IN, 0.4 + 2.6 * len(heads)), dpi=dpi,
+        layout="constrained", squeeze=False,
+    )  # fmt: skip
+    order = list(dict.fromkeys(str(r["policy"]) for r in table))
+    for row, head in zip(axes, heads, strict=True):
+        rows = [r for r in table if r.get("head") == head]
+        _search_row(
+            row, rows, [_colour(str(r["policy"]), order.index(str(r["policy"]))) for r in rows]
+        )
+        if len(heads) > 1:
+            row[0].annotate(
+                f"{head} head", (0, 0.5), xytext=(-row[0].yaxis.labelpad - 26, 0),
+                xycoords="axes fraction", textcoords="offset points", rotation=90,
+                ha="right", va="center", fontsize=8, fontweight="bold",
+            )  # fmt: skip
+    fig.suptitle("Scanning policies on one search task (random target directions)", fontsize=9)
+    return fig
+
+
+def _search_row(axes: Sequence[Any], table: Sequence[dict[str, Any]], colours: list[str]) -> None:
+    """One head's three panels (see :func:`search_figure`)."""
+    names = [str(r["policy"]) for r in table]
     x = np.arange(len(names))
     ax = axes[0]
     lat = [list(r.get("_latencies", [])) for r in table]
@@ -76,27 +96,22 @@ def search_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
             ax.annotate(f"{missed} never", (i, top * 1.12), xytext=(6, -3),
                         textcoords="offset points", fontsize=7)  # fmt: skip
     ax.axhline(top * 1.06, color="#bbbbbb", lw=0.8)
-    ax.set_ylim(0, top * 1.2)
+    ax.set_ylim(0, top * 1.25)
     ax.set_ylabel("time to detection (s)", fontsize=8)
-    ax.set_title("detection (×: runs never detected)", fontsize=8)
+    ax.set_title("detection (×: never)", fontsize=8)
     for ax, key, label, title in (
-        (axes[1], "_coverage", "field covered per second (fraction/s)", "coverage"),
-        (axes[2], "_overlap", "binocular overlap, scanning (fraction)", "overlap"),
+        (axes[1], "_coverage", "covered per second (fraction/s)", "coverage"),
+        (axes[2], "_overlap", "overlap, scanning (fraction)", "binocular overlap"),
     ):
         _boxes(ax, [list(r.get(key, [])) for r in table], colours)
         ax.set_ylabel(label, fontsize=8)
         ax.set_title(title, fontsize=8)
         ax.set_ylim(bottom=0)
     for ax in axes:
-        if len(names) <= 4:
-            ax.set_xticks(x, names, fontsize=8)
-        else:  # two heads: slanted labels, "head policy"
-            flat = [n.replace("\n", " ") for n in names]
-            ax.set_xticks(x, flat, fontsize=6, rotation=50, ha="right", rotation_mode="anchor")
-        ax.tick_params(labelsize=7)
+        ax.set_xticks(x, names)
+        ax.tick_params(axis="x", labelsize=6)
+        ax.tick_params(axis="y", labelsize=7)
         ax.grid(alpha=0.3, axis="y")
-    fig.suptitle("Scanning policies on one search task (random target directions)", fontsize=9)
-    return fig
 
 
 def acceleration_figure(table: Sequence[dict[str, Any]], dpi: float = DPI) -> Any:
