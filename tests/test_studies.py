@@ -52,7 +52,10 @@ def test_acceleration_study_on_a_small_grid(tmp_path):
 
 
 def test_search_study_on_two_directions(tmp_path):
-    res = search_study(tmp_path, directions=2, duration_s=8.0, workers=2, stream=None)
+    # the command's default backend, "auto" (the belief figures' run once refused it)
+    res = search_study(
+        tmp_path, directions=2, duration_s=8.0, workers=2, backend="auto", stream=None
+    )
     want = [("paper", p.removeprefix("paper-")) for p in POLICIES]
     want += [("chameleon", p) for p in ("chameleon", "human", "owl", "belief")]
     assert [(r["head"], r["policy"]) for r in res.table] == want

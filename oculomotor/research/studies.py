@@ -303,7 +303,9 @@ def belief_run(
     """One search run of ``behavior`` (a belief scan) with the target at ``azimuth_deg``: its
     belief every ``every_s`` seconds of the first ``duration_s`` (the search, and the
     tracking after it: a :class:`~oculomotor.viz.belief_view.BeliefSink`),
-    drawn to ``figure`` and, with ``rrd``, recorded with the run as a rerun image layer."""
+    drawn to ``figure`` and, with ``rrd``, recorded with the run as a rerun image layer.
+    ``backend`` as the sweep's: ``"auto"`` solves online, as the sweep does for a tuning run
+    this few times."""
     from oculomotor.control.cache import DiskCache, default_cache_dir
     from oculomotor.scenario.loader import load_scenario
     from oculomotor.sim.parts import SimClock
@@ -317,6 +319,7 @@ def belief_run(
     }
     sc = load_scenario(Path(scenario), over)
     disk = DiskCache(Path(cache) if cache is not None else default_cache_dir())
+    backend = "online" if backend == "auto" else backend
     rig = build_rig(sc, backend=backend, cache=disk if backend == "explicit" else None, stream=None)
     shared = getattr(rig.slots[0].eye.scan, "shared", None)
     if shared is None:
