@@ -566,3 +566,30 @@ def test_a_released_frame_runs_to_completion_without_being_held_again():
     rec = e.finish(state())
     assert [t.cause for t in rec.transitions] == ["landed", "seen_far", "landed", "found"]
     assert hooks.asked == [("left", Event.LANDED)]  # asked once, before the release
+
+
+@pytest.mark.parametrize("mode", [Mode.SMOOTH_PURSUIT, Mode.SACCADE])
+def test_frames_the_loop_could_not_run_pass_for_the_estimate(mode):
+    """A real-time clock drops a frame already past (its tick numbers skip): the track and the
+    ballistic prediction are carried over the frames missed, so a pursuit's estimate after
+    the gap is the target's rate (one period's prediction for the two frames took the whole
+    lead for a rate, ~3x the target's), and a saccade's prediction is where the target is."""
+    rate = 0.3  # rad/s, constant: the target at rate * t, the unit still at 0
+    e, s, _ = eye(Mode.SMOOTH_PURSUIT)
+    e.start_on_target((0.0, 0.0), (rate, 0.0))
+    if mode is Mode.SACCADE:
+        s.saccade.status, s.saccade.horizon = LawStatus.OPTIMAL, 5
+    for k in (0, 1, 2, 3, 6, 7):  # frames 4 and 5 dropped
+        if k == 3 and mode is Mode.SACCADE:  # pursuit fails: ballistic, no image used
+            s.pursuit.status = LawStatus.INFEASIBLE
+        obs = Observation(rate * k * TS, 0.0)
+        e.step(k, k * TS, state(), obs)
+        s.pursuit.status = LawStatus.OPTIMAL
+        est = e.target_estimate()
+        assert est is not None
+        assert est[0].angle_rad == pytest.approx(rate * k * TS, abs=1e-4), k
+        if mode is Mode.SMOOTH_PURSUIT:
+            assert est[0].rate_rad_s == pytest.approx(rate, rel=0.05), k
+    if mode is Mode.SACCADE:
+        assert e.mode is Mode.SACCADE
+        assert e.memory.saccade.pred[0][0] == pytest.approx(rate * 8 * TS, abs=1e-4)

@@ -145,9 +145,24 @@ def act_ballistic(e: EyeParts, m: EyeMemory, state: EyeState) -> Command:
         else:
             u = laws.hold(i, cam)
         us[i] = u
-        s.pred[i] = e.tracker.predictors[i].step(*s.pred[i], s.vbar[i])
+    advance_prediction(e, m)
     mode = m.mode
-    if mode is Mode.SACCADE and s.accel_ticks > 0:
+    if mode is Mode.SACCADE:
+        if s.ticks == 0:
+            s.planned = max(hz)
+        s.ticks += 1
+    else:
+        m.reacquire.ticks += 1
+    return Command(mode, us[0], us[1], hz[0], hz[1])
+
+
+def advance_prediction(e: EyeParts, m: EyeMemory) -> None:
+    """The ballistic prediction one period on (a saccade's or a reacquire's frame, or one the
+    loop could not run)."""
+    s = m.saccade
+    for i in range(2):
+        s.pred[i] = e.tracker.predictors[i].step(*s.pred[i], s.vbar[i])
+    if m.mode is Mode.SACCADE and s.accel_ticks > 0:
         # the acceleration estimate is held for accel_horizon_s; after it the target is
         # predicted to coast at the rate reached (the saccade law plans again from there): a
         # constant acceleration extrapolated over a long saccade turns a braking target into
@@ -156,13 +171,25 @@ def act_ballistic(e: EyeParts, m: EyeMemory, state: EyeState) -> Command:
         if s.accel_ticks == 0:
             for i in range(2):
                 s.vbar[i] = e.tracker.predictors[i].leak * s.pred[i][1]
+
+
+def skip_frames(e: EyeParts, m: EyeMemory, state: EyeState, missed: int) -> None:
+    """Frames the loop could not run (a real-time clock drops a frame already past): the
+    time they took passes for the estimate and the ballistic prediction, which otherwise
+    step one period a frame (two dropped frames at 38 deg/s showed pursuit a rate error of
+    the target's whole rate, and the target was lost). The unit's rates are compared again
+    from the next frame only (a change over several frames is no evidence of a delay)."""
+    mode = m.mode
+    for _ in range(missed):
+        e.tracker.update(m.track, state, None)
+        if mode is Mode.SACCADE or mode is Mode.REACQUIRE:
+            advance_prediction(e, m)
     if mode is Mode.SACCADE:
-        if s.ticks == 0:
-            s.planned = max(hz)
-        s.ticks += 1
-    else:
-        m.reacquire.ticks += 1
-    return Command(mode, us[0], us[1], hz[0], hz[1])
+        m.saccade.ticks += missed
+    elif mode is Mode.REACQUIRE:
+        m.reacquire.ticks += missed
+    if m.unit is not None:
+        m.unit.prev = None
 
 
 def act_scan(e: EyeParts, m: EyeMemory, state: EyeState, hooks: EyeHooks | None) -> Command:

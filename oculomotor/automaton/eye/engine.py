@@ -138,6 +138,10 @@ class EyeEngine:
         m = self.memory
         f = m.frame
         f.tick, f.time_s = tick, time_s
+        missed = tick - f.last_tick - 1 if f.last_tick >= 0 else 0
+        f.last_tick = tick
+        if missed > 0:
+            actions.skip_frames(self.parts, m, state, missed)
         f.transitions = []
         poses = self.poses
         poses.append(state)

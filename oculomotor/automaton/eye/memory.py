@@ -100,10 +100,12 @@ class FrameMemory:
     ago; None before that much history); ``pending``: a lazy source's observation, taken in
     (called) only if the eye uses the frame; ``taken``: the observation taken in;
     ``estimated``: the frame has gone into the estimate; ``hooks``: the coordinator's, for
-    this frame; ``transitions``: this frame's.
+    this frame; ``transitions``: this frame's; ``last_tick``: the tick of the frame before
+    (-1 before the first).
     """
 
     tick: int = 0
+    last_tick: int = -1
     time_s: float = 0.0
     state: EyeState | None = None
     real: EyeState | None = None
