@@ -152,3 +152,31 @@ def test_hw_check_probes_a_unit_and_says_what_it_found(capsys):
     assert abs(found["move"]["pan_steps"][2] - found["move"]["pan_steps"][0]) <= frame_steps + 1
     assert found["prediction_error_max_deg"]["pan"] < 0.5
     assert main(["hw", "--check", "ptuemu://nowhere?baud=x"]) in (2, 3)
+
+
+def test_the_slew_ends_where_a_read_says_on_a_line_with_late_replies():
+    """A unit without ramps, 10 % of its replies 1.5 s late (seeded): the slew to a start pose
+    40 deg away ends there as measured, not as predicted. The prediction's first hypothesis
+    ramps and lags an instant speed change by v^2 / 2a (361 steps from rest to 2902
+    steps/s); no periodic poll fits between the slew's commands, and after a late reply the
+    run's own polls wait for it (1.5 s): the run started, and pursued, on a pose off by
+    12.5 deg (the two-unit scenario, seeds 1 and 2)."""
+    from oculomotor.hw.realtime import _open_units, _slew
+
+    name = f"faults-{next(_names)}"
+    emu = register(name, Emulator(baud=9600, profile="factory-d46"))
+    emu.faults.late = 0.1
+    emu.faults.reseed(1)
+    plant = load_scenario(TWO_UNITS).plant
+    try:
+        units = _open_units({"left": f"ptuemu://{name}"}, 9600, plant)
+        try:
+            goal = math.radians(40.0)
+            _slew(units, {"left": (goal, 0.0)}, plant.camera.period_s, 15.0)
+            off_deg = abs(emu.position(Axis.PAN) * DEG_PER_STEP - 40.0)
+            predicted = math.degrees(units["left"].state().pan.angle_rad)
+        finally:
+            units["left"].close()
+    finally:
+        forget(name)
+    assert off_deg < 0.3, (off_deg, predicted)

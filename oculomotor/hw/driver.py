@@ -280,6 +280,12 @@ class PtuDriver:
         """Read both positions (steps); also corrects the prediction."""
         return self._result(self._worker.submit(self._worker.do_poll), timeout_s)
 
+    def request_position(self) -> Future[tuple[int, int] | None]:
+        """Read both positions (steps) once, correcting the prediction, without waiting: the
+        future's result is None when the reply did not come clean (not a fault: ask again).
+        The worker first waits out a value reply still owed (a late one: 1.5 s)."""
+        return self._worker.submit(self._worker.do_measure)
+
     def wait_healthy(self, timeout_s: float) -> bool:
         """Wait until the driver is healthy (recovered); False on timeout."""
         end = time.monotonic() + timeout_s

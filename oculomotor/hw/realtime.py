@@ -226,24 +226,21 @@ def _slew(
     timeout_s: float,
 ) -> None:
     """Bring every unit to its start pose (velocity commands, a proportional law on the
-    predicted position), then stop them there."""
+    predicted position), then stop them there. A unit is there when a position read at rest
+    says so, not the prediction: until a poll has told the model how the unit changes
+    speed, a unit that does so at once (no ramp) ends a 40 deg slew up to 13 deg past the
+    predicted pose (2902 steps/s from rest: the ramped hypothesis lags it by v^2 / 2a, 361
+    steps), and no periodic poll fits between the slew's commands; on a line with late
+    replies the run's own polls wait out each late value (1.5 s), and the run started, and
+    pursued, on a pose off by 12.5 deg."""
     from oculomotor.automaton.chart import Mode
     from oculomotor.automaton.eye import Command
 
     deadline = time.monotonic() + timeout_s
-    step = {
-        n: max(u.driver.resolution(a).to_rad(1) for a in u.driver.info) for n, u in units.items()
-    }
-    # a unit that cannot go slower than its lower speed bound stops in the bound's dead band:
-    # the proportional law's rate is under half the bound within lower / (2 gain) steps
-    tol = {
-        n: max(
-            SLEW_TOLERANCE_STEPS,
-            max(i.lower_speed for i in u.driver.info.values()) / (2 * SLEW_GAIN_PER_S) + 1,
-        )
-        for n, u in units.items()
-    }
+    step, tol = _slew_bands(units)
     faulted: dict[str, float] = {}
+    measured: set[str] = set()  # read at rest, at its start pose, since it last moved
+    reads: dict[str, Any] = {}  # the reads asked for and not yet looked at
     while True:
         done = True
         for name, unit in units.items():
@@ -261,7 +258,13 @@ def _slew(
             slow = max(abs(st.pan.rate_rad_s), abs(st.tilt.rate_rad_s)) < 5 * step[name]
             if near and slow:
                 unit.apply(Command(Mode.SCAN, 0.0, 0.0, -1, -1))
+                if name not in measured:  # the read corrects the prediction: looked at again
+                    done = False
+                    if _measured_at_rest(unit, reads, name):
+                        measured.add(name)
                 continue
+            measured.discard(name)
+            reads.pop(name, None)  # a read asked for before it moved again says nothing
             done = False
             unit.apply(Command(Mode.SCAN, SLEW_GAIN_PER_S * ep, SLEW_GAIN_PER_S * et, -1, -1))
         if done:
@@ -269,6 +272,42 @@ def _slew(
         if time.monotonic() > deadline:
             raise HardwareError(f"the units did not reach their start poses within {timeout_s:g} s")
         time.sleep(period_s)
+
+
+def _slew_bands(units: Mapping[str, PtuUnit]) -> tuple[dict[str, float], dict[str, float]]:
+    """Each unit's step (rad) and how many steps from its start pose a slew may stop: a
+    unit that cannot go slower than its lower speed bound stops in the bound's dead band (the
+    proportional law's rate is under half the bound within lower / (2 gain) steps)."""
+    step = {
+        n: max(u.driver.resolution(a).to_rad(1) for a in u.driver.info) for n, u in units.items()
+    }
+    tol = {
+        n: max(
+            SLEW_TOLERANCE_STEPS,
+            max(i.lower_speed for i in u.driver.info.values()) / (2 * SLEW_GAIN_PER_S) + 1,
+        )
+        for n, u in units.items()
+    }
+    return step, tol
+
+
+def _measured_at_rest(unit: PtuUnit, reads: dict[str, Any], name: str) -> bool:
+    """Whether ``unit``'s position has been read (the prediction corrected by it) since its
+    last commands stopped it: the read is asked for once the unit is still and looked at on
+    the slew's later passes, so the other units' slews go on meanwhile; a reply that did not
+    come clean is asked for again (a fault is the unit's health, which the slew watches)."""
+    fut = reads.get(name)
+    if fut is None:
+        time.sleep(2 * command_latency_s(unit.driver.baudrate))  # the stop reaches the unit
+        reads[name] = unit.driver.request_position()
+        return False
+    if not fut.done():
+        return False
+    del reads[name]
+    try:
+        return fut.result() is not None
+    except PtuError:
+        return False
 
 
 @dataclass(frozen=True)

@@ -308,6 +308,18 @@ class PtuWorker:
     def do_poll(self) -> tuple[int, int]:
         return self._poll(tries=3)
 
+    def do_measure(self) -> tuple[int, int] | None:
+        """One poll that may go unanswered (None: a reply lost, late or garbled; its late
+        reply is owed as any other's), for a caller that tries again at its own pace."""
+        try:
+            return self._poll(tries=1)
+        except (PtuTimeout, PtuProtocolError) as e:
+            if isinstance(e, PtuProtocolError) and e.reply is not None:
+                raise
+            with self.cv:
+                self.stats.polls_missed += 1
+            return None
+
     def _poll(self, tries: int) -> tuple[int, int]:
         t0 = time.monotonic()
         r, eff = self.link.exchange_retry(
