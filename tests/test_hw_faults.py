@@ -180,3 +180,36 @@ def test_the_slew_ends_where_a_read_says_on_a_line_with_late_replies():
     finally:
         forget(name)
     assert off_deg < 0.3, (off_deg, predicted)
+
+
+def test_a_poll_between_frames_gives_up_by_the_next_frames_command(monkeypatch):
+    """A periodic poll whose reply is late (seeded, 20 % of replies 1.5 s late) waits no
+    longer than the next frame's velocity pair: waiting out the reply timeout (113 ms at 9600
+    baud) held three frames' pairs behind it, and a saccade went on at its old rate for
+    them (10 % late replies: an eye lost in the two-unit scenario)."""
+    from oculomotor.hw.worker import PtuWorker
+
+    took: list[float] = []
+    poll = PtuWorker.do_periodic_poll
+
+    def timed(self):
+        t0 = time.monotonic()
+        try:
+            return poll(self)
+        finally:
+            took.append(time.monotonic() - t0)
+
+    monkeypatch.setattr(PtuWorker, "do_periodic_poll", timed)
+    name = f"faults-{next(_names)}"
+    emu = register(name, Emulator(baud=9600, profile="factory-d46"))
+    try:
+        with PtuDriver(f"ptuemu://{name}", baudrate=9600, poll_interval_s=0.2) as d:
+            emu.faults.late = 0.2
+            emu.faults.reseed(3)
+            took.clear()
+            _sinusoid(d, 4.0)
+            missed = d.stats.polls_missed
+    finally:
+        forget(name)
+    assert missed > 0 and len(took) > missed, (missed, took)
+    assert max(took) < 1 / 30 + 0.02, sorted(took)[-5:]

@@ -435,12 +435,16 @@ class PtuLink:
         tolerant: bool = False,
         extra_timeout_s: float = 0.0,
         on_write: Callable[[list[float]], None] | None = None,
+        until: float | None = None,
     ) -> tuple[list[Reply], list[float]]:
         """Send ``cmds`` in one write, read one reply per command.
 
         Returns the replies and each command's effect time (its delimiter's arrival at the
         unit). ``tolerant`` skips lines that are no reply (echo, banner) instead of calling them
         garbage. ``on_write(effect_times)`` runs right after the write (model updates).
+        ``until`` (monotonic) gives up sooner than the reply timeout, though never before the
+        bytes' own wire time: a poll between frames waits no longer than the next frame's
+        command (what it does not get is owed, as after any timeout).
         """
         port = self.port
         if port is None:
@@ -468,6 +472,8 @@ class PtuLink:
             deadline = (
                 t_w + (len(data) + n_reply) * c * 1.5 + self.reply_timeout_s + extra_timeout_s
             )
+            if until is not None:
+                deadline = min(deadline, max(until, t_w + (len(data) + n_reply) * c + 0.003))
             replies = self._read_replies(wanted, data, t_w, deadline, tolerant)
             for (cmd, axis, value), r in zip(cmds, replies, strict=True):
                 self._check_reply(cmd, axis, value, r)

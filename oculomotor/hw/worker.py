@@ -289,7 +289,7 @@ class PtuWorker:
         skipped (the next comes at its time), unless ``_POLLS_MISSED`` in a row are (then the
         unit has stopped answering: the fault is raised)."""
         try:
-            out = self._poll(tries=1)
+            out = self._poll(tries=1, until=self._next_command())
         except (PtuTimeout, PtuProtocolError) as e:
             if isinstance(e, PtuProtocolError) and e.reply is not None:
                 raise
@@ -320,10 +320,23 @@ class PtuWorker:
                 self.stats.polls_missed += 1
             return None
 
-    def _poll(self, tries: int) -> tuple[int, int]:
+    def _next_command(self) -> float | None:
+        """When the frames' next velocity pair is due (None: no frames are running). A
+        periodic poll waits no longer for its reply: one 1.5 s late held the worker for the
+        reply timeout (113 ms at 9600 baud), three frames whose pairs waited behind it, and a
+        saccade that went on at its old rate for them overshot (10 % late replies: an eye
+        lost in half the runs)."""
+        with self.cv:
+            if not self._last_apply or time.monotonic() - self._last_apply > 1.0:
+                return None
+            return self._last_apply + self._apply_period + 0.005
+
+    def _poll(self, tries: int, until: float | None = None) -> tuple[int, int]:
         t0 = time.monotonic()
         r, eff = self.link.exchange_retry(
-            [(Cmd.POSITION, Axis.PAN, None), (Cmd.POSITION, Axis.TILT, None)], tries=tries
+            [(Cmd.POSITION, Axis.PAN, None), (Cmd.POSITION, Axis.TILT, None)],
+            tries=tries,
+            until=until,
         )
         # from the last query's arrival to its reply's end, over the recent polls' median
         # (what the learnt delay is made of): how much later than usual the unit may have
