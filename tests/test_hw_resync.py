@@ -112,7 +112,7 @@ def test_a_commands_own_refusal_is_its_own_with_an_earlier_trys_still_to_come():
     on time, is the retry's (the first try's comes later, out of order, and pays what is
     owed), not a late one taken for the earlier try while the retry times out (which refused
     factory units at init on a line with 10 % of its replies 1.5 s late)."""
-    emu, link = _a_speed_given_up()
+    _emu, link = _a_speed_given_up()
     with pytest.raises(PtuProtocolError, match="refused 'PS"):
         link.exchange([(Cmd.SPEED, Axis.PAN, 10**6)])
     time.sleep(0.4)
@@ -125,7 +125,7 @@ def test_an_acknowledgement_on_time_is_a_speeds_not_a_late_commands():
     acknowledged at once: the acknowledgement pays the speed's, so the late refusal pays the
     given-up command's and is no refusal of the speed (which ended slews on factory units
     with 10 % of replies 1.5 s late: 'the unit refused a command', PL0's late refusal)."""
-    emu, link = _a_speed_given_up()
+    _emu, link = _a_speed_given_up()
     link.send([(Cmd.SPEED, Axis.PAN, 100)])
     time.sleep(0.05)
     link.drain()  # the speed's '*'
