@@ -71,6 +71,23 @@ def reset_laws(units: Iterable[UnitLaws]) -> int:
     return len(seen)
 
 
+def warm_laws(units: Iterable[UnitLaws]) -> int:
+    """Make now, once per law, the first calls a real-time run would otherwise make inside
+    its frames (solver builds, compiled kernels loaded from disk: tens of milliseconds on a
+    frame of 33): every law of ``units`` with a ``warm()`` method is warmed, once (laws
+    shared between units are warmed once). A warmed law answers as a fresh one does.
+    Returns the number warmed."""
+    seen: set[int] = set()
+    for unit in units:
+        for axis in unit.axes:
+            for law in (axis.pursuit, axis.saccade):
+                warm = getattr(law, "warm", None)
+                if id(law) not in seen and callable(warm):
+                    seen.add(id(law))
+                    warm()
+    return len(seen)
+
+
 @dataclass(frozen=True)
 class AxisLaws:
     """The laws of one axis of a unit: ``pursuit(x)`` with ``x = [psi, psi_dot, e, e_dot]``,

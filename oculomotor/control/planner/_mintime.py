@@ -367,6 +367,15 @@ class MinTimePlanner:
         for lp in self._lps.values():
             lp.reset()
 
+    def prepare(self) -> None:
+        """Build every horizon's solvers now (HiGHS, and DAQP's where installed): a run
+        otherwise builds them at the first saccade of each length, 1-3 ms each, inside a
+        frame. A fresh solver's answers are the same either way."""
+        for N in range(1, self.n_cap + 1):
+            self._lp(N)
+            if self._condensed is not None:
+                self._condensed_lp(N)
+
     # ------------------------------------------------------------------ pieces
     def targets(self, p: np.ndarray, n: int) -> np.ndarray:
         """Predicted target ``[angle, rate]`` for steps ``0..n`` : (n + 1, 2)."""
@@ -607,6 +616,25 @@ class PlannedSaccadeLaw(StatefulLaw):
         near_reset = getattr(self.near, "reset", None)
         if near_reset is not None:
             near_reset()
+
+    def warm(self) -> None:
+        """Pay now what a run's first saccades would pay inside their frames: every
+        horizon's solvers built, and the compiled kernels loaded from numba's cache by a
+        strict plan, a catch-up plan, a horizon search and a near-law call. Then reset, the
+        counters as they were: the next run is the same as without the warm-up."""
+        counts = (self.plans_made, list(self.plan_times_s), self.unreachable)
+        self.planner.prepare()
+        ax, tu = self.planner.axis, self.planner.tuning
+        far = 0.5 * min(ax.angle_max_rad, -ax.angle_min_rad)  # beyond K_nmax, within range
+        fast = min(2.0 * tu.landing_rate_rad_s, 0.5 * ax.max_rate_rad_s)  # a catch-up's rate
+        mid = 0.5 * (self._lo + self._hi)
+        near = mid.copy()
+        near[2] += 0.5 * tu.landing_window_rad + 0.25 * (self._hi[2] - mid[2])
+        for p in ([0.0, 0.0, far, 0.0, 0.0], [0.0, 0.0, far, fast, 0.0], near):
+            self(np.asarray(p, dtype=float))
+            self.horizon_at(np.asarray(p, dtype=float))
+        self.reset()
+        self.plans_made, self.plan_times_s, self.unreachable = counts[0], counts[1], counts[2]
 
     @property
     def last_plan_time_s(self) -> float:
