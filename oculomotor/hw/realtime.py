@@ -35,6 +35,7 @@ from oculomotor.errors import ConfigError, HardwareError, PtuDisconnected, PtuEr
 from oculomotor.hw.d46 import Axis
 from oculomotor.hw.driver import PtuDriver
 from oculomotor.hw.emulated import EMULATE, emulator_args, is_emulated
+from oculomotor.hw.priority import realtime_priority
 from oculomotor.hw.trace import add_columns, frame_columns
 from oculomotor.hw.unit import PtuUnit
 from oculomotor.hw.watch import GIVE_UP_S, UnitWatch
@@ -61,6 +62,10 @@ SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining 
 SLEW_TOLERANCE_STEPS = 2.0
 RUN_UP_S = 1.0  # the run-up along the start line before t = 0
 RUN_UP_GAIN_PER_S = 6.0  # its correction toward the line: a ramp's lag decays by exp(-6)
+_UNPRIVILEGED = (
+    "the run's frames share the cores with other work (ask for real-time priority as root, "
+    "with CAP_SYS_NICE or an rtprio limit: oculomotor.hw.priority):"
+)
 POLL_INTERVAL_S = 0.2  # the pose polled five times a second, between the frames' commands
 OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
@@ -196,7 +201,8 @@ class HwRun:
             self.report.table(),
             f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
             f"{hw['dropped_frames']} dropped, longest "
-            f"tick {hw['max_tick_ms']} ms; halted: {hw['halted']}",
+            f"tick {hw['max_tick_ms']} ms ({hw.get('scheduling', 'normal')}); "
+            f"halted: {hw['halted']}",
         ]
         for name, st in hw["units"].items():
             err = st["prediction_error_deg"]
@@ -735,6 +741,7 @@ def run_hw(
     with contextlib.ExitStack() as stack:
         files = stack.enter_context(plan.writing())
         laws = plan.laws()
+        scheduling = _prioritised(stack, out)
         wall0 = time.perf_counter()
         sources = _open_cameras(stack, cameras or {}, scenario)
         urls = stack.enter_context(_emulators(ptus, baud, emulated))
@@ -763,7 +770,18 @@ def run_hw(
         add_columns(outputs.trace, rows)
     ran.result.wall_time_s = time.perf_counter() - wall0
     hardware = _hardware(ran, clock, stats, halted, emulated)
+    hardware["scheduling"] = scheduling
     return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, ran.max_tick_s or 0.0)
+
+
+def _prioritised(stack: contextlib.ExitStack, out: Any) -> str:
+    """Real-time priority until ``stack`` closes, what was granted (a note when nothing
+    was). Asked after the laws' build (its worker processes would inherit it), before the
+    emulators and the units' worker threads, which do."""
+    scheduling = stack.enter_context(realtime_priority())
+    if out is not None and scheduling.startswith("normal"):
+        print(f"note: {_UNPRIVILEGED} {scheduling}", file=out, flush=True)
+    return scheduling
 
 
 def _running(scenario: Any, clock: WallClock) -> str:
@@ -815,14 +833,18 @@ def _hardware(
 
 def _warm_up(scenario: Any, laws: Any) -> None:
     """A few simulated frames with the same laws and charts, so the first real frame does not
-    pay for first calls (lazy loads, compiled kernels)."""
+    pay for first calls (lazy loads, compiled kernels), then every law warmed (each saccade
+    length's solvers and the planner's kernels, which those frames need not reach: the
+    first saccade of a run paid 30 ms for them, a frame's whole time)."""
     import dataclasses
 
+    from oculomotor.control.law import warm_laws
     from oculomotor.sim.run import simulate
 
     period = scenario.plant.camera.period_s
     short = dataclasses.replace(scenario, duration_s=10 * period, expectations=())
     simulate(short, laws=laws, stream=None)
+    warm_laws(laws.values() if isinstance(laws, Mapping) else (laws,))
 
 
 def _restore(previous: Any) -> None:
