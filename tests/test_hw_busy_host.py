@@ -122,7 +122,8 @@ def test_warm_laws_build_every_horizon_and_answer_as_fresh_ones():
 # ------------------------------------------------------------------ the busy host
 def test_two_factory_units_track_with_every_core_busy(capsys):
     """Two processes keep the machine's two cores busy through the whole run: the two-unit
-    scenario still meets its [expect] (without real-time scheduling it failed 4 runs of 6)."""
+    scenario still meets its [expect] (with warm laws but without real-time scheduling, 5 of 11
+    runs under such load failed)."""
     if not _fifo_granted():
         pytest.skip("real-time scheduling is not permitted here (root or CAP_SYS_NICE)")
     with _busy_cores(max(2, os.cpu_count() or 2)):
