@@ -70,6 +70,7 @@ def enter(e: EyeParts, m: EyeMemory, mode: Mode) -> None:
         s.ticks = 0
         s.planned = -1
         s.landed[0] = s.landed[1] = False
+        s.due[0] = s.due[1] = False
     elif mode is Mode.REACQUIRE:
         r = m.reacquire
         r.ticks = 0
@@ -131,7 +132,10 @@ def act_ballistic(e: EyeParts, m: EyeMemory, state: EyeState) -> Command:
         cam = state[i]
         if not s.landed[i]:
             u, info = laws.saccade_to(i, cam, s.pred[i], s.vbar[i])
-            s.landed[i] = info.status is LawStatus.LANDED
+            s.landed[i] = info.status is LawStatus.LANDED or laws.missed_landing(
+                i, cam, s.pred[i], s.due[i]
+            )
+            s.due[i] = info.horizon == 1 and info.feasible
         if s.landed[i]:
             # landed: pursuit on the prediction holds the axis (the landing set lies inside
             # pursuit's robust set) while the other axis lands

@@ -90,13 +90,18 @@ def pursuit_failed(
 def landed(e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None) -> dict | None:
     # an axis that has reached its landing set stays landed (held there by pursuit): the two
     # axes need not be in theirs on the same frame
+    # (or missed it by a little where pursuit can take over, LawBank.missed_landing)
     s = m.saccade
+    short = 0
     for i in range(2):
         if s.landed[i]:
             continue
-        if e.laws.saccade_to(i, state[i], s.pred[i], s.vbar[i])[1].status is not LawStatus.LANDED:
+        if e.laws.saccade_to(i, state[i], s.pred[i], s.vbar[i])[1].status is LawStatus.LANDED:
+            continue
+        if not e.laws.missed_landing(i, state[i], s.pred[i], s.due[i]):
             return None
-    return {"ticks": s.ticks}
+        short += 1
+    return {"ticks": s.ticks, "short_axes": short} if short else {"ticks": s.ticks}
 
 
 def unreachable(e: EyeParts, m: EyeMemory, state: EyeState, obs: Observation | None) -> dict | None:

@@ -138,6 +138,20 @@ class LawBank:
         angle, rate = pred
         return self.call(SACCADE, i, (cam[0], cam[1], angle - cam[0], rate - cam[1], vbar))
 
+    def missed_landing(
+        self, i: int, cam: tuple[float, float], pred: tuple[float, float], due: bool
+    ) -> bool:
+        """Whether axis ``i``, which the last frame's input was to land (``due``) but is not
+        in its landing set, is handed to pursuit all the same: a unit slower or later than
+        its model stops just short of the set, and the minimum-time law, asked again, lands
+        it on the set's edge once more (measured: seven frames of "one frame to go" with a
+        servo 10 % slower than its model, while the predicted target drifted from the real
+        one). Pursuit takes it where its own law is feasible, which ``T_set`` is inside of."""
+        if not due:
+            return False
+        angle, rate = pred
+        return self.call(PURSUIT, i, (cam[0], cam[1], angle - cam[0], rate - cam[1]))[1].feasible
+
     def hold(self, i: int, cam: tuple[float, float]) -> float:
         """Safe default input: keep the current rate (servo) / no acceleration (integrator)."""
         return cam[1] if self.servo[i] else 0.0

@@ -44,7 +44,8 @@ class SaccadeMemory:
     saccade still holds the acceleration estimate; ``ticks``: frames since the onset;
     ``planned``: frames to landing planned at the onset (-1 before the first plan);
     ``count``: saccades started in the run; ``landed``: per axis, whether it has reached its
-    landing set in this saccade (pursuit on the prediction holds it there since).
+    landing set in this saccade (pursuit on the prediction holds it there since); ``due``:
+    per axis, whether the last frame's input was to land it on this frame (horizon 1).
     """
 
     pred: list[tuple[float, float]] = field(default_factory=lambda: [(0.0, 0.0), (0.0, 0.0)])
@@ -54,6 +55,7 @@ class SaccadeMemory:
     planned: int = 0
     count: int = 0
     landed: list[bool] = field(default_factory=lambda: [False, False])
+    due: list[bool] = field(default_factory=lambda: [False, False])
 
 
 @dataclass(slots=True)
