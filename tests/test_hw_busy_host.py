@@ -14,6 +14,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -62,6 +63,23 @@ def test_the_callers_policy_is_put_back_whatever_was_granted():
             assert os.sched_getscheduler(0) == os.SCHED_FIFO
     after = (os.sched_getscheduler(0), os.sched_getparam(0), os.getpriority(os.PRIO_PROCESS, 0))
     assert after == before
+
+
+def test_a_thread_started_meanwhile_is_put_back_too():
+    """A thread started inside the block inherits its policy; one that outlives the block (a
+    solver's pool, say) goes back to the caller's."""
+    if not _fifo_granted():
+        pytest.skip("real-time scheduling is not permitted here (root or CAP_SYS_NICE)")
+    stop = threading.Event()
+    with realtime_priority():
+        t = threading.Thread(target=stop.wait, daemon=True)
+        t.start()
+        assert os.sched_getscheduler(t.native_id) == os.SCHED_FIFO
+    try:
+        assert os.sched_getscheduler(t.native_id) == os.sched_getscheduler(0)
+    finally:
+        stop.set()
+        t.join()
 
 
 def test_without_fifo_it_falls_back_to_nice_then_says_why(monkeypatch):

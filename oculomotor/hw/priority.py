@@ -13,8 +13,9 @@ priority, so they too keep time as a unit would.
 limit), else a lower nice value, else runs as it is, and says which it got. Linux's default
 real-time throttling (``sched_rt_runtime_us``) leaves 5 % of each second to ordinary
 threads, so a runaway loop cannot lock the machine. On exit the calling thread's policy is
-put back: a run started from a long-lived process (a test session, a notebook) does not
-leave it at real-time priority.
+put back, and so is that of every thread started meanwhile that is still alive (a solver's
+thread pool, say): a run started from a long-lived process (a test session, a notebook) does
+not leave it, or any of its threads, at real-time priority.
 """
 
 from __future__ import annotations
@@ -60,11 +61,27 @@ def _fifo(priority: int) -> Callable[[], None] | None:
     except (OSError, AttributeError):
         return None
 
+    before = _threads()
+
     def restore() -> None:
         with contextlib.suppress(OSError):
             setter(0, old_policy, old_param)
+        # threads started meanwhile that outlive the block (a solver's pool, a library's
+        # worker) inherited the policy: they go back to the caller's too
+        for tid in _threads() - before:
+            with contextlib.suppress(OSError):
+                if os.sched_getscheduler(tid) == os.SCHED_FIFO:
+                    setter(tid, old_policy, old_param)
 
     return restore
+
+
+def _threads() -> set[int]:
+    """This process's thread ids (Linux; empty where /proc has none)."""
+    try:
+        return {int(t) for t in os.listdir("/proc/self/task")}
+    except OSError:
+        return set()
 
 
 def _nice(nice: int) -> tuple[Callable[[], None] | None, str]:

@@ -741,6 +741,7 @@ def run_hw(
     with contextlib.ExitStack() as stack:
         files = stack.enter_context(plan.writing())
         laws = plan.laws()
+        _warm_up(scenario, laws)  # at the caller's priority: no thread it starts keeps ours
         scheduling = _prioritised(stack, out)
         wall0 = time.perf_counter()
         sources = _open_cameras(stack, cameras or {}, scenario)
@@ -748,7 +749,6 @@ def run_hw(
         units = _open_units({e.name: urls[e.name] for e in scenario.eyes}, baud, scenario.plant)
         stack.callback(_shutdown, units, halted)
         _trap_sigterm(stack)
-        _warm_up(scenario, laws)
         ramps = _to_start(units, scenario, slew_timeout_s, out)
         rig, clock = _rig_and_clock(plan, units, ramps, sources, duration_s)
         if out is not None:
