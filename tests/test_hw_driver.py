@@ -24,6 +24,7 @@ from oculomotor.hw.driver import (
     PtuTimeout,
 )
 from oculomotor.hw.emulator import Emulator, register, serve_pty
+from oculomotor.hw.priority import realtime_priority
 from oculomotor.hw.unit import PtuUnit
 
 _names = itertools.count()
@@ -141,9 +142,13 @@ def test_a_relative_move_is_never_retried_blindly():
 
 
 def test_track_a_sinusoid_over_a_real_pty_at_9600_baud():
+    # at the priority a hw run asks for (oculomotor.hw.priority), which the emulator's and the
+    # driver's threads, started inside, inherit: on busy cores the link time is the
+    # scheduler's otherwise (a frame's pair took longer than the frame under two busy processes)
     emu = Emulator(baud=9600, banner=True)
-    with serve_pty(emu) as server, PtuDriver(server.device_path, baudrate=9600,
-                                              poll_interval_s=None) as d:
+    with realtime_priority(), serve_pty(emu) as server, PtuDriver(
+        server.device_path, baudrate=9600, poll_interval_s=None
+    ) as d:
         unit = PtuUnit(d, pan_axis_sign=-1)
         assert unit.healthy and d.info[Axis.TILT].lo == -907
         period = 1 / 30
