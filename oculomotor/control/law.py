@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -58,17 +58,27 @@ class StatefulLaw(Law, Protocol):
     def reset(self) -> None: ...
 
 
-def reset_laws(units: Iterable[UnitLaws]) -> int:
-    """Reset every :class:`StatefulLaw` of ``units`` once (laws shared between units are
-    reset once); the number reset."""
+def _distinct_laws(units: Iterable[UnitLaws]) -> Iterator[Law]:
+    """Every law of ``units``, each once (laws shared between units, or between a unit's
+    axes, are the same object)."""
     seen: set[int] = set()
     for unit in units:
         for axis in unit.axes:
             for law in (axis.pursuit, axis.saccade):
-                if id(law) not in seen and isinstance(law, StatefulLaw):
+                if id(law) not in seen:
                     seen.add(id(law))
-                    law.reset()
-    return len(seen)
+                    yield law
+
+
+def reset_laws(units: Iterable[UnitLaws]) -> int:
+    """Reset every :class:`StatefulLaw` of ``units`` once (laws shared between units are
+    reset once); the number reset."""
+    n = 0
+    for law in _distinct_laws(units):
+        if isinstance(law, StatefulLaw):
+            law.reset()
+            n += 1
+    return n
 
 
 def warm_laws(units: Iterable[UnitLaws]) -> int:
@@ -77,15 +87,13 @@ def warm_laws(units: Iterable[UnitLaws]) -> int:
     frame of 33): every law of ``units`` with a ``warm()`` method is warmed, once (laws
     shared between units are warmed once). A warmed law answers as a fresh one does.
     Returns the number warmed."""
-    seen: set[int] = set()
-    for unit in units:
-        for axis in unit.axes:
-            for law in (axis.pursuit, axis.saccade):
-                warm = getattr(law, "warm", None)
-                if id(law) not in seen and callable(warm):
-                    seen.add(id(law))
-                    warm()
-    return len(seen)
+    n = 0
+    for law in _distinct_laws(units):
+        warm = getattr(law, "warm", None)
+        if callable(warm):
+            warm()
+            n += 1
+    return n
 
 
 @dataclass(frozen=True)
