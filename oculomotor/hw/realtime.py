@@ -62,10 +62,6 @@ SLEW_GAIN_PER_S = 4.0  # the start-pose slew: commanded rate = gain x remaining 
 SLEW_TOLERANCE_STEPS = 2.0
 RUN_UP_S = 1.0  # the run-up along the start line before t = 0
 RUN_UP_GAIN_PER_S = 6.0  # its correction toward the line: a ramp's lag decays by exp(-6)
-_UNPRIVILEGED = (
-    "the run's frames share the cores with other work (ask for real-time priority as root, "
-    "with CAP_SYS_NICE or an rtprio limit: oculomotor.hw.priority):"
-)
 POLL_INTERVAL_S = 0.2  # the pose polled five times a second, between the frames' commands
 OPEN_TIMEOUT_S = 30.0  # a unit's first init: three tries, each may wait out lost replies
 
@@ -201,7 +197,7 @@ class HwRun:
             self.report.table(),
             f"ended: {hw['ended']}; {hw['ticks']} frames, {hw['late_ticks']} late, "
             f"{hw['dropped_frames']} dropped, longest "
-            f"tick {hw['max_tick_ms']} ms ({hw.get('scheduling', 'normal')}); "
+            f"tick {hw['max_tick_ms']} ms ({hw['scheduling']}); "
             f"halted: {hw['halted']}",
         ]
         for name, st in hw["units"].items():
@@ -769,8 +765,7 @@ def run_hw(
     if outputs.trace is not None:  # written: the hardware's columns joined to it
         add_columns(outputs.trace, rows)
     ran.result.wall_time_s = time.perf_counter() - wall0
-    hardware = _hardware(ran, clock, stats, halted, emulated)
-    hardware["scheduling"] = scheduling
+    hardware = _hardware(ran, clock, stats, halted, emulated, scheduling)
     return HwRun(plan.report(ran, {"hardware": hardware}), stats, clock.late, ran.max_tick_s or 0.0)
 
 
@@ -780,7 +775,13 @@ def _prioritised(stack: contextlib.ExitStack, out: Any) -> str:
     emulators and the units' worker threads, which do."""
     scheduling = stack.enter_context(realtime_priority())
     if out is not None and scheduling.startswith("normal"):
-        print(f"note: {_UNPRIVILEGED} {scheduling}", file=out, flush=True)
+        print(
+            "note: the run's frames share the cores with other work (ask for real-time "
+            "priority as root, with CAP_SYS_NICE or an rtprio limit: oculomotor.hw.priority): "
+            + scheduling,
+            file=out,
+            flush=True,
+        )
     return scheduling
 
 
@@ -816,9 +817,10 @@ def _hardware(
     stats: dict[str, dict[str, Any]],
     halted: dict[str, bool],
     emulated: dict[str, Any],
+    scheduling: str,
 ) -> dict[str, Any]:
     """The summary's ``hardware`` entry: how the run ended, its frames, each unit's link
-    figures and halt, the emulators' final states."""
+    figures and halt, the emulators' final states, the scheduling the run was granted."""
     return {
         "ended": ran.ended,
         "ticks": len(ran.result.t),
@@ -828,6 +830,7 @@ def _hardware(
         "units": stats,
         "halted": halted,
         "emulated_units_final": emulated or None,
+        "scheduling": scheduling,
     }
 
 
